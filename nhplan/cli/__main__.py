@@ -1,0 +1,3 @@
+from nhplan.cli import main
+
+main(prog_name="nhplan")

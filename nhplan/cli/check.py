@@ -1,0 +1,92 @@
+"""``nhplan check``: validate a map, a vehicle and every query; draw them."""
+
+from __future__ import annotations
+
+import math
+
+import click
+import numpy as np
+
+from nhplan.cli.options import dump_json, echo, figure_options, fmt_pose, vehicle_option
+
+
+@click.command()
+@click.argument("map_file", metavar="MAP", type=click.Path(dir_okay=False))
+@vehicle_option
+@figure_options
+@click.option("--json", "as_json", is_flag=True, help="Print the summary as JSON on stdout.")
+@click.pass_context
+def check(ctx, map_file, vehicle, png, svg, as_json):
+    """Validate MAP, the vehicle and every query, and draw them.
+
+    MAP is a nhplan map (YAML, `nhplan: 1`), a ROS map_server YAML, a MovingAI
+    `.map` or a TPCAP `.csv`. Every query's start and goal must lie inside the
+    bounds and be collision-free for the vehicle's real footprint (exact check);
+    their clearances are printed. Exit status 2 names the first problem.
+
+    \b
+    Examples:
+      nhplan check maps/parking.yaml --png parking.png
+      nhplan check maps/warehouse.yaml --vehicle tpcap --json
+    """
+    from nhplan.world import load_map
+    from nhplan.vehicles import load_vehicle
+    from nhplan.validate import check_map
+
+    spec = load_map(map_file)
+    veh = load_vehicle(vehicle) if vehicle else spec.default_vehicle()
+    report = check_map(spec, veh)
+    w = spec.world
+    ang = veh.angle_states
+    if as_json:
+        dump_json({
+            "map": map_file, "name": w.name, "bounds": list(w.bounds),
+            "obstacles": {"polygons": len(w.polygons), "circles": len(w.circles),
+                          "grid": None if w.grid is None else list(w.grid.occupied.shape)},
+            "vehicle": {"name": veh.name, "model": veh.model, "state_names": list(veh.state_names),
+                        "min_turning_radius": veh.min_turning_radius},
+            "queries": [{"name": q.name,
+                         "start": _deg(q.start, ang), "goal": _deg(q.goal, ang),
+                         "start_clearance": _num(q.start_clearance), "goal_clearance": _num(q.goal_clearance),
+                         "ok": q.ok, "problems": q.problems} for q in report.queries],
+            "angle_unit": "deg",
+            "ok": report.ok, "problems": [e.line() for e in report.problems],
+        }, "-")
+    else:
+        x0, y0, x1, y1 = w.bounds
+        echo(ctx, f"map      {map_file} ({w.name})")
+        echo(ctx, f"bounds   [{x0:g}, {y0:g}, {x1:g}, {y1:g}]  ({x1 - x0:g} x {y1 - y0:g} m)")
+        kinds = f"{len(w.polygons)} polygons, {len(w.circles)} circles"
+        if w.grid is not None:
+            kinds = f"grid {w.grid.occupied.shape[1]} x {w.grid.occupied.shape[0]} cells at {w.grid.resolution:g} m"
+        echo(ctx, f"obstacles {w.n_obstacles} ({kinds})")
+        echo(ctx, f"vehicle  {veh.describe()}")
+        echo(ctx, f"queries  {len(spec.queries)}")
+        for q in report.queries:
+            status = "ok" if q.ok else "INVALID: " + "; ".join(q.problems)
+            echo(ctx, f"  {q.name:<14} start {fmt_pose(q.start, ang)} clearance {_cl(q.start_clearance)}"
+                      f"   goal {fmt_pose(q.goal, ang)} clearance {_cl(q.goal_clearance)}   {status}")
+    for path in (png, svg):
+        if path:
+            from nhplan.plotting import plot_check, save_figure
+            save_figure(plot_check(spec, veh, report).figure, path)
+            echo(ctx, f"wrote    {path}") if not as_json else None
+    if not report.ok:
+        for e in report.problems:
+            click.echo(f"Error: {e.line()}", err=True)
+        ctx.exit(2)
+
+
+def _deg(s, idx):
+    s = np.asarray(s, dtype=float).copy()
+    for i in idx:
+        s[i] = math.degrees(s[i])
+    return s.tolist()
+
+
+def _num(v):
+    return None if v is None or not math.isfinite(v) else round(float(v), 6)
+
+
+def _cl(v):
+    return "  n/a " if not math.isfinite(v) else f"{v:.2f} m"

@@ -1,0 +1,377 @@
+"""Pose and motion validity: fast conservative checks, exact checks, clearance.
+
+Two levels, one contract:
+
+* **fast** (:meth:`CollisionChecker.valid`, vectorised; :meth:`CollisionChecker.is_valid`,
+  scalar for OMPL's callbacks): each body is covered by disks (see
+  :func:`nhplan.geometry.rectangle_disk_cover`) tested against the world's
+  :class:`~nhplan.world.ClearanceField`. It never calls a colliding pose free:
+  the field is an exact distance at grid points minus the worst offset
+  ``h/sqrt(2)`` to the nearest grid point, and the disks contain the body.
+* **exact** (:meth:`CollisionChecker.exact_valid`, :meth:`CollisionChecker.clearance`):
+  shapely polygons against the world's polygons, circles analytically. This
+  is what certifies a path.
+
+Both include the vehicle's limits (hitch angles below ``max_hitch_angle``,
+steering within ``max_steer``).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from nhplan.vehicles import Vehicle
+from nhplan.world import World
+
+
+class CollisionChecker:
+    """Validity of vehicle states in a world.
+
+    Parameters
+    ----------
+    world : World
+    vehicle : Vehicle
+    resolution : float, optional
+        Clearance-field grid spacing (m); default ``world.default_resolution()``.
+    margin : float
+        Extra clearance demanded by the fast check (m), e.g. to keep a holonomic
+        path in the open free space.
+    overshoot : float, optional
+        How far the covering disks may poke out of a body (m); default ``0.6 h``.
+
+    Examples
+    --------
+    >>> from nhplan.world import World
+    >>> cc = CollisionChecker(World((0, 0, 20, 10), circles=[(10, 5, 1)]), Vehicle.preset("car"))
+    >>> bool(cc.is_valid([3.0, 5.0, 0.0])), bool(cc.is_valid([9.0, 5.0, 0.0]))
+    (True, False)
+    """
+
+    def __init__(self, world: World, vehicle: Vehicle, resolution: float | None = None,
+                 margin: float = 0.0, overshoot: float | None = None):
+        self.world = world
+        self.vehicle = vehicle
+        self.margin = float(margin)
+        h = float(resolution or world.default_resolution())
+        # overshoot + h/sqrt(2) < 2h: a pose with clearance over two cells always passes
+        self.overshoot = float(overshoot if overshoot is not None else 1.2 * h)
+        covers = [b.disk_cover(self.overshoot) for b in vehicle.bodies]
+        self.disks = [tuple(np.asarray(a, dtype=float) for a in c) for c in covers]
+        self.bound_disks = [b.bounding_disk() for b in vehicle.bodies]
+        band = max(3.0, max(r for _, r in self.bound_disks) + self.margin + 2 * h)
+        self.field = world.clearance_field(h, band)
+        f = self.field
+        self._x0, self._y0, self._inv = f.x0, f.y0, 1.0 / f.h
+        self._ny, self._nx = f.shape
+        self._S = f.safe_flat
+        # disks sorted largest first: a collision is usually found by the big ones
+        self._scalar_bodies = []
+        for (bx, br), (dx, dy, r) in zip(self.bound_disks, self.disks):
+            order = np.argsort(-r, kind="stable")
+            self._scalar_bodies.append((bx, br, tuple(zip(dx[order].tolist(), dy[order].tolist(),
+                                                          r[order].tolist()))))
+
+    # ------------------------------------------------------------ limits
+    def within_limits(self, states) -> np.ndarray:
+        """Hitch angles inside +-max_hitch_angle, steering inside +-max_steer."""
+        s = np.atleast_2d(np.asarray(states, dtype=float))
+        ok = np.ones(len(s), dtype=bool)
+        v = self.vehicle
+        if v.trailers:
+            ok &= np.all(np.abs(v.hitch_angles(s)) < v.max_hitch_angle, axis=-1)
+        if v.model == "car-steer":
+            ok &= np.abs(s[:, 3]) <= v.max_steer + 1e-12
+        return ok
+
+    # ------------------------------------------------------------ fast, vectorised
+    def _pack(self):
+        """Disk tables for the kernels: per body the bounding disk and a slice of disks."""
+        if not hasattr(self, "_packed"):
+            starts = np.cumsum([0] + [len(d[2]) for d in self.disks]).astype(np.int64)
+            order = [np.argsort(-d[2], kind="stable") for d in self.disks]
+            dx = np.concatenate([d[0][o] for d, o in zip(self.disks, order)])
+            dy = np.concatenate([d[1][o] for d, o in zip(self.disks, order)])
+            r = np.concatenate([d[2][o] for d, o in zip(self.disks, order)])
+            bd = np.array(self.bound_disks, dtype=float).reshape(-1, 2)
+            self._packed = (starts, dx, dy, r, bd)
+        return self._packed
+
+    def clearance_lb(self, states) -> np.ndarray:
+        """A fast lower bound on each state's clearance (m), ``(N,)``; ``<= 0`` means "may collide".
+
+        It is at most the exact clearance, by at most about ``overshoot + h/sqrt(2)``.
+        """
+        s = np.atleast_2d(np.asarray(states, dtype=float))
+        poses = np.ascontiguousarray(self.vehicle.body_poses(s))
+        starts, dx, dy, r, bd = self._pack()
+        f = self.field
+        return _kernel_clearance(poses, f.safe_flat, f.shape[1], f.shape[0], f.x0, f.y0, 1.0 / f.h,
+                                 starts, dx, dy, r)
+
+    def valid(self, states, margin: float | None = None) -> np.ndarray:
+        """Fast conservative validity of ``(N, n)`` states, ``(N,)`` bool.
+
+        A bounding disk per body accepts most free poses with one lookup; the
+        rest are checked disk by disk, largest first, stopping at the first hit.
+        """
+        s = np.atleast_2d(np.asarray(states, dtype=float))
+        m = self.margin if margin is None else float(margin)
+        poses = np.ascontiguousarray(self.vehicle.body_poses(s))
+        starts, dx, dy, r, bd = self._pack()
+        f = self.field
+        ok = _kernel_valid(poses, f.safe_flat, f.shape[1], f.shape[0], f.x0, f.y0, 1.0 / f.h,
+                           bd, starts, dx, dy, r, m)
+        if self.vehicle.trailers or self.vehicle.model == "car-steer":
+            ok &= self.within_limits(s)
+        return ok
+
+    # ------------------------------------------------------------ fast, scalar
+    def is_valid(self, state, margin: float | None = None) -> bool:
+        """Scalar fast check of one state (for OMPL's callbacks); same answer as :meth:`valid`."""
+        m = self.margin if margin is None else margin
+        S, nx, ny, inv, x0, y0 = self._S, self._nx, self._ny, self._inv, self._x0, self._y0
+        v = self.vehicle
+        px, py, th = float(state[0]), float(state[1]), float(state[2])
+        nb = len(self._scalar_bodies)
+        for b in range(nb):
+            if b:
+                tr = v.trailers[b - 1]
+                th_prev = th
+                th = float(state[2 + b])
+                dth = (th_prev - th + math.pi) % (2 * math.pi) - math.pi
+                if not abs(dth) < v.max_hitch_angle:
+                    return False
+                px -= tr.hitch * math.cos(th)
+                py -= tr.hitch * math.sin(th)
+            bx, br, disks = self._scalar_bodies[b]
+            c, sn = math.cos(th), math.sin(th)
+            j = int((px + bx * c - x0) * inv + 0.5)
+            i = int((py + bx * sn - y0) * inv + 0.5)
+            j = 0 if j < 0 else (nx - 1 if j >= nx else j)
+            i = 0 if i < 0 else (ny - 1 if i >= ny else i)
+            if S[i * nx + j] > br + m:
+                continue
+            for dx, dy, r in disks:
+                j = int((px + dx * c - dy * sn - x0) * inv + 0.5)
+                i = int((py + dx * sn + dy * c - y0) * inv + 0.5)
+                j = 0 if j < 0 else (nx - 1 if j >= nx else j)
+                i = 0 if i < 0 else (ny - 1 if i >= ny else i)
+                if not S[i * nx + j] > r + m:
+                    return False
+        if v.model == "car-steer" and abs(float(state[3])) > v.max_steer + 1e-12:
+            return False
+        return True
+
+    def scalar_checker(self, margin: float | None = None):
+        """A closure ``f(x, y, yaw) -> bool`` for a car (one body): the fastest scalar form."""
+        m = self.margin if margin is None else margin
+        if len(self._scalar_bodies) != 1:
+            return lambda x, y, th: self.is_valid((x, y, th), m)
+        S = self.field.safe_list
+        nx, ny, inv, x0, y0 = self._nx, self._ny, self._inv, self._x0, self._y0
+        bx, br, disks = self._scalar_bodies[0]
+        brm = br + m
+        disks = tuple((dx, dy, r + m) for dx, dy, r in disks)
+        cos, sin = math.cos, math.sin
+
+        def check(x, y, th):
+            c, s = cos(th), sin(th)
+            j = int((x + bx * c - x0) * inv + 0.5)
+            i = int((y + bx * s - y0) * inv + 0.5)
+            if 0 <= i < ny and 0 <= j < nx and S[i * nx + j] > brm:
+                return True
+            for dx, dy, rm in disks:
+                j = int((x + dx * c - dy * s - x0) * inv + 0.5)
+                i = int((y + dx * s + dy * c - y0) * inv + 0.5)
+                if not (0 <= i < ny and 0 <= j < nx and S[i * nx + j] > rm):
+                    return False
+            return True
+        return check
+
+    # ------------------------------------------------------------ exact
+    def _body_geoms(self, s):
+        """For each body: ('poly', polygons (N,)) or ('disc', centres (N, 2), radius)."""
+        import shapely
+        poses = self.vehicle.body_poses(s)
+        out = []
+        for b, body in enumerate(self.vehicle.bodies):
+            if body.radius is not None:
+                out.append(("disc", poses[:, b, :2], body.radius))
+            else:
+                corners = body.corners(poses[:, b])
+                out.append(("poly", shapely.polygons(corners), corners))
+        return out
+
+    def exact_valid(self, states) -> np.ndarray:
+        """Exact validity (shapely; circles analytic) of ``(N, n)`` states, ``(N,)`` bool."""
+        import shapely
+        s = np.atleast_2d(np.asarray(states, dtype=float))
+        ok = self.within_limits(s)
+        w = self.world
+        xmin, ymin, xmax, ymax = w.bounds
+        for g in self._body_geoms(s):
+            if g[0] == "poly":
+                polys, corners = g[1], g[2]
+                inside = ((corners[..., 0] > xmin) & (corners[..., 0] < xmax)
+                          & (corners[..., 1] > ymin) & (corners[..., 1] < ymax)).all(axis=1)
+                ok &= inside
+                if w.polygons:
+                    hit = w.tree.query(polys, predicate="intersects")[0]
+                    ok[hit] = False
+                for cx, cy, r in w.circles:
+                    ok &= shapely.distance(polys, shapely.Point(cx, cy)) > r
+            else:
+                xy, r = g[1], g[2]
+                ok &= ((xy[:, 0] - r > xmin) & (xy[:, 0] + r < xmax)
+                       & (xy[:, 1] - r > ymin) & (xy[:, 1] + r < ymax))
+                pts = shapely.points(xy)
+                if w.polygons:
+                    hit = w.tree.query(pts, predicate="dwithin", distance=r)[0]
+                    ok[hit] = False
+                for cx, cy, rc in w.circles:
+                    ok &= np.hypot(xy[:, 0] - cx, xy[:, 1] - cy) > r + rc
+        return ok
+
+    def clearance(self, states) -> np.ndarray | float:
+        """Exact clearance (m): distance from the footprint to the nearest obstacle or the
+        bounds' edge; 0 when touching or colliding. A float for one state, else ``(N,)``."""
+        import shapely
+        s = np.asarray(states, dtype=float)
+        one = s.ndim == 1
+        s = np.atleast_2d(s)
+        w = self.world
+        xmin, ymin, xmax, ymax = w.bounds
+        best = np.full(len(s), np.inf)
+        for g in self._body_geoms(s):
+            if g[0] == "poly":
+                polys, corners = g[1], g[2]
+                X, Y = corners[..., 0], corners[..., 1]
+                db = np.minimum(np.minimum(X - xmin, xmax - X), np.minimum(Y - ymin, ymax - Y)).min(axis=1)
+                best = np.minimum(best, db)
+                if w.polygons:
+                    idx, d = w.tree.query_nearest(polys, return_distance=True, all_matches=False)
+                    dd = np.full(len(s), np.inf)
+                    np.minimum.at(dd, idx[0], d)
+                    best = np.minimum(best, dd)
+                for cx, cy, r in w.circles:
+                    best = np.minimum(best, shapely.distance(polys, shapely.Point(cx, cy)) - r)
+            else:
+                xy, r = g[1], g[2]
+                db = np.minimum(np.minimum(xy[:, 0] - xmin, xmax - xy[:, 0]),
+                                np.minimum(xy[:, 1] - ymin, ymax - xy[:, 1])) - r
+                best = np.minimum(best, db)
+                if w.polygons:
+                    idx, d = w.tree.query_nearest(shapely.points(xy), return_distance=True, all_matches=False)
+                    dd = np.full(len(s), np.inf)
+                    np.minimum.at(dd, idx[0], d)
+                    best = np.minimum(best, dd - r)
+                for cx, cy, rc in w.circles:
+                    best = np.minimum(best, np.hypot(xy[:, 0] - cx, xy[:, 1] - cy) - r - rc)
+        best = np.maximum(best, 0.0)
+        return float(best[0]) if one else best
+
+    def describe_collision(self, state) -> str:
+        """Words for why a state is invalid: which obstacle, by how much, or which limit."""
+        import shapely
+        s = np.asarray(state, dtype=float)
+        v = self.vehicle
+        if v.trailers:
+            ha = np.degrees(v.hitch_angles(s))
+            for i, a in enumerate(ha):
+                if abs(a) >= math.degrees(v.max_hitch_angle):
+                    return (f"hitch angle {i + 1} is {a:.1f} deg, beyond the limit "
+                            f"{math.degrees(v.max_hitch_angle):.0f} deg (jack-knifed)")
+        if v.model == "car-steer" and abs(s[3]) > v.max_steer:
+            return f"steering angle {math.degrees(s[3]):.1f} deg beyond +-{math.degrees(v.max_steer):.1f}"
+        xmin, ymin, xmax, ymax = self.world.bounds
+        names = ["car"] + [f"trailer {i + 1}" for i in range(len(v.trailers))]
+        for name, geom in zip(names, v.footprint(s)):
+            if not geom.within(self.world.bounds_box) or geom.intersects(self.world.bounds_box.exterior):
+                out = geom.difference(self.world.bounds_box)
+                return f"the {name} leaves the bounds by {_depth(geom, self.world.bounds_box):.2f} m" \
+                    if not out.is_empty else f"the {name} touches the bounds"
+            for k, p in enumerate(self.world.polygons):
+                if geom.intersects(p):
+                    return f"the {name} overlaps obstacle polygon {k} by {_depth(geom, p, inside=True):.2f} m"
+            for k, (cx, cy, r) in enumerate(self.world.circles):
+                d = geom.distance(shapely.Point(cx, cy))
+                if d <= r:
+                    return f"the {name} overlaps circle {k} by {r - d:.2f} m"
+        return "collision-free"
+
+
+def _depth(geom, other, inside=False) -> float:
+    """How deep ``geom`` reaches into ``other`` (inside) or out of it (not inside), in m."""
+    import shapely
+    pts = np.asarray(geom.exterior.coords)
+    if inside:
+        part = geom.intersection(other)
+        if part.is_empty:
+            return 0.0
+        b = other.exterior
+        cs = np.asarray(part.exterior.coords) if hasattr(part, "exterior") else \
+            np.vstack([np.asarray(g.exterior.coords) for g in part.geoms if hasattr(g, "exterior")])
+        return float(max(shapely.distance(shapely.points(cs), b).max(), 0.0))
+    return float(shapely.distance(shapely.points(pts), other).max())
+
+
+# ---------------------------------------------------------------- kernels
+from numba import njit  # noqa: E402
+
+
+@njit(cache=True, inline="always")
+def _at(S, nx, ny, x0, y0, inv, x, y):
+    # +0.5 then truncate = round for points inside; anything outside lands on
+    # the border, where the field is <= 0, so it is rejected
+    j = int((x - x0) * inv + 0.5)
+    i = int((y - y0) * inv + 0.5)
+    if j < 0:
+        j = 0
+    elif j >= nx:
+        j = nx - 1
+    if i < 0:
+        i = 0
+    elif i >= ny:
+        i = ny - 1
+    return S[i * nx + j]
+
+
+@njit(cache=True, nogil=True)
+def _kernel_valid(poses, S, nx, ny, x0, y0, inv, bd, starts, dx, dy, r, m):
+    n, nb = poses.shape[0], poses.shape[1]
+    out = np.ones(n, dtype=np.bool_)
+    for k in range(n):
+        for b in range(nb):
+            px, py, th = poses[k, b, 0], poses[k, b, 1], poses[k, b, 2]
+            c, s = np.cos(th), np.sin(th)
+            if _at(S, nx, ny, x0, y0, inv, px + bd[b, 0] * c, py + bd[b, 0] * s) > bd[b, 1] + m:
+                continue
+            hit = False
+            for d in range(starts[b], starts[b + 1]):
+                if not _at(S, nx, ny, x0, y0, inv, px + dx[d] * c - dy[d] * s,
+                           py + dx[d] * s + dy[d] * c) > r[d] + m:
+                    hit = True
+                    break
+            if hit:
+                out[k] = False
+                break
+    return out
+
+
+@njit(cache=True, nogil=True)
+def _kernel_clearance(poses, S, nx, ny, x0, y0, inv, starts, dx, dy, r):
+    n, nb = poses.shape[0], poses.shape[1]
+    out = np.empty(n)
+    for k in range(n):
+        best = np.inf
+        for b in range(nb):
+            px, py, th = poses[k, b, 0], poses[k, b, 1], poses[k, b, 2]
+            c, s = np.cos(th), np.sin(th)
+            for d in range(starts[b], starts[b + 1]):
+                v = _at(S, nx, ny, x0, y0, inv, px + dx[d] * c - dy[d] * s, py + dx[d] * s + dy[d] * c) - r[d]
+                if v < best:
+                    best = v
+        out[k] = best
+    return out

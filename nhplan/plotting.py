@@ -1,0 +1,134 @@
+"""Figures (matplotlib, imported lazily and only here).
+
+Functions draw on a given ``Axes`` and return it, so they compose:
+
+>>> ax = plot_world(world)                              # doctest: +SKIP
+>>> plot_vehicle(vehicle, start, ax=ax, color="C2")     # doctest: +SKIP
+>>> save_figure(ax.figure, "map.png")                   # doctest: +SKIP
+"""
+
+from __future__ import annotations
+
+import math
+import os
+
+import numpy as np
+
+OBSTACLE = "#5b6770"
+BOUNDS = "#222222"
+START, GOAL = "#1a9850", "#d73027"
+
+
+def _plt():
+    import matplotlib
+    if not os.environ.get("DISPLAY") and matplotlib.get_backend().lower() not in ("agg", "svg", "pdf"):
+        matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    return plt
+
+
+def new_axes(world, title: str = "", width: float = 9.0):
+    """A figure sized to the world's aspect ratio, axes in metres."""
+    plt = _plt()
+    w, h = world.size
+    aspect = h / w if w else 1.0
+    fig, ax = plt.subplots(figsize=(width, max(3.0, min(width * aspect + 1.0, 14.0))), dpi=110)
+    ax.set_aspect("equal")
+    ax.set_xlabel("x [m]")
+    ax.set_ylabel("y [m]")
+    if title:
+        ax.set_title(title, fontsize=10)
+    return ax
+
+
+def plot_world(world, ax=None, title: str | None = None):
+    """Bounds, polygons, circles; grid maps are drawn from their cells."""
+    from matplotlib.patches import Circle, Polygon as MplPolygon, Rectangle
+    if ax is None:
+        ax = new_axes(world, world.name if title is None else title)
+    xmin, ymin, xmax, ymax = world.bounds
+    ax.add_patch(Rectangle((xmin, ymin), xmax - xmin, ymax - ymin, fill=False, lw=1.5, ec=BOUNDS, zorder=1))
+    if world.grid is not None:
+        g = world.grid
+        x0, y0, x1, y1 = g.extent
+        ax.imshow(np.where(g.occupied, 1.0, np.nan), origin="lower", extent=(x0, x1, y0, y1),
+                  cmap="Greys", vmin=0, vmax=1.4, interpolation="nearest", zorder=0)
+    else:
+        for p in world.polygons:
+            ax.add_patch(MplPolygon(np.asarray(p.exterior.coords), closed=True, fc=OBSTACLE, ec="none",
+                                    alpha=0.9, zorder=2))
+    for cx, cy, r in world.circles:
+        ax.add_patch(Circle((cx, cy), r, fc=OBSTACLE, ec="none", alpha=0.9, zorder=2))
+    pad = 0.02 * max(xmax - xmin, ymax - ymin)
+    ax.set_xlim(xmin - pad, xmax + pad)
+    ax.set_ylim(ymin - pad, ymax + pad)
+    add_scale_bar(ax, world)
+    return ax
+
+
+def add_scale_bar(ax, world):
+    """A scale bar of a round length in the lower-right corner."""
+    xmin, ymin, xmax, ymax = world.bounds
+    span = xmax - xmin
+    target = span / 6
+    mag = 10 ** math.floor(math.log10(target))
+    L = max(m * mag for m in (1, 2, 5) if m * mag <= target)
+    x1 = xmax - 0.03 * span
+    y = ymin - 0.012 * (ymax - ymin)
+    ax.plot([x1 - L, x1], [y, y], color="k", lw=3, solid_capstyle="butt", zorder=6, clip_on=False)
+    ax.text(x1 - L / 2, y, f"{L:g} m", ha="center", va="bottom", fontsize=8, zorder=6, clip_on=False)
+
+
+def plot_vehicle(vehicle, state, ax, color="C0", alpha=0.35, lw=1.0, label=None, arrow=True, zorder=4):
+    """Footprint of every body at ``state``, hitch bars and a heading arrow."""
+    from matplotlib.patches import Polygon as MplPolygon, Circle
+    s = np.asarray(state, dtype=float)
+    poses = vehicle.body_poses(s)
+    for k, (body, pose) in enumerate(zip(vehicle.bodies, poses)):
+        if body.radius is not None:
+            patch = Circle(pose[:2], body.radius, fc=color, ec=color, alpha=alpha, lw=lw, zorder=zorder)
+        else:
+            patch = MplPolygon(body.corners(pose), closed=True, fc=color, ec=color, alpha=alpha, lw=lw,
+                               zorder=zorder)
+        if k == 0 and label:
+            patch.set_label(label)
+        ax.add_patch(patch)
+        if k:  # hitch bar from the previous axle to this one
+            ax.plot([poses[k - 1, 0], pose[0]], [poses[k - 1, 1], pose[1]], color=color, lw=lw,
+                    alpha=min(1, alpha * 2), zorder=zorder)
+    if arrow:
+        x, y, th = s[0], s[1], s[2]
+        L = 0.5 * (vehicle.body.radius or vehicle.body.length * 0.5)
+        ax.annotate("", xy=(x + L * math.cos(th), y + L * math.sin(th)), xytext=(x, y),
+                    arrowprops=dict(arrowstyle="->", color=color, lw=1.2), zorder=zorder + 1)
+    return ax
+
+
+def save_figure(fig, path) -> str:
+    """Save as PNG or SVG, chosen by the file's suffix."""
+    p = os.fspath(path)
+    ext = os.path.splitext(p)[1].lower()
+    if ext not in (".png", ".svg"):
+        from nhplan.errors import NhplanError
+        raise NhplanError(f"figure files must end in .png or .svg, got {ext or 'no suffix'!r}", file=p)
+    d = os.path.dirname(p)
+    if d:
+        os.makedirs(d, exist_ok=True)
+    fig.savefig(p, bbox_inches="tight")
+    _plt().close(fig)
+    return p
+
+
+def plot_check(spec, vehicle, report):
+    """The map with every query's start and goal footprints (``nhplan check``)."""
+    ax = plot_world(spec.world, title=f"{spec.world.name}: {len(spec.queries)} queries, vehicle {vehicle.name}")
+    for k, q in enumerate(report.queries):
+        plot_vehicle(vehicle, q.start, ax, color=START, label="start" if k == 0 else None)
+        plot_vehicle(vehicle, q.goal, ax, color=GOAL, label="goal" if k == 0 else None)
+        ax.annotate(q.name, q.start[:2], fontsize=7, color=START, xytext=(3, 3), textcoords="offset points",
+                    zorder=7)
+        ax.annotate(q.name, q.goal[:2], fontsize=7, color=GOAL, xytext=(3, 3), textcoords="offset points",
+                    zorder=7)
+    if report.queries:
+        ax.legend(loc="upper left", fontsize=8, framealpha=0.85)
+    return ax

@@ -1,0 +1,573 @@
+"""The world: workspace bounds and obstacles, the loaders for map files, and the
+clearance field that makes collision checking fast.
+
+A :class:`World` holds polygons and circles (exact geometry). Grid maps (ROS
+occupancy grids, MovingAI maps) keep their grid and are also turned into the
+exact union of their occupied cells, so one collision checker serves both: the
+cells are the truth for a grid map.
+
+Loaders are chosen by file suffix and content (see :data:`LOADERS`):
+
+- ``.yaml``/``.yml`` with ``nhplan: 1``: map format 1 (DESIGN.md);
+- ``.yaml`` with ``image:``: a ROS map_server occupancy grid;
+- ``.map``: a MovingAI grid map (queries from the ``.map.scen`` beside it);
+- ``.csv``: a TPCAP parking case.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import warnings
+from dataclasses import dataclass, field
+from functools import cached_property
+from typing import Any, Callable
+
+import numpy as np
+
+from nhplan.errors import MapError, QueryError, NhplanError
+from nhplan.spec import mapping, number, numbers, positive, read_yaml
+
+FORMAT_VERSION = 1
+
+
+# --------------------------------------------------------------------------- grid
+@dataclass
+class OccupancyGrid:
+    """A boolean occupancy grid; ``occupied[0]`` is the bottom row (smallest y).
+
+    Cell ``(i, j)`` covers ``x in origin_x + [j, j+1] * resolution`` and
+    ``y in origin_y + [i, i+1] * resolution``. Unknown cells count as occupied.
+    """
+
+    occupied: np.ndarray
+    resolution: float
+    origin: tuple[float, float] = (0.0, 0.0)
+    #: the source's cell values where it has them (ROS: 0 free, 100 occupied, -1 unknown)
+    occupancy: np.ndarray | None = None
+
+    @property
+    def extent(self) -> tuple[float, float, float, float]:
+        h, w = self.occupied.shape
+        x0, y0 = self.origin
+        return (x0, y0, x0 + w * self.resolution, y0 + h * self.resolution)
+
+    def polygons(self):
+        """The occupied cells as the exact union of their squares (shapely polygons)."""
+        import shapely
+        occ = np.asarray(self.occupied, dtype=bool)
+        boxes = []
+        r = self.resolution
+        x0, y0 = self.origin
+        for i in range(occ.shape[0]):
+            row = np.concatenate([[False], occ[i], [False]])
+            d = np.diff(row.astype(np.int8))
+            starts, ends = np.flatnonzero(d == 1), np.flatnonzero(d == -1)
+            for a, b in zip(starts, ends):
+                boxes.append(shapely.box(x0 + a * r, y0 + i * r, x0 + b * r, y0 + (i + 1) * r))
+        if not boxes:
+            return []
+        u = shapely.union_all(boxes)
+        return list(getattr(u, "geoms", [u]))
+
+
+# -------------------------------------------------------------------------- world
+class World:
+    """Bounds plus obstacles.
+
+    Parameters
+    ----------
+    bounds : (xmin, ymin, xmax, ymax)
+        The workspace; leaving it counts as a collision.
+    polygons : list of shapely.Polygon
+    circles : array_like (k, 3)
+        ``[cx, cy, r]`` rows (kept exact, not as polygons).
+    grid : OccupancyGrid, optional
+        For grid maps; its cells are also among ``polygons``.
+    """
+
+    def __init__(self, bounds, polygons=(), circles=(), grid: OccupancyGrid | None = None,
+                 name: str = "", offset=(0.0, 0.0)):
+        self.bounds = tuple(float(b) for b in bounds)
+        self.polygons = list(polygons)
+        self.circles = np.asarray(circles, dtype=float).reshape(-1, 3)
+        self.grid = grid
+        self.name = name
+        #: world coordinates = file coordinates - offset (TPCAP cases live near 1e9 m)
+        self.offset = tuple(offset)
+        self._fields: dict = {}
+
+    @property
+    def n_obstacles(self) -> int:
+        return len(self.polygons) + len(self.circles)
+
+    @property
+    def size(self) -> tuple[float, float]:
+        x0, y0, x1, y1 = self.bounds
+        return (x1 - x0, y1 - y0)
+
+    @cached_property
+    def tree(self):
+        """STRtree over the polygons (exact queries)."""
+        import shapely
+        return shapely.STRtree(self.polygons)
+
+    @cached_property
+    def bounds_box(self):
+        import shapely
+        return shapely.box(*self.bounds)
+
+    def default_resolution(self) -> float:
+        """0.05 m, coarsened for large maps so the field stays near 4 M points."""
+        w, h = self.size
+        return max(0.05, math.sqrt(w * h / 4.0e6))
+
+    def clearance_field(self, resolution: float | None = None, band: float = 3.0) -> "ClearanceField":
+        """The (cached) clearance field at this resolution."""
+        h = float(resolution or self.default_resolution())
+        key = (h, float(band))
+        if key not in self._fields:
+            self._fields[key] = ClearanceField(self, h, band)
+        return self._fields[key]
+
+    def __repr__(self) -> str:
+        return f"World({self.name!r}, bounds={self.bounds}, {len(self.polygons)} polygons, {len(self.circles)} circles)"
+
+
+class ClearanceField:
+    """Exact distance to the nearest obstacle (or the bounds) at the points of a grid.
+
+    ``values[i, j]`` is the Euclidean distance from grid point
+    ``(x0 + j h, y0 + i h)`` to the obstacles and the outside of the bounds,
+    exact up to ``band`` and clipped to ``band`` beyond (a valid lower bound
+    everywhere). It is computed per polygon edge and per circle in a window of
+    width ``band`` around each, so no rasterisation error enters.
+
+    For any point p with nearest grid point g, ``d(p) >= values[g] - |p - g|
+    >= values[g] - h/sqrt(2)`` since the distance is 1-Lipschitz; ``safe``
+    stores ``values - h/sqrt(2)`` (minus a hair for float32), so a disk of
+    radius rho centred at p is collision-free when ``safe[g(p)] > rho``.
+    """
+
+    def __init__(self, world: World, resolution: float, band: float = 3.0):
+        import shapely
+        h = self.h = float(resolution)
+        self.band = float(band)
+        xmin, ymin, xmax, ymax = world.bounds
+        self.x0, self.y0 = xmin, ymin
+        nx = int(math.ceil((xmax - xmin) / h - 1e-9)) + 1
+        ny = int(math.ceil((ymax - ymin) / h - 1e-9)) + 1
+        self.shape = (ny, nx)
+        xs = xmin + h * np.arange(nx)
+        ys = ymin + h * np.arange(ny)
+        self.xs, self.ys = xs, ys
+        B = self.band
+        # distance to the outside of the bounds (negative outside)
+        dbx = np.minimum(xs - xmin, xmax - xs)
+        dby = np.minimum(ys - ymin, ymax - ys)
+        E = np.minimum(np.minimum(dby[:, None], dbx[None, :]), B)
+
+        def window(x_lo, x_hi, y_lo, y_hi):
+            j0 = max(0, int(math.floor((x_lo - xmin) / h))); j1 = min(nx, int(math.ceil((x_hi - xmin) / h)) + 1)
+            i0 = max(0, int(math.floor((y_lo - ymin) / h))); i1 = min(ny, int(math.ceil((y_hi - ymin) / h)) + 1)
+            return i0, i1, j0, j1
+
+        for poly in world.polygons:
+            bx0, by0, bx1, by1 = poly.bounds
+            i0, i1, j0, j1 = window(bx0 - B, bx1 + B, by0 - B, by1 + B)
+            if i0 >= i1 or j0 >= j1:
+                continue
+            X = xs[None, j0:j1]
+            Y = ys[i0:i1, None]
+            D = np.full((i1 - i0, j1 - j0), B)
+            rings = [poly.exterior] + list(poly.interiors)
+            for ring in rings:
+                c = np.asarray(ring.coords)
+                for (ax, ay), (bx, by) in zip(c[:-1], c[1:]):
+                    ex, ey = bx - ax, by - ay
+                    ll = ex * ex + ey * ey
+                    if ll == 0.0:
+                        continue
+                    t = np.clip(((X - ax) * ex + (Y - ay) * ey) / ll, 0.0, 1.0)
+                    dx = X - ax - t * ex
+                    dy = Y - ay - t * ey
+                    np.minimum(D, np.sqrt(dx * dx + dy * dy), out=D)
+            inside = shapely.contains_xy(poly, np.broadcast_to(X, D.shape), np.broadcast_to(Y, D.shape))
+            D[inside] = 0.0
+            sub = E[i0:i1, j0:j1]
+            np.minimum(sub, D, out=sub)
+        for cx, cy, r in world.circles:
+            i0, i1, j0, j1 = window(cx - r - B, cx + r + B, cy - r - B, cy + r + B)
+            if i0 >= i1 or j0 >= j1:
+                continue
+            D = np.maximum(np.hypot(xs[None, j0:j1] - cx, ys[i0:i1, None] - cy) - r, 0.0)
+            sub = E[i0:i1, j0:j1]
+            np.minimum(sub, D, out=sub)
+        self.values = E
+        # float32 keeps the hot array small; the extra 1e-5 covers its rounding
+        self.safe = (E - h * math.sqrt(0.5) - 1e-5).astype(np.float32)
+        self.safe_flat = self.safe.ravel()
+        self._safe_list = None
+
+    @property
+    def safe_list(self) -> list:
+        """``safe`` as a flat Python list: the fastest lookup from scalar Python code."""
+        if self._safe_list is None:
+            self._safe_list = self.safe_flat.astype(float).tolist()
+        return self._safe_list
+
+    def lower_bound(self, x, y):
+        """A lower bound on the distance to the nearest obstacle at points (x, y).
+
+        Points off the grid get ``-inf`` (they are outside the bounds).
+        """
+        x = np.asarray(x, dtype=float)
+        y = np.asarray(y, dtype=float)
+        j = np.rint((x - self.x0) / self.h)
+        i = np.rint((y - self.y0) / self.h)
+        ny, nx = self.shape
+        ok = (i >= 0) & (i < ny) & (j >= 0) & (j < nx)
+        ii = np.where(ok, i, 0).astype(np.intp)
+        jj = np.where(ok, j, 0).astype(np.intp)
+        out = self.safe[ii, jj].astype(float)
+        return np.where(ok, out, -np.inf)
+
+
+# ------------------------------------------------------------------------ queries
+@dataclass
+class Query:
+    """A named planning problem. Poses are in radians, world frame."""
+
+    name: str
+    start: np.ndarray
+    goal: np.ndarray
+    entry: str = ""
+
+    def states(self, vehicle) -> tuple[np.ndarray, np.ndarray]:
+        """Start and goal as full states of ``vehicle`` (trailers aligned when omitted)."""
+        out = []
+        for which, pose in (("start", self.start), ("goal", self.goal)):
+            if len(pose) not in (3, vehicle.n):
+                names = ", ".join(vehicle.state_names)
+                raise QueryError(f"expected 3 or {vehicle.n} numbers ({names}), got {len(pose)}",
+                                 entry=f"{self.entry or self.name}.{which}")
+            out.append(vehicle.complete_state(pose))
+        return out[0], out[1]
+
+
+@dataclass
+class MapSpec:
+    """A loaded map file: the world, its default vehicle spec (if any) and its queries."""
+
+    world: World
+    queries: list[Query] = field(default_factory=list)
+    vehicle: Any = None       # a spec (preset name or mapping) to build lazily
+    path: str = ""
+    angles: str = "deg"
+    description: str = ""
+
+    def query(self, name: str) -> Query:
+        for q in self.queries:
+            if q.name == name:
+                return q
+        names = ", ".join(q.name for q in self.queries) or "none"
+        raise QueryError(f"no query named {name!r}; queries in this map: {names}", file=self.path,
+                         entry="--query")
+
+    def default_vehicle(self):
+        from nhplan.vehicles import Vehicle, vehicle_from_spec
+        if self.vehicle is None:
+            return Vehicle.preset("car")
+        try:
+            return vehicle_from_spec(self.vehicle, angles=self.angles)
+        except NhplanError as e:
+            raise e.within(file=self.path)
+
+
+# ------------------------------------------------------------------------ loaders
+_MAP_KEYS = ("nhplan", "name", "description", "angles", "bounds", "obstacles", "vehicle", "queries")
+
+
+def _pose(value, entry, to_rad) -> np.ndarray:
+    if not isinstance(value, (list, tuple)) or len(value) < 3:
+        n = len(value) if isinstance(value, (list, tuple)) else None
+        raise MapError(f"expected a pose [x, y, yaw, ...] of at least 3 numbers"
+                       + (f", got {n}" if n is not None else f", got {value!r}"), entry=entry)
+    v = numbers(value, entry, err=MapError)
+    return np.array(v[:2] + [to_rad(a) for a in v[2:]])
+
+
+def _polygon(value, entry):
+    import shapely
+    from shapely.validation import explain_validity
+    if not isinstance(value, (list, tuple)):
+        raise MapError(f"expected a list of [x, y] vertices, got {value!r}", entry=entry)
+    pts = [numbers(p, f"{entry}[{i}]", 2, MapError, "vertex [x, y]") for i, p in enumerate(value)]
+    if len(pts) >= 2 and pts[0] == pts[-1]:
+        pts = pts[:-1]
+    if len(pts) < 3:
+        raise MapError(f"needs at least 3 vertices, got {len(pts)}", entry=entry)
+    poly = shapely.Polygon(pts)
+    if not poly.is_valid:
+        raise MapError(f"not a simple polygon ({explain_validity(poly)})", entry=entry)
+    if poly.area <= 0:
+        raise MapError("has zero area (collinear vertices)", entry=entry)
+    return shapely.orient_polygons(poly) if hasattr(shapely, "orient_polygons") else poly
+
+
+def _obstacle(value, entry, to_rad):
+    import shapely
+    kinds = ("polygon", "rectangle", "circle")
+    if not isinstance(value, dict):
+        raise MapError(f"expected one of {', '.join(kinds)} as a mapping, got {value!r}", entry=entry)
+    present = [k for k in value if k in kinds]
+    unknown = [k for k in value if k not in kinds]
+    if unknown:
+        raise MapError(f"unknown obstacle kind {unknown[0]!r}; each obstacle is exactly one of "
+                       f"{', '.join(kinds)}", entry=entry)
+    if len(present) != 1:
+        raise MapError(f"each obstacle is exactly one of {', '.join(kinds)}; got "
+                       + (" and ".join(present) if present else "none"), entry=entry)
+    kind = present[0]
+    e = f"{entry}.{kind}"
+    v = value[kind]
+    if kind == "polygon":
+        return "polygon", _polygon(v, e)
+    if kind == "rectangle":
+        v = mapping(v, e, ("center", "size", "yaw"), required=("center", "size"), err=MapError)
+        cx, cy = numbers(v["center"], f"{e}.center", 2, MapError)
+        L, W = numbers(v["size"], f"{e}.size", 2, MapError)
+        if L <= 0 or W <= 0:
+            raise MapError(f"sizes must be positive, got [{L:g}, {W:g}]", entry=f"{e}.size")
+        yaw = to_rad(number(v.get("yaw", 0.0), f"{e}.yaw", MapError))
+        from nhplan.geometry import rectangle_corners
+        c = rectangle_corners(np.array([cx, cy, yaw]), -L / 2, L / 2, W / 2)
+        return "polygon", shapely.Polygon(c)
+    v = mapping(v, e, ("center", "radius"), required=("center", "radius"), err=MapError)
+    cx, cy = numbers(v["center"], f"{e}.center", 2, MapError)
+    r = positive(v["radius"], f"{e}.radius", MapError)
+    return "circle", (cx, cy, r)
+
+
+def load_format1(doc: dict, path: str) -> MapSpec:
+    """Map format 1 (DESIGN.md "Map file")."""
+    mapping(doc, "", _MAP_KEYS, err=MapError)
+    if "nhplan" not in doc:
+        raise MapError("missing format version: add 'nhplan: 1' at the top")
+    ver = doc["nhplan"]
+    if ver != FORMAT_VERSION or isinstance(ver, bool):
+        raise MapError(f"unsupported format version {ver!r}; this nhplan reads version {FORMAT_VERSION}",
+                       entry="nhplan")
+    angles = doc.get("angles", "deg")
+    if angles not in ("deg", "rad"):
+        raise MapError(f"expected 'deg' or 'rad', got {angles!r}", entry="angles")
+    to_rad = math.radians if angles == "deg" else float
+    if "bounds" not in doc:
+        raise MapError("missing required key 'bounds' ([xmin, ymin, xmax, ymax])")
+    b = numbers(doc["bounds"], "bounds", 4, MapError)
+    if b[0] >= b[2]:
+        raise MapError(f"xmin ({b[0]:g}) must be less than xmax ({b[2]:g})", entry="bounds")
+    if b[1] >= b[3]:
+        raise MapError(f"ymin ({b[1]:g}) must be less than ymax ({b[3]:g})", entry="bounds")
+    obs = doc.get("obstacles") or []
+    if not isinstance(obs, list):
+        raise MapError("expected a list of obstacles", entry="obstacles")
+    polys, circles = [], []
+    for i, o in enumerate(obs):
+        kind, g = _obstacle(o, f"obstacles[{i}]", to_rad)
+        (polys if kind == "polygon" else circles).append(g)
+    name = doc.get("name", os.path.splitext(os.path.basename(path))[0])
+    world = World(b, polys, circles, name=str(name))
+    queries = []
+    qs = doc.get("queries") or []
+    if not isinstance(qs, list):
+        raise MapError("expected a list of queries", entry="queries")
+    seen = set()
+    for i, q in enumerate(qs):
+        e = f"queries[{i}]"
+        q = mapping(q, e, ("name", "start", "goal", "description"), required=("start", "goal"), err=MapError)
+        qname = str(q.get("name", f"query{i + 1}"))
+        if qname in seen:
+            raise MapError(f"duplicate query name {qname!r}", entry=f"{e}.name")
+        seen.add(qname)
+        e = f"queries[{qname}]"
+        queries.append(Query(qname, _pose(q["start"], f"{e}.start", to_rad),
+                             _pose(q["goal"], f"{e}.goal", to_rad), entry=e))
+    veh = doc.get("vehicle")
+    if veh is not None and not isinstance(veh, (str, dict)):
+        raise MapError("expected a preset name or a vehicle mapping", entry="vehicle")
+    return MapSpec(world, queries, veh, path, angles, str(doc.get("description", "")))
+
+
+def load_ros(doc: dict, path: str) -> MapSpec:
+    """A ROS map_server YAML + image (DESIGN.md; shared/maps/README.md)."""
+    keys = ("image", "resolution", "origin", "negate", "occupied_thresh", "free_thresh", "mode")
+    mapping(doc, "", keys, required=("image", "resolution", "origin"), err=MapError)
+    res = positive(doc["resolution"], "resolution", MapError)
+    origin = numbers(doc["origin"], "origin", 3, MapError)
+    negate = doc.get("negate", 0)
+    if negate not in (0, 1, True, False):
+        raise MapError(f"expected 0 or 1, got {negate!r}", entry="negate")
+    occ_t = number(doc.get("occupied_thresh", 0.65), "occupied_thresh", MapError)
+    free_t = number(doc.get("free_thresh", 0.196), "free_thresh", MapError)
+    mode = doc.get("mode", "trinary")
+    if mode not in ("trinary", "scale", "raw"):
+        raise MapError(f"expected trinary, scale or raw, got {mode!r}", entry="mode")
+    img_name = doc["image"]
+    if not isinstance(img_name, str):
+        raise MapError(f"expected a file name, got {img_name!r}", entry="image")
+    img_path = os.path.join(os.path.dirname(path), img_name)
+    if not os.path.exists(img_path):
+        raise MapError(f"image file {img_path!r} does not exist", entry="image")
+    from PIL import Image
+    try:
+        with Image.open(img_path) as im:
+            a = np.asarray(im.convert("L") if im.mode not in ("L", "I", "I;16") else im, dtype=float)
+    except Exception as e:  # PIL raises many kinds
+        raise MapError(f"cannot read image {img_path!r}: {e}", entry="image") from None
+    # nav2 map_io semantics: p >= occupied_thresh -> 100, p <= free_thresh -> 0, else -1 (unknown)
+    if mode == "raw":
+        occ = np.where((a >= 0) & (a <= 100), a, -1).astype(np.int8)
+    else:
+        p = a / 255.0 if negate else (255.0 - a) / 255.0
+        occ = np.full(a.shape, -1, dtype=np.int8)
+        if mode == "scale":
+            mid = (p > free_t) & (p < occ_t)
+            occ[mid] = np.rint(100 * (p[mid] - free_t) / (occ_t - free_t)).astype(np.int8)
+        occ[p >= occ_t] = 100
+        occ[p <= free_t] = 0
+    occupancy = np.ascontiguousarray(occ[::-1])  # row 0 of the grid is the bottom image row
+    occupied = occupancy != 0  # unknown and partly occupied cells count as obstacles
+    grid = OccupancyGrid(occupied, res, (origin[0], origin[1]), occupancy=occupancy)
+    if origin[2] != 0:
+        warnings.warn(f"{path}: origin yaw {origin[2]:g} is ignored (as map_server's consumers do)")
+    world = World(grid.extent, grid.polygons(), grid=grid,
+                  name=os.path.splitext(os.path.basename(path))[0])
+    return MapSpec(world, [], None, path, "rad")
+
+
+def load_movingai(path: str, scale: float = 1.0) -> MapSpec:
+    """A MovingAI ``.map`` (cell (0, 0) upper left, x = column), queries from ``.map.scen``."""
+    try:
+        with open(path) as f:
+            lines = f.read().splitlines()
+    except FileNotFoundError:
+        raise MapError("no such file", file=path) from None
+    header, i = {}, 0
+    while i < len(lines) and lines[i].strip() != "map":
+        parts = lines[i].split()
+        if len(parts) == 2:
+            header[parts[0]] = parts[1]
+        elif parts:
+            raise MapError(f"bad header line {lines[i]!r}", file=path, entry=f"line {i + 1}")
+        i += 1
+    try:
+        H, W = int(header["height"]), int(header["width"])
+    except (KeyError, ValueError):
+        raise MapError("header needs 'height H' and 'width W' before 'map'", file=path) from None
+    rows = lines[i + 1:i + 1 + H]
+    if len(rows) != H or any(len(r) < W for r in rows):
+        raise MapError(f"expected {H} rows of {W} characters after 'map'", file=path)
+    free = np.array([[c in ".G" for c in r[:W]] for r in rows])
+    grid = OccupancyGrid(np.ascontiguousarray(~free[::-1]), scale)
+    world = World(grid.extent, grid.polygons(), grid=grid, name=os.path.basename(path))
+    queries = []
+    scen = path + ".scen"
+    if os.path.exists(scen):
+        for q in parse_scen(scen, H, scale):
+            queries.append(q)
+    return MapSpec(world, queries, None, path, "rad")
+
+
+def parse_scen(path: str, height: int, scale: float = 1.0) -> list[Query]:
+    """MovingAI scenarios; lines that do not parse are skipped with one warning."""
+    out, bad = [], 0
+    with open(path) as f:
+        for ln, line in enumerate(f, 1):
+            parts = line.rstrip("\n").split("\t")
+            if ln == 1 and line.startswith("version"):
+                continue
+            try:
+                sx, sy, gx, gy = (int(parts[k]) for k in (4, 5, 6, 7))
+                float(parts[8])
+            except (IndexError, ValueError):
+                if line.strip():
+                    bad += 1
+                continue
+            def pose(cx, cy):
+                return np.array([(cx + 0.5) * scale, (height - cy - 0.5) * scale, 0.0])
+            out.append(Query(f"scen{len(out)}", pose(sx, sy), pose(gx, gy), entry=f"line {ln}"))
+    if bad:
+        warnings.warn(f"{path}: skipped {bad} line(s) that are not scenarios")
+    return out
+
+
+def load_tpcap(path: str, margin: float = 5.0) -> MapSpec:
+    """A TPCAP case (one CSV line; radians; rear-axle poses), in a local frame."""
+    import shapely
+    try:
+        with open(path) as f:
+            text = f.read()
+    except FileNotFoundError:
+        raise MapError("no such file", file=path) from None
+    try:
+        V = [float(t) for t in text.replace("\n", ",").split(",") if t.strip()]
+    except ValueError as e:
+        raise MapError(f"not a TPCAP case: {e}", file=path) from None
+    if len(V) < 7 or not all(math.isfinite(v) for v in V):
+        raise MapError("not a TPCAP case: needs x0, y0, th0, xf, yf, thf, N, ...", file=path)
+    n = int(V[6])
+    counts = [int(c) for c in V[7:7 + n]]
+    if n < 0 or len(counts) != n or len(V) != 7 + n + 2 * sum(counts):
+        raise MapError(f"expected {7 + n + 2 * sum(counts)} numbers for {n} obstacles, got {len(V)}", file=path)
+    ox, oy = round(V[0]), round(V[1])  # local frame: coordinates near 1e9 lose precision
+    k = 7 + n
+    polys = []
+    for i, c in enumerate(counts):
+        pts = np.array(V[k:k + 2 * c]).reshape(c, 2) - (ox, oy)
+        k += 2 * c
+        p = shapely.Polygon(pts)
+        if not p.is_valid:
+            p = p.buffer(0)
+        polys.append(p)
+    from nhplan.geometry import wrap_angle
+    start = np.array([V[0] - ox, V[1] - oy, float(wrap_angle(V[2]))])
+    goal = np.array([V[3] - ox, V[4] - oy, float(wrap_angle(V[5]))])
+    pts = np.vstack([start[:2], goal[:2]] + [np.asarray(p.exterior.coords) for p in polys])
+    lo, hi = pts.min(0) - margin, pts.max(0) + margin
+    world = World((lo[0], lo[1], hi[0], hi[1]), polys, name=os.path.basename(path), offset=(ox, oy))
+    return MapSpec(world, [Query("case", start, goal, entry="case")], "tpcap", path, "rad")
+
+
+def load_map(path: str | os.PathLike) -> MapSpec:
+    """Load any supported map file (chosen by suffix and content).
+
+    Raises
+    ------
+    MapError
+        One line naming the file, the entry and the problem.
+    """
+    p = os.fspath(path)
+    ext = os.path.splitext(p)[1].lower()
+    if not os.path.exists(p):
+        raise MapError("no such file", file=p)
+    try:
+        if ext in (".yaml", ".yml"):
+            doc = read_yaml(p, MapError)
+            if isinstance(doc, dict) and "image" in doc and "nhplan" not in doc:
+                return load_ros(doc, p)
+            if not isinstance(doc, dict):
+                raise MapError("expected a mapping with 'nhplan: 1' at the top"
+                               + ("" if doc is None else f", got {type(doc).__name__}"))
+            return load_format1(doc, p)
+        if ext == ".map":
+            return load_movingai(p)
+        if ext == ".csv":
+            return load_tpcap(p)
+    except NhplanError as e:
+        raise e.within(file=p)
+    raise MapError(f"unknown map format {ext!r}; expected .yaml (nhplan or ROS), .map (MovingAI) or .csv (TPCAP)",
+                   file=p)
+
+
+LOADERS: dict[str, Callable] = {".yaml": load_map, ".yml": load_map, ".map": load_movingai, ".csv": load_tpcap}

@@ -1,0 +1,112 @@
+"""The fast checks are conservative and agree with each other; the exact check is exact."""
+
+import math
+
+import numpy as np
+import pytest
+import shapely
+
+from nhplan.collision import CollisionChecker
+from nhplan.vehicles import Vehicle
+from nhplan.world import World
+from conftest import random_world
+
+VEHICLES = ["car", "tpcap", "point", "truck-trailer", "car-2-trailers", "car-steer"]
+
+
+def _random_states(v, n, rng, size=40.0):
+    s = np.c_[rng.uniform(0, size, n), rng.uniform(0, size, n), rng.uniform(-np.pi, np.pi, n)]
+    if v.model == "trailers":
+        rel = rng.uniform(-1.2, 1.2, (n, len(v.trailers)))
+        s = np.c_[s, s[:, 2:3] - np.cumsum(rel, axis=1)]
+    elif v.model == "car-steer":
+        s = np.c_[s, rng.uniform(-1, 1, n)]
+    return s
+
+
+@pytest.mark.parametrize("name", VEHICLES)
+def test_fast_check_never_passes_a_collision(world50, name):
+    v = Vehicle.preset(name)
+    cc = CollisionChecker(world50, v)
+    s = _random_states(v, 20000, np.random.default_rng(7))
+    fast = cc.valid(s)
+    exact = cc.exact_valid(s)
+    assert not np.any(fast & ~exact), "the fast check called a colliding pose free"
+    assert fast.sum() > 300  # and it passes plenty of free poses
+
+
+@pytest.mark.parametrize("name", VEHICLES)
+def test_scalar_equals_vectorised(world50, name):
+    v = Vehicle.preset(name)
+    cc = CollisionChecker(world50, v)
+    s = _random_states(v, 3000, np.random.default_rng(8))
+    vec = cc.valid(s)
+    assert [cc.is_valid(q) for q in s] == vec.tolist()
+    if v.n == 3:
+        f = cc.scalar_checker()
+        assert [f(*q) for q in s] == vec.tolist()
+
+
+@pytest.mark.parametrize("name", ["car", "point", "truck-trailer"])
+def test_clearance_bounds(world50, name):
+    v = Vehicle.preset(name)
+    cc = CollisionChecker(world50, v)
+    s = _random_states(v, 3000, np.random.default_rng(9))
+    s = s[cc.within_limits(s)]
+    exact = cc.clearance(s)
+    lb = cc.clearance_lb(s)
+    assert np.all(lb <= exact + 1e-9)
+    # slack of the bound: disks' overshoot plus twice the grid offset
+    assert np.all(np.maximum(lb, 0) >= np.minimum(exact, 1.0) - cc.overshoot - math.sqrt(2) * cc.field.h - 1e-4)
+    # the exact clearance agrees with shapely's distance between polygons
+    union = shapely.union_all(world50.polygons +
+                              [shapely.Point(c[:2]).buffer(c[2], 512) for c in world50.circles])
+    k = np.flatnonzero(exact > 0)[:50]
+    for i in k:
+        fp = shapely.union_all(v.footprint(s[i]))
+        d = min(fp.distance(union), fp.distance(world50.bounds_box.exterior))
+        assert exact[i] == pytest.approx(d, abs=2e-3)  # buffer() polygons under-approximate circles
+
+
+def test_few_false_rejections(world50):
+    """Under 2 % of poses whose exact clearance exceeds two cells are rejected."""
+    v = Vehicle.preset("car")
+    cc = CollisionChecker(world50, v)
+    s = _random_states(v, 20000, np.random.default_rng(10))
+    clear = cc.clearance(s) > 2 * cc.field.h
+    rejected = ~cc.valid(s)
+    assert (rejected & clear).sum() / clear.sum() < 0.02
+
+
+def test_known_cases():
+    w = World((0, 0, 20, 10), polygons=[shapely.box(9, 0, 11, 3)], circles=[(15, 8, 1)])
+    cc = CollisionChecker(w, Vehicle.preset("car"))   # body x in [-0.9, 3.6], |y| <= 0.9
+    assert cc.is_valid([3, 5, 0])
+    assert not cc.is_valid([6, 3.5, 0])        # the front reaches x = 9.6 at y 2.6..4.4: overlaps the box
+    assert cc.clearance([3, 5, 0]) == pytest.approx(2.1)   # rear at x = 2.1 from the left edge
+    assert "leaves the bounds" in cc.describe_collision([0.5, 5, 0])
+    assert "polygon 0" in cc.describe_collision([6, 3.5, 0])
+    assert "circle 0" in cc.describe_collision([14, 8, 0])
+    assert not cc.exact_valid(np.array([[6, 3.5, 0]]))[0]
+    # touching counts as a collision: the front at x = 9.0 touches the box
+    assert not cc.exact_valid(np.array([[5.4, 2, 0]]))[0]
+    assert cc.exact_valid(np.array([[5.3, 2, 0]]))[0]
+
+
+def test_margin_is_demanded():
+    w = World((0, 0, 20, 10))
+    cc = CollisionChecker(w, Vehicle.preset("car"), margin=0.5)
+    s = np.array([[3.0, 1.35, 0.0]])       # 0.45 m from the bottom edge
+    assert CollisionChecker(w, Vehicle.preset("car")).valid(s)[0]
+    assert not cc.valid(s)[0]
+
+
+def test_jackknife_limit():
+    w = World((0, 0, 40, 40))
+    v = Vehicle.preset("truck-trailer")
+    cc = CollisionChecker(w, v)
+    ok = [20, 20, 0, math.radians(30)]
+    bad = [20, 20, 0, math.radians(85)]
+    assert cc.is_valid(ok) and cc.exact_valid(np.array([ok]))[0]
+    assert not cc.is_valid(bad) and not cc.valid(np.array([bad]))[0] and not cc.exact_valid(np.array([bad]))[0]
+    assert "jack-knifed" in cc.describe_collision(bad)

@@ -1,0 +1,281 @@
+"""Map loading (format 1, ROS, MovingAI, TPCAP), its errors, and the clearance field."""
+
+import json
+import math
+
+import numpy as np
+import pytest
+import shapely
+from hypothesis import given, settings, strategies as st, HealthCheck
+
+from nhplan.errors import MapError, NhplanError
+from nhplan.world import load_map, World
+from conftest import MAPS, SHARED_MAPS, ORACLES, BUNDLED_MAPS, random_world
+
+GOOD = """
+nhplan: 1
+name: t
+bounds: [0, 0, 20, 10]
+obstacles:
+  - polygon: [[1, 1], [3, 1], [3, 3]]
+  - rectangle: {center: [10, 5], size: [4, 2], yaw: 90}
+  - circle: {center: [16, 5], radius: 1}
+queries:
+  - {name: a, start: [2, 7, 0], goal: [18, 8, 180]}
+"""
+
+
+def test_load_format1(write_map):
+    spec = load_map(write_map(GOOD))
+    w = spec.world
+    assert w.bounds == (0, 0, 20, 10)
+    assert len(w.polygons) == 2 and len(w.circles) == 1
+    # the rectangle is rotated by 90 degrees: 2 wide in x, 4 tall in y
+    x0, y0, x1, y1 = w.polygons[1].bounds
+    assert (x1 - x0, y1 - y0) == pytest.approx((2, 4))
+    q = spec.query("a")
+    assert q.goal[2] == pytest.approx(math.pi)
+
+
+def test_radians(write_map):
+    spec = load_map(write_map(GOOD.replace("name: t", "name: t\nangles: rad").replace("180]", "3.0]")))
+    assert spec.query("a").goal[2] == 3.0
+
+
+@pytest.mark.parametrize("name", BUNDLED_MAPS)
+def test_bundled_maps_load_and_check(name):
+    from nhplan.validate import check_map
+    spec = load_map(MAPS / name)
+    assert spec.queries, "every bundled map has named queries"
+    rep = check_map(spec, spec.default_vehicle())
+    assert rep.ok, [e.line() for e in rep.problems]
+
+
+def test_bundled_maps_are_documented():
+    for name in BUNDLED_MAPS:
+        text = (MAPS / name).read_text()
+        assert text.lstrip().startswith("#"), f"{name} opens with a comment saying what it is"
+
+
+# ---- errors: every one names the file, the entry and the problem ---------------------
+BAD = [
+    ("missing-version", GOOD.replace("nhplan: 1\n", ""), None, "missing format version"),
+    ("bad-version", GOOD.replace("nhplan: 1", "nhplan: 2"), "nhplan", "unsupported format version"),
+    ("unknown-key", GOOD + "colour: red\n", None, "unknown key 'colour'"),
+    ("typo-key", GOOD.replace("obstacles:", "obstacle:"), None, "did you mean 'obstacles'"),
+    ("no-bounds", GOOD.replace("bounds: [0, 0, 20, 10]\n", ""), None, "missing required key 'bounds'"),
+    ("xmin>=xmax", GOOD.replace("[0, 0, 20, 10]", "[20, 0, 20, 10]"), "bounds", "xmin (20) must be less than xmax"),
+    ("ymin>=ymax", GOOD.replace("[0, 0, 20, 10]", "[0, 10, 20, 5]"), "bounds", "ymin (10) must be less"),
+    ("bounds-len", GOOD.replace("[0, 0, 20, 10]", "[0, 0, 20]"), "bounds", "expected 4 numbers"),
+    ("non-numeric", GOOD.replace("radius: 1", "radius: one"), "obstacles[2].circle.radius", "expected a number"),
+    ("nan", GOOD.replace("radius: 1", "radius: .nan"), "obstacles[2].circle.radius", "finite"),
+    ("inf", GOOD.replace("[10, 5]", "[.inf, 5]"), "obstacles[1].rectangle.center[0]", "finite"),
+    ("bool", GOOD.replace("radius: 1", "radius: true"), "obstacles[2].circle.radius", "expected a number"),
+    ("polygon-2", GOOD.replace("[[1, 1], [3, 1], [3, 3]]", "[[1, 1], [3, 1]]"), "obstacles[0].polygon",
+     "at least 3 vertices, got 2"),
+    ("polygon-closed-2", GOOD.replace("[[1, 1], [3, 1], [3, 3]]", "[[1, 1], [3, 1], [1, 1]]"),
+     "obstacles[0].polygon", "at least 3 vertices"),
+    ("self-intersecting", GOOD.replace("[[1, 1], [3, 1], [3, 3]]", "[[0, 0], [2, 2], [2, 0], [0, 2]]"),
+     "obstacles[0].polygon", "not a simple polygon"),
+    ("collinear", GOOD.replace("[[1, 1], [3, 1], [3, 3]]", "[[0, 0], [1, 1], [2, 2]]"),
+     "obstacles[0].polygon", ""),
+    ("radius-0", GOOD.replace("radius: 1", "radius: 0"), "obstacles[2].circle.radius", "must be positive"),
+    ("radius-neg", GOOD.replace("radius: 1", "radius: -2"), "obstacles[2].circle.radius", "must be positive"),
+    ("size-neg", GOOD.replace("size: [4, 2]", "size: [4, -2]"), "obstacles[1].rectangle.size", "positive"),
+    ("no-kind", GOOD.replace("- circle: {center: [16, 5], radius: 1}", "- {}"), "obstacles[2]", "exactly one of"),
+    ("two-kinds", GOOD.replace("- circle: {center: [16, 5], radius: 1}",
+                               "- {circle: {center: [16, 5], radius: 1}, polygon: [[0,0],[1,0],[0,1]]}"),
+     "obstacles[2]", "circle and polygon"),
+    ("unknown-kind", GOOD.replace("- circle: {center: [16, 5], radius: 1}", "- {ellipse: 3}"),
+     "obstacles[2]", "unknown obstacle kind 'ellipse'"),
+    ("pose-short", GOOD.replace("start: [2, 7, 0]", "start: [2, 7]"), "queries[a].start", "at least 3"),
+    ("pose-text", GOOD.replace("start: [2, 7, 0]", "start: [2, x, 0]"), "queries[a].start[1]", "expected a number"),
+    ("dup-query", GOOD + "  - {name: a, start: [2, 7, 0], goal: [18, 8, 0]}\n", "queries[1].name", "duplicate"),
+    ("dup-key", GOOD.replace("name: t\n", "name: t\nname: u\n"), "line", "duplicate key"),
+    ("angles", GOOD.replace("name: t", "name: t\nangles: grad"), "angles", "'deg' or 'rad'"),
+    ("yaml-syntax", GOOD.replace("bounds: [0, 0, 20, 10]", "bounds: [0, 0, 20, 10"), "line", "YAML syntax error"),
+    ("not-mapping", "- 1\n- 2\n", None, "expected a mapping"),
+    ("empty", "", None, "expected a mapping"),
+]
+
+
+@pytest.mark.parametrize("label,text,entry,words", BAD, ids=[b[0] for b in BAD])
+def test_bad_map_errors(write_map, label, text, entry, words):
+    path = write_map(text)
+    with pytest.raises(MapError) as ei:
+        load_map(path)
+    e = ei.value
+    line = e.line()
+    assert e.file == path and line.startswith(path)
+    assert "\n" not in line
+    if entry:
+        assert e.entry and e.entry.startswith(entry), line
+    assert words in line
+
+
+def test_missing_file(tmp_path):
+    with pytest.raises(MapError, match="no such file"):
+        load_map(tmp_path / "nope.yaml")
+
+
+def test_unknown_format(tmp_path):
+    p = tmp_path / "m.txt"
+    p.write_text("hello")
+    with pytest.raises(MapError, match="unknown map format"):
+        load_map(p)
+
+
+# ---- fuzzing: anything either loads or raises the project's own error ------------------
+_scalars = st.one_of(st.integers(-5, 30), st.floats(allow_nan=True, allow_infinity=True), st.text(max_size=4),
+                     st.booleans(), st.none())
+_values = st.recursive(_scalars, lambda c: st.one_of(st.lists(c, max_size=5),
+                                                      st.dictionaries(st.sampled_from(
+                                                          ["polygon", "rectangle", "circle", "center", "size",
+                                                           "radius", "yaw", "name", "start", "goal", "x"]), c,
+                                                          max_size=3)), max_leaves=20)
+
+
+@settings(max_examples=300, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@given(doc=st.fixed_dictionaries({"nhplan": st.sampled_from([1, 1, 1, 2, "1"])},
+                                 optional={"bounds": st.one_of(st.lists(st.integers(-5, 30), max_size=5), _values),
+                                           "obstacles": st.lists(_values, max_size=4),
+                                           "queries": st.lists(_values, max_size=2),
+                                           "angles": st.sampled_from(["deg", "rad", "x"]),
+                                           "vehicle": _values}))
+def test_fuzz_structured(tmp_path, doc):
+    import yaml
+    p = tmp_path / "fuzz.yaml"
+    p.write_text(yaml.safe_dump(doc))
+    try:
+        load_map(p)
+    except NhplanError as e:
+        assert "\n" not in e.line()
+
+
+@settings(max_examples=300, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@given(data=st.data())
+def test_fuzz_mutated_text(tmp_path, data):
+    """Random byte edits of a good map file."""
+    text = bytearray(GOOD.encode())
+    for _ in range(data.draw(st.integers(1, 6))):
+        i = data.draw(st.integers(0, len(text) - 1))
+        op = data.draw(st.sampled_from(["del", "ins", "sub"]))
+        ch = data.draw(st.sampled_from(list(b"[]{}:,-.0123456789 \nabcxyz'\"#&*!|>")))
+        if op == "del":
+            del text[i]
+        elif op == "ins":
+            text.insert(i, ch)
+        else:
+            text[i] = ch
+    p = tmp_path / "mut.yaml"
+    p.write_bytes(bytes(text))
+    try:
+        load_map(p)
+    except NhplanError:
+        pass
+
+
+# ---- other formats ---------------------------------------------------------------------
+def test_ros_testmap_matches_nav2():
+    """navigation2's expected occupancy grid for its testmap (oracle written by others)."""
+    exp = json.loads((ORACLES / "ros_map_loader_expected.json").read_text())["expected_occupancy_grid"]
+    with pytest.warns(UserWarning, match="origin yaw"):
+        spec = load_map(SHARED_MAPS / "ros" / "testmap.yaml")
+    g = spec.world.grid
+    assert g.occupied.shape == (exp["height"], exp["width"])
+    assert g.resolution == exp["resolution"]
+    assert g.origin == tuple(exp["origin_xyyaw"][:2])
+    assert g.occupancy.ravel().tolist() == exp["data_row_major"]
+
+
+def test_ros_cells_are_the_truth():
+    spec = load_map(SHARED_MAPS / "ros" / "TenByTen.yaml")
+    g = spec.world.grid
+    union = shapely.union_all(spec.world.polygons)
+    assert union.area == pytest.approx(g.occupied.sum() * g.resolution ** 2)
+    i, j = np.argwhere(g.occupied)[0]
+    x0, y0 = g.origin
+    assert union.contains(shapely.Point(x0 + (j + 0.5) * g.resolution, y0 + (i + 0.5) * g.resolution))
+
+
+def test_ros_missing_image():
+    """shared/maps/ros/empty_room.yaml names empty.pgm, which is not there: a real broken reference."""
+    with pytest.raises(MapError, match="image file .*empty.pgm.* does not exist") as ei:
+        load_map(SHARED_MAPS / "ros" / "empty_room.yaml")
+    assert ei.value.entry == "image"
+
+
+def test_movingai_and_scen():
+    with pytest.warns(UserWarning, match="skipped 12 line"):
+        spec = load_map(SHARED_MAPS / "movingai" / "arena.map")
+    assert spec.world.bounds == (0, 0, 49, 49)
+    assert len(spec.queries) == 130
+    # first scenario: start cell (19, 26) -> centre (19.5, 49 - 26 - 0.5)
+    assert spec.queries[0].start[:2].tolist() == [19.5, 22.5]
+    spec2 = load_map(SHARED_MAPS / "movingai" / "Berlin_0_256.map")
+    assert len(spec2.queries) == 930
+    g = spec2.world.grid
+    # scenario starts are on free cells
+    for q in spec2.queries[:50]:
+        j, i = int(q.start[0]), int(q.start[1])
+        assert not g.occupied[i, j]
+
+
+def test_tpcap_local_frame_and_angles():
+    spec = load_map(SHARED_MAPS / "tpcap" / "Case1.csv")
+    q = spec.query("case")
+    assert abs(q.start[0]) < 1 and abs(q.start[1]) < 1       # local frame at the start
+    assert -math.pi <= q.goal[2] < math.pi
+    assert spec.default_vehicle().name == "tpcap"
+    text = (SHARED_MAPS / "tpcap" / "Case1.csv").read_text()
+    V = [float(t) for t in text.split(",")]
+    assert spec.world.offset[0] + q.goal[0] == pytest.approx(V[3])
+
+
+def test_tpcap_huge_coordinates(tmp_path):
+    text = (SHARED_MAPS / "tpcap" / "Case1.csv").read_text()
+    V = [float(t) for t in text.split(",")]
+    n = int(V[6])
+    shifted = list(V)
+    for k in (0, 3):
+        shifted[k] += 4e9
+        shifted[k + 1] += 9e9
+    shifted[2] -= 2 * math.pi
+    for k in range(7 + n, len(V), 2):
+        shifted[k] += 4e9
+        shifted[k + 1] += 9e9
+    p = tmp_path / "huge.csv"
+    p.write_text(",".join(repr(v) for v in shifted))
+    a, b = load_map(SHARED_MAPS / "tpcap" / "Case1.csv"), load_map(p)
+    assert b.query("case").start[2] == pytest.approx(a.query("case").start[2], abs=1e-9)
+    assert b.world.polygons[0].area == pytest.approx(a.world.polygons[0].area, rel=1e-6)
+
+
+# ---- the clearance field ---------------------------------------------------------------
+def test_field_is_exact_at_grid_points():
+    w = random_world(3, size=20.0, n_rect=8, n_circ=4)
+    f = w.clearance_field(0.1, band=2.0)
+    rng = np.random.default_rng(1)
+    union = shapely.union_all(w.polygons)
+    ii = rng.integers(0, f.shape[0], 400)
+    jj = rng.integers(0, f.shape[1], 400)
+    x, y = f.xs[jj], f.ys[ii]
+    d = shapely.distance(shapely.points(x, y), union)
+    for cx, cy, r in w.circles:
+        d = np.minimum(d, np.maximum(np.hypot(x - cx, y - cy) - r, 0))
+    d = np.minimum(d, np.minimum.reduce([x - 0, 20 - x, y - 0, 20 - y]))
+    np.testing.assert_allclose(f.values[ii, jj], np.minimum(d, 2.0), atol=1e-9)
+
+
+def test_field_lower_bound_holds_off_grid(world50):
+    f = world50.clearance_field(0.05)
+    rng = np.random.default_rng(2)
+    x, y = rng.uniform(0, 40, 3000), rng.uniform(0, 40, 3000)
+    union = shapely.union_all(world50.polygons)
+    d = shapely.distance(shapely.points(x, y), union)
+    for cx, cy, r in world50.circles:
+        d = np.minimum(d, np.maximum(np.hypot(x - cx, y - cy) - r, 0))
+    d = np.minimum(d, np.minimum.reduce([x, 40 - x, y, 40 - y]))
+    lb = f.lower_bound(x, y)
+    assert np.all(lb <= d + 1e-9)
+    assert np.all(lb >= np.minimum(d, f.band) - 2 * 0.05)   # and not far below
