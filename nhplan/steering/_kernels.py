@@ -1,0 +1,443 @@
+"""Numba kernels for Reeds-Shepp and Dubins curves and for sampling them.
+
+The Reeds-Shepp formulas are those of Reeds & Shepp (1990), section 8, with the
+corrections OMPL applies (ompl/base/spaces/src/ReedsSheppStateSpace.cpp): the 48
+words come from 9 base formulas under time-flip, reflection and backwards
+symmetries. Dubins follows OMPL's DubinsStateSpace.cpp. Lengths are in units of
+the turning radius; the callers scale by r.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+PI = math.pi
+TWO_PI = 2.0 * math.pi
+RS_ZERO = 10.0 * np.finfo(np.float64).eps
+L_, S_, R_ = 1, 2, 3
+
+# OMPL's reedsSheppPathType table (0 = no segment)
+RS_TYPES = np.array([
+    [L_, R_, L_, 0, 0], [R_, L_, R_, 0, 0],
+    [L_, R_, L_, R_, 0], [R_, L_, R_, L_, 0],
+    [L_, R_, S_, L_, 0], [R_, L_, S_, R_, 0],
+    [L_, S_, R_, L_, 0], [R_, S_, L_, R_, 0],
+    [L_, R_, S_, R_, 0], [R_, L_, S_, L_, 0],
+    [R_, S_, R_, L_, 0], [L_, S_, L_, R_, 0],
+    [L_, S_, R_, 0, 0], [R_, S_, L_, 0, 0],
+    [L_, S_, L_, 0, 0], [R_, S_, R_, 0, 0],
+    [L_, R_, S_, L_, R_], [R_, L_, S_, R_, L_],
+], dtype=np.int64)
+
+
+@njit(cache=True, inline="always")
+def _mod2pi(x):
+    v = np.fmod(x, TWO_PI)
+    if v < -PI:
+        v += TWO_PI
+    elif v > PI:
+        v -= TWO_PI
+    return v
+
+
+@njit(cache=True, inline="always")
+def _tau_omega(u, v, xi, eta, phi):
+    delta = _mod2pi(u - v)
+    A = math.sin(u) - math.sin(delta)
+    B = math.cos(u) - math.cos(delta) - 1.0
+    t1 = math.atan2(eta * A - xi * B, xi * A + eta * B)
+    t2 = 2.0 * (math.cos(delta) - math.cos(v) - math.cos(u)) + 3.0
+    tau = _mod2pi(t1 + PI) if t2 < 0 else _mod2pi(t1)
+    omega = _mod2pi(tau - u + v - phi)
+    return tau, omega
+
+
+# Each base formula returns (ok, t, u, v).
+@njit(cache=True)
+def _LpSpLp(x, y, phi):  # formula 8.1
+    u = math.hypot(x - math.sin(phi), y - 1.0 + math.cos(phi))
+    t = math.atan2(y - 1.0 + math.cos(phi), x - math.sin(phi))
+    if t >= -RS_ZERO:
+        v = _mod2pi(phi - t)
+        if v >= -RS_ZERO:
+            return True, t, u, v
+    return False, 0.0, 0.0, 0.0
+
+
+@njit(cache=True)
+def _LpSpRp(x, y, phi):  # formula 8.2
+    u1 = math.hypot(x + math.sin(phi), y - 1.0 - math.cos(phi))
+    t1 = math.atan2(y - 1.0 - math.cos(phi), x + math.sin(phi))
+    u1 = u1 * u1
+    if u1 >= 4.0:
+        u = math.sqrt(u1 - 4.0)
+        theta = math.atan2(2.0, u)
+        t = _mod2pi(t1 + theta)
+        v = _mod2pi(t - phi)
+        return (t >= -RS_ZERO and v >= -RS_ZERO), t, u, v
+    return False, 0.0, 0.0, 0.0
+
+
+@njit(cache=True)
+def _LpRmL(x, y, phi):  # formula 8.3/8.4 (typo in the paper, as corrected in OMPL)
+    xi = x - math.sin(phi)
+    eta = y - 1.0 + math.cos(phi)
+    u1 = math.hypot(xi, eta)
+    theta = math.atan2(eta, xi)
+    if u1 <= 4.0:
+        u = -2.0 * math.asin(0.25 * u1)
+        t = _mod2pi(theta + 0.5 * u + PI)
+        v = _mod2pi(phi - t + u)
+        return (t >= -RS_ZERO and u <= RS_ZERO), t, u, v
+    return False, 0.0, 0.0, 0.0
+
+
+@njit(cache=True)
+def _LpRupLumRm(x, y, phi):  # formula 8.7
+    xi = x + math.sin(phi)
+    eta = y - 1.0 - math.cos(phi)
+    rho = 0.25 * (2.0 + math.sqrt(xi * xi + eta * eta))
+    if rho <= 1.0:
+        u = math.acos(rho)
+        t, v = _tau_omega(u, -u, xi, eta, phi)
+        return (t >= -RS_ZERO and v <= RS_ZERO), t, u, v
+    return False, 0.0, 0.0, 0.0
+
+
+@njit(cache=True)
+def _LpRumLumRp(x, y, phi):  # formula 8.8
+    xi = x + math.sin(phi)
+    eta = y - 1.0 - math.cos(phi)
+    rho = (20.0 - xi * xi - eta * eta) / 16.0
+    if rho >= 0 and rho <= 1:
+        u = -math.acos(rho)
+        if u >= -0.5 * PI:
+            t, v = _tau_omega(u, u, xi, eta, phi)
+            return (t >= -RS_ZERO and v >= -RS_ZERO), t, u, v
+    return False, 0.0, 0.0, 0.0
+
+
+@njit(cache=True)
+def _LpRmSmLm(x, y, phi):  # formula 8.9
+    xi = x - math.sin(phi)
+    eta = y - 1.0 + math.cos(phi)
+    rho = math.hypot(xi, eta)
+    theta = math.atan2(eta, xi)
+    if rho >= 2.0:
+        r = math.sqrt(rho * rho - 4.0)
+        u = 2.0 - r
+        t = _mod2pi(theta + math.atan2(r, -2.0))
+        v = _mod2pi(phi - 0.5 * PI - t)
+        return (t >= -RS_ZERO and u <= RS_ZERO and v <= RS_ZERO), t, u, v
+    return False, 0.0, 0.0, 0.0
+
+
+@njit(cache=True)
+def _LpRmSmRm(x, y, phi):  # formula 8.10
+    xi = x + math.sin(phi)
+    eta = y - 1.0 - math.cos(phi)
+    rho = math.hypot(-eta, xi)
+    theta = math.atan2(xi, -eta)
+    if rho >= 2.0:
+        t = theta
+        u = 2.0 - rho
+        v = _mod2pi(t + 0.5 * PI - phi)
+        return (t >= -RS_ZERO and u <= RS_ZERO and v <= RS_ZERO), t, u, v
+    return False, 0.0, 0.0, 0.0
+
+
+@njit(cache=True)
+def _LpRmSLmRp(x, y, phi):  # formula 8.11 (typo in the paper, as corrected in OMPL)
+    xi = x + math.sin(phi)
+    eta = y - 1.0 - math.cos(phi)
+    rho = math.hypot(xi, eta)
+    if rho >= 2.0:
+        u = 4.0 - math.sqrt(rho * rho - 4.0)
+        if u <= RS_ZERO:
+            t = _mod2pi(math.atan2((4.0 - u) * xi - 2.0 * eta, -2.0 * xi + (u - 4.0) * eta))
+            v = _mod2pi(t - phi)
+            return (t >= -RS_ZERO and v >= -RS_ZERO), t, u, v
+    return False, 0.0, 0.0, 0.0
+
+
+@njit(cache=True)
+def rs_solve(x, y, phi, seg):
+    """Shortest Reeds-Shepp path for the unit radius from (0, 0, 0) to (x, y, phi).
+
+    Writes the 5 signed segment lengths into ``seg`` and returns (type, length).
+    The candidates are tried in OMPL's order with its strict ``<`` so that ties
+    resolve the same way.
+    """
+    best = np.inf
+    typ = -1
+    for k in range(5):
+        seg[k] = 0.0
+    xb = x * math.cos(phi) + y * math.sin(phi)
+    yb = x * math.sin(phi) - y * math.cos(phi)
+    # ---- CSC
+    for f in range(2):
+        for s in range(4):
+            X = -x if s == 1 or s == 3 else x
+            Y = -y if s >= 2 else y
+            P = -phi if s == 1 or s == 2 else phi
+            if f == 0:
+                ok, t, u, v = _LpSpLp(X, Y, P)
+                ty = 14 if s < 2 else 15
+            else:
+                ok, t, u, v = _LpSpRp(X, Y, P)
+                ty = 12 if s < 2 else 13
+            if ok:
+                L = abs(t) + abs(u) + abs(v)
+                if L < best:
+                    best = L
+                    typ = ty
+                    sg = -1.0 if s == 1 or s == 3 else 1.0
+                    seg[0], seg[1], seg[2], seg[3], seg[4] = sg * t, sg * u, sg * v, 0.0, 0.0
+    # ---- CCC (forwards, then backwards)
+    for bw in range(2):
+        for s in range(4):
+            x0 = xb if bw else x
+            y0 = yb if bw else y
+            X = -x0 if s == 1 or s == 3 else x0
+            Y = -y0 if s >= 2 else y0
+            P = -phi if s == 1 or s == 2 else phi
+            ok, t, u, v = _LpRmL(X, Y, P)
+            if ok:
+                L = abs(t) + abs(u) + abs(v)
+                if L < best:
+                    best = L
+                    typ = 0 if s < 2 else 1
+                    sg = -1.0 if s == 1 or s == 3 else 1.0
+                    if bw:
+                        seg[0], seg[1], seg[2] = sg * v, sg * u, sg * t
+                    else:
+                        seg[0], seg[1], seg[2] = sg * t, sg * u, sg * v
+                    seg[3], seg[4] = 0.0, 0.0
+    # ---- CCCC
+    for f in range(2):
+        for s in range(4):
+            X = -x if s == 1 or s == 3 else x
+            Y = -y if s >= 2 else y
+            P = -phi if s == 1 or s == 2 else phi
+            if f == 0:
+                ok, t, u, v = _LpRupLumRm(X, Y, P)
+            else:
+                ok, t, u, v = _LpRumLumRp(X, Y, P)
+            if ok:
+                L = abs(t) + 2.0 * abs(u) + abs(v)
+                if L < best:
+                    best = L
+                    typ = 2 if s < 2 else 3
+                    sg = -1.0 if s == 1 or s == 3 else 1.0
+                    u2 = -u if f == 0 else u
+                    seg[0], seg[1], seg[2], seg[3], seg[4] = sg * t, sg * u, sg * u2, sg * v, 0.0
+    # ---- CCSC (forwards, then backwards); the fixed pi/2 arc counts in the length
+    for bw in range(2):
+        for f in range(2):
+            for s in range(4):
+                x0 = xb if bw else x
+                y0 = yb if bw else y
+                X = -x0 if s == 1 or s == 3 else x0
+                Y = -y0 if s >= 2 else y0
+                P = -phi if s == 1 or s == 2 else phi
+                if f == 0:
+                    ok, t, u, v = _LpRmSmLm(X, Y, P)
+                else:
+                    ok, t, u, v = _LpRmSmRm(X, Y, P)
+                if ok:
+                    L = abs(t) + abs(u) + abs(v)
+                    if L < best - 0.5 * PI:
+                        best = L + 0.5 * PI
+                        sg = -1.0 if s == 1 or s == 3 else 1.0
+                        if bw == 0:
+                            typ = (4 if s < 2 else 5) if f == 0 else (8 if s < 2 else 9)
+                            seg[0], seg[1], seg[2], seg[3] = sg * t, -sg * 0.5 * PI, sg * u, sg * v
+                        else:
+                            typ = (6 if s < 2 else 7) if f == 0 else (10 if s < 2 else 11)
+                            seg[0], seg[1], seg[2], seg[3] = sg * v, sg * u, -sg * 0.5 * PI, sg * t
+                        seg[4] = 0.0
+    # ---- CCSCC
+    for s in range(4):
+        X = -x if s == 1 or s == 3 else x
+        Y = -y if s >= 2 else y
+        P = -phi if s == 1 or s == 2 else phi
+        ok, t, u, v = _LpRmSLmRp(X, Y, P)
+        if ok:
+            L = abs(t) + abs(u) + abs(v)
+            if L < best - PI:
+                best = L + PI
+                typ = 16 if s < 2 else 17
+                sg = -1.0 if s == 1 or s == 3 else 1.0
+                seg[0], seg[1], seg[2], seg[3], seg[4] = sg * t, -sg * 0.5 * PI, sg * u, -sg * 0.5 * PI, sg * v
+    return typ, best
+
+
+@njit(cache=True, inline="always")
+def _local(x0, y0, th0, x1, y1, th1, r):
+    dx, dy = x1 - x0, y1 - y0
+    c, s = math.cos(th0), math.sin(th0)
+    return (c * dx + s * dy) / r, (-s * dx + c * dy) / r, th1 - th0
+
+
+@njit(cache=True)
+def rs_path(x0, y0, th0, x1, y1, th1, r):
+    """(codes (5,), signed unit lengths (5,)) of the shortest Reeds-Shepp path."""
+    seg = np.zeros(5)
+    x, y, phi = _local(x0, y0, th0, x1, y1, th1, r)
+    typ, L = rs_solve(x, y, phi, seg)
+    return RS_TYPES[typ].copy(), seg
+
+
+@njit(cache=True)
+def rs_distance(q0, q1, r):
+    """Reeds-Shepp length (m) for rows of (N, 3) arrays (broadcast beforehand)."""
+    n = q0.shape[0]
+    out = np.empty(n)
+    seg = np.zeros(5)
+    for k in range(n):
+        x, y, phi = _local(q0[k, 0], q0[k, 1], q0[k, 2], q1[k, 0], q1[k, 1], q1[k, 2], r)
+        typ, L = rs_solve(x, y, phi, seg)
+        out[k] = r * L
+    return out
+
+
+# ------------------------------------------------------------------ Dubins
+DUBINS_EPS = 1e-6
+DUBINS_ZERO = -1e-7
+DUBINS_TYPES = np.array([[L_, S_, L_], [R_, S_, R_], [R_, S_, L_], [L_, S_, R_], [R_, L_, R_], [L_, R_, L_]],
+                        dtype=np.int64)
+
+
+@njit(cache=True, inline="always")
+def _dmod2pi(x):
+    if x < 0 and x > DUBINS_ZERO:
+        return 0.0
+    xm = x - TWO_PI * math.floor(x / TWO_PI)
+    if TWO_PI - xm < 0.5 * DUBINS_EPS:
+        xm = 0.0
+    return xm
+
+
+@njit(cache=True)
+def dubins_word(w, d, alpha, beta):
+    """One Dubins word (0 LSL, 1 RSR, 2 RSL, 3 LSR, 4 RLR, 5 LRL): (ok, t, p, q) in units of r."""
+    ca, sa, cb, sb = math.cos(alpha), math.sin(alpha), math.cos(beta), math.sin(beta)
+    if w == 0:
+        tmp = 2.0 + d * d - 2.0 * (ca * cb + sa * sb - d * (sa - sb))
+        if tmp >= DUBINS_ZERO:
+            theta = math.atan2(cb - ca, d + sa - sb)
+            return True, _dmod2pi(-alpha + theta), math.sqrt(max(tmp, 0.0)), _dmod2pi(beta - theta)
+    elif w == 1:
+        tmp = 2.0 + d * d - 2.0 * (ca * cb + sa * sb - d * (sb - sa))
+        if tmp >= DUBINS_ZERO:
+            theta = math.atan2(ca - cb, d - sa + sb)
+            return True, _dmod2pi(alpha - theta), math.sqrt(max(tmp, 0.0)), _dmod2pi(-beta + theta)
+    elif w == 2:
+        tmp = d * d - 2.0 + 2.0 * (ca * cb + sa * sb - d * (sa + sb))
+        if tmp >= DUBINS_ZERO:
+            p = math.sqrt(max(tmp, 0.0))
+            theta = math.atan2(ca + cb, d - sa - sb) - math.atan2(2.0, p)
+            return True, _dmod2pi(alpha - theta), p, _dmod2pi(beta - theta)
+    elif w == 3:
+        tmp = -2.0 + d * d + 2.0 * (ca * cb + sa * sb + d * (sa + sb))
+        if tmp >= DUBINS_ZERO:
+            p = math.sqrt(max(tmp, 0.0))
+            theta = math.atan2(-ca - cb, d + sa + sb) - math.atan2(-2.0, p)
+            return True, _dmod2pi(-alpha + theta), p, _dmod2pi(-beta + theta)
+    elif w == 4:
+        tmp = 0.125 * (6.0 - d * d + 2.0 * (ca * cb + sa * sb + d * (sa - sb)))
+        if abs(tmp) < 1.0:
+            p = TWO_PI - math.acos(tmp)
+            theta = math.atan2(ca - cb, d - sa + sb)
+            t = _dmod2pi(alpha - theta + 0.5 * p)
+            return True, t, p, _dmod2pi(alpha - beta - t + p)
+    else:
+        tmp = 0.125 * (6.0 - d * d + 2.0 * (ca * cb + sa * sb - d * (sa - sb)))
+        if abs(tmp) < 1.0:
+            p = TWO_PI - math.acos(tmp)
+            theta = math.atan2(-ca + cb, d + sa - sb)
+            t = _dmod2pi(-alpha + theta + 0.5 * p)
+            return True, t, p, _dmod2pi(beta - alpha - t + p)
+    return False, 0.0, 0.0, 0.0
+
+
+@njit(cache=True)
+def dubins_solve(x0, y0, th0, x1, y1, th1, r, seg):
+    """Shortest Dubins path (OMPL's order and ties); writes (t, p, q) into seg, returns (type, length)."""
+    dx, dy = x1 - x0, y1 - y0
+    d = math.sqrt(dx * dx + dy * dy) / r
+    th = math.atan2(dy, dx)
+    alpha = _dmod2pi(th0 - th)
+    beta = _dmod2pi(th1 - th)
+    if d < DUBINS_EPS and abs(alpha - beta) < DUBINS_EPS:
+        seg[0], seg[1], seg[2] = 0.0, d, 0.0
+        return 0, d
+    best = np.inf
+    typ = -1
+    for w in range(6):
+        ok, t, p, q = dubins_word(w, d, alpha, beta)
+        if ok:
+            L = t + p + q
+            if L < best:
+                best = L
+                typ = w
+                seg[0], seg[1], seg[2] = t, p, q
+    return typ, best
+
+
+@njit(cache=True)
+def dubins_distance(q0, q1, r):
+    n = q0.shape[0]
+    out = np.empty(n)
+    seg = np.zeros(3)
+    for k in range(n):
+        typ, L = dubins_solve(q0[k, 0], q0[k, 1], q0[k, 2], q1[k, 0], q1[k, 1], q1[k, 2], r, seg)
+        out[k] = r * L
+    return out
+
+
+# ------------------------------------------------------------------ sampling
+@njit(cache=True)
+def sample_segments(x, y, th, codes, lengths, r, step):
+    """States (M, 3), gear (M,), arc length (M,) along segments of signed length (m)."""
+    total = 0
+    for k in range(len(lengths)):
+        total += max(1, int(math.ceil(abs(lengths[k]) / step - 1e-9)))
+    M = total + 1
+    st = np.empty((M, 3))
+    gear = np.empty(M)
+    s = np.empty(M)
+    st[0, 0], st[0, 1], st[0, 2] = x, y, th
+    s[0] = 0.0
+    i = 0
+    acc = 0.0
+    for k in range(len(lengths)):
+        l = lengths[k]
+        n = max(1, int(math.ceil(abs(l) / step - 1e-9)))
+        g = 1.0 if l >= 0 else -1.0
+        c = codes[k]
+        for j in range(1, n + 1):
+            d = l * j / n
+            if c == 2:
+                px, py, pt = x + d * math.cos(th), y + d * math.sin(th), th
+            elif c == 1:
+                phi = d / r
+                px = x + r * (math.sin(th + phi) - math.sin(th))
+                py = y - r * (math.cos(th + phi) - math.cos(th))
+                pt = th + phi
+            else:
+                phi = -d / r
+                px = x - r * (math.sin(th + phi) - math.sin(th))
+                py = y + r * (math.cos(th + phi) - math.cos(th))
+                pt = th + phi
+            gear[i] = g
+            i += 1
+            st[i, 0], st[i, 1], st[i, 2] = px, py, pt
+            s[i] = acc + abs(d)
+        acc += abs(l)
+        x, y, th = st[i, 0], st[i, 1], st[i, 2]
+    gear[M - 1] = gear[M - 2] if M > 1 else 1.0
+    return st, gear, s
