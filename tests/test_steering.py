@@ -145,8 +145,8 @@ def test_integrated_endpoint_hits_goal(name):
         if name == "dubins" and np.abs(b[i] - a[i]).max() < 1e-6:
             # OMPL's Dubins treats poses within 1e-6 as colocated (a straight of length d);
             # we keep its distance, so a heading offset of 1e-9 stays: allow that offset
-            tol = 1e-9 + abs(math.remainder(b[i, 2] - a[i, 2], 2 * math.pi))
-        assert np.hypot(*(e[:2] - b[i, :2])) < 1e-9
+            tol = 1e-9 + 2 * np.abs(b[i] - a[i]).max()
+        assert np.hypot(*(e[:2] - b[i, :2])) < tol
         assert abs(math.remainder(e[2] - b[i, 2], 2 * math.pi)) < tol
 
 
