@@ -132,3 +132,45 @@ def plot_check(spec, vehicle, report):
     if report.queries:
         ax.legend(loc="upper left", fontsize=8, framealpha=0.85)
     return ax
+
+
+FORWARD, REVERSE = "#2166ac", "#b2182b"
+
+
+def plot_local_path(p, vehicle, ax=None, every: float | None = None):
+    """A steering curve coloured by gear, footprints along it, cusps marked."""
+    S, gear, s = p.sample(0.02)
+    if ax is None:
+        plt = _plt()
+        fig, ax = plt.subplots(figsize=(7, 6), dpi=110)
+        ax.set_aspect("equal")
+        ax.set_xlabel("x [m]")
+        ax.set_ylabel("y [m]")
+    _draw_gear_path(ax, S, gear)
+    L = max(p.length, 1e-9)
+    every = every or max(L / 8, 0.5)
+    for sv in np.arange(0, L, every)[1:]:
+        k = int(np.searchsorted(s, sv))
+        plot_vehicle(vehicle, S[k], ax, color=FORWARD if gear[k] > 0 else REVERSE, alpha=0.08, arrow=False)
+    plot_vehicle(vehicle, S[0], ax, color=START, alpha=0.3, label="start")
+    plot_vehicle(vehicle, S[-1], ax, color=GOAL, alpha=0.3, label="goal")
+    ax.set_title(f"{p.steer} r = {p.radius:g} m: {p.word}, length {p.length:.2f} m, {p.cusps} cusps", fontsize=10)
+    ax.autoscale_view()
+    ax.margins(0.15)
+    ax.legend(loc="best", fontsize=8)
+    return ax
+
+
+def _draw_gear_path(ax, S, gear, lw=2.0):
+    """The path as line pieces, blue forward, red reverse; cusps as black dots."""
+    g = np.asarray(gear)
+    change = np.flatnonzero(g[1:] != g[:-1]) + 1
+    bounds = np.r_[0, change, len(S) - 1]
+    done = set()
+    for a, b in zip(bounds[:-1], bounds[1:]):
+        fwd = g[a] > 0
+        lab = ("forward" if fwd else "reverse") if (fwd not in done) else None
+        done.add(fwd)
+        ax.plot(S[a:b + 1, 0], S[a:b + 1, 1], color=FORWARD if fwd else REVERSE, lw=lw, label=lab, zorder=5)
+    if len(change):
+        ax.plot(S[change, 0], S[change, 1], "o", color="k", ms=4, label="cusp", zorder=6)

@@ -42,6 +42,7 @@ def main(ctx, verbose, quiet):
     Examples:
       nhplan check maps/parking.yaml --png parking.png
       nhplan check maps/deadend.yaml --vehicle tpcap --json
+      nhplan steer --from 0,0,0 --to 0,2,0 --png sideways.png
     """
     ctx.ensure_object(dict)
     ctx.obj["verbose"] = verbose
@@ -51,6 +52,7 @@ def main(ctx, verbose, quiet):
         warnings.simplefilter("ignore")
 
 
-from nhplan.cli import check  # noqa: E402,F401
+from nhplan.cli import check, steer  # noqa: E402,F401
 
 main.add_command(check.check)
+main.add_command(steer.steer)

@@ -12,7 +12,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
+from numba import njit, prange
 
 PI = math.pi
 TWO_PI = 2.0 * math.pi
@@ -35,7 +35,7 @@ RS_TYPES = np.array([
 
 @njit(cache=True, inline="always")
 def _mod2pi(x):
-    v = np.fmod(x, TWO_PI)
+    v = x - TWO_PI * float(int(x / TWO_PI))  # fmod (C semantics: sign of x)
     if v < -PI:
         v += TWO_PI
     elif v > PI:
@@ -57,9 +57,9 @@ def _tau_omega(u, v, xi, eta, phi):
 
 # Each base formula returns (ok, t, u, v).
 @njit(cache=True)
-def _LpSpLp(x, y, phi):  # formula 8.1
-    u = math.hypot(x - math.sin(phi), y - 1.0 + math.cos(phi))
-    t = math.atan2(y - 1.0 + math.cos(phi), x - math.sin(phi))
+def _LpSpLp(x, y, phi, sp, cp):  # formula 8.1
+    u = math.hypot(x - sp, y - 1.0 + cp)
+    t = math.atan2(y - 1.0 + cp, x - sp)
     if t >= -RS_ZERO:
         v = _mod2pi(phi - t)
         if v >= -RS_ZERO:
@@ -68,9 +68,9 @@ def _LpSpLp(x, y, phi):  # formula 8.1
 
 
 @njit(cache=True)
-def _LpSpRp(x, y, phi):  # formula 8.2
-    u1 = math.hypot(x + math.sin(phi), y - 1.0 - math.cos(phi))
-    t1 = math.atan2(y - 1.0 - math.cos(phi), x + math.sin(phi))
+def _LpSpRp(x, y, phi, sp, cp):  # formula 8.2
+    u1 = math.hypot(x + sp, y - 1.0 - cp)
+    t1 = math.atan2(y - 1.0 - cp, x + sp)
     u1 = u1 * u1
     if u1 >= 4.0:
         u = math.sqrt(u1 - 4.0)
@@ -82,13 +82,15 @@ def _LpSpRp(x, y, phi):  # formula 8.2
 
 
 @njit(cache=True)
-def _LpRmL(x, y, phi):  # formula 8.3/8.4 (typo in the paper, as corrected in OMPL)
-    xi = x - math.sin(phi)
-    eta = y - 1.0 + math.cos(phi)
+def _LpRmL(x, y, phi, sp, cp, lim):  # formula 8.3/8.4 (typo in the paper, as corrected in OMPL)
+    xi = x - sp
+    eta = y - 1.0 + cp
     u1 = math.hypot(xi, eta)
     theta = math.atan2(eta, xi)
     if u1 <= 4.0:
         u = -2.0 * math.asin(0.25 * u1)
+        if -u >= lim:  # length >= |u|: cannot beat the best (exact pruning)
+            return False, 0.0, 0.0, 0.0
         t = _mod2pi(theta + 0.5 * u + PI)
         v = _mod2pi(phi - t + u)
         return (t >= -RS_ZERO and u <= RS_ZERO), t, u, v
@@ -96,39 +98,43 @@ def _LpRmL(x, y, phi):  # formula 8.3/8.4 (typo in the paper, as corrected in OM
 
 
 @njit(cache=True)
-def _LpRupLumRm(x, y, phi):  # formula 8.7
-    xi = x + math.sin(phi)
-    eta = y - 1.0 - math.cos(phi)
+def _LpRupLumRm(x, y, phi, sp, cp, lim):  # formula 8.7
+    xi = x + sp
+    eta = y - 1.0 - cp
     rho = 0.25 * (2.0 + math.sqrt(xi * xi + eta * eta))
     if rho <= 1.0:
         u = math.acos(rho)
+        if 2.0 * u >= lim:
+            return False, 0.0, 0.0, 0.0
         t, v = _tau_omega(u, -u, xi, eta, phi)
         return (t >= -RS_ZERO and v <= RS_ZERO), t, u, v
     return False, 0.0, 0.0, 0.0
 
 
 @njit(cache=True)
-def _LpRumLumRp(x, y, phi):  # formula 8.8
-    xi = x + math.sin(phi)
-    eta = y - 1.0 - math.cos(phi)
+def _LpRumLumRp(x, y, phi, sp, cp, lim):  # formula 8.8
+    xi = x + sp
+    eta = y - 1.0 - cp
     rho = (20.0 - xi * xi - eta * eta) / 16.0
     if rho >= 0 and rho <= 1:
         u = -math.acos(rho)
-        if u >= -0.5 * PI:
+        if u >= -0.5 * PI and -2.0 * u < lim:
             t, v = _tau_omega(u, u, xi, eta, phi)
             return (t >= -RS_ZERO and v >= -RS_ZERO), t, u, v
     return False, 0.0, 0.0, 0.0
 
 
 @njit(cache=True)
-def _LpRmSmLm(x, y, phi):  # formula 8.9
-    xi = x - math.sin(phi)
-    eta = y - 1.0 + math.cos(phi)
+def _LpRmSmLm(x, y, phi, sp, cp, lim):  # formula 8.9
+    xi = x - sp
+    eta = y - 1.0 + cp
     rho = math.hypot(xi, eta)
     theta = math.atan2(eta, xi)
     if rho >= 2.0:
         r = math.sqrt(rho * rho - 4.0)
         u = 2.0 - r
+        if abs(u) >= lim:
+            return False, 0.0, 0.0, 0.0
         t = _mod2pi(theta + math.atan2(r, -2.0))
         v = _mod2pi(phi - 0.5 * PI - t)
         return (t >= -RS_ZERO and u <= RS_ZERO and v <= RS_ZERO), t, u, v
@@ -136,13 +142,12 @@ def _LpRmSmLm(x, y, phi):  # formula 8.9
 
 
 @njit(cache=True)
-def _LpRmSmRm(x, y, phi):  # formula 8.10
-    xi = x + math.sin(phi)
-    eta = y - 1.0 - math.cos(phi)
+def _LpRmSmRm(x, y, phi, sp, cp, lim):  # formula 8.10
+    xi = x + sp
+    eta = y - 1.0 - cp
     rho = math.hypot(-eta, xi)
-    theta = math.atan2(xi, -eta)
-    if rho >= 2.0:
-        t = theta
+    if rho >= 2.0 and abs(2.0 - rho) < lim:
+        t = math.atan2(xi, -eta)
         u = 2.0 - rho
         v = _mod2pi(t + 0.5 * PI - phi)
         return (t >= -RS_ZERO and u <= RS_ZERO and v <= RS_ZERO), t, u, v
@@ -150,13 +155,13 @@ def _LpRmSmRm(x, y, phi):  # formula 8.10
 
 
 @njit(cache=True)
-def _LpRmSLmRp(x, y, phi):  # formula 8.11 (typo in the paper, as corrected in OMPL)
-    xi = x + math.sin(phi)
-    eta = y - 1.0 - math.cos(phi)
+def _LpRmSLmRp(x, y, phi, sp, cp, lim):  # formula 8.11 (typo in the paper, as corrected in OMPL)
+    xi = x + sp
+    eta = y - 1.0 - cp
     rho = math.hypot(xi, eta)
     if rho >= 2.0:
         u = 4.0 - math.sqrt(rho * rho - 4.0)
-        if u <= RS_ZERO:
+        if u <= RS_ZERO and abs(u) < lim:
             t = _mod2pi(math.atan2((4.0 - u) * xi - 2.0 * eta, -2.0 * xi + (u - 4.0) * eta))
             v = _mod2pi(t - phi)
             return (t >= -RS_ZERO and v >= -RS_ZERO), t, u, v
@@ -175,19 +180,21 @@ def rs_solve(x, y, phi, seg):
     typ = -1
     for k in range(5):
         seg[k] = 0.0
-    xb = x * math.cos(phi) + y * math.sin(phi)
-    yb = x * math.sin(phi) - y * math.cos(phi)
+    sphi, cphi = math.sin(phi), math.cos(phi)
+    xb = x * cphi + y * sphi
+    yb = x * sphi - y * cphi
     # ---- CSC
     for f in range(2):
         for s in range(4):
             X = -x if s == 1 or s == 3 else x
             Y = -y if s >= 2 else y
             P = -phi if s == 1 or s == 2 else phi
+            SP = -sphi if s == 1 or s == 2 else sphi
             if f == 0:
-                ok, t, u, v = _LpSpLp(X, Y, P)
+                ok, t, u, v = _LpSpLp(X, Y, P, SP, cphi)
                 ty = 14 if s < 2 else 15
             else:
-                ok, t, u, v = _LpSpRp(X, Y, P)
+                ok, t, u, v = _LpSpRp(X, Y, P, SP, cphi)
                 ty = 12 if s < 2 else 13
             if ok:
                 L = abs(t) + abs(u) + abs(v)
@@ -204,7 +211,8 @@ def rs_solve(x, y, phi, seg):
             X = -x0 if s == 1 or s == 3 else x0
             Y = -y0 if s >= 2 else y0
             P = -phi if s == 1 or s == 2 else phi
-            ok, t, u, v = _LpRmL(X, Y, P)
+            SP = -sphi if s == 1 or s == 2 else sphi
+            ok, t, u, v = _LpRmL(X, Y, P, SP, cphi, best)
             if ok:
                 L = abs(t) + abs(u) + abs(v)
                 if L < best:
@@ -222,10 +230,11 @@ def rs_solve(x, y, phi, seg):
             X = -x if s == 1 or s == 3 else x
             Y = -y if s >= 2 else y
             P = -phi if s == 1 or s == 2 else phi
+            SP = -sphi if s == 1 or s == 2 else sphi
             if f == 0:
-                ok, t, u, v = _LpRupLumRm(X, Y, P)
+                ok, t, u, v = _LpRupLumRm(X, Y, P, SP, cphi, best)
             else:
-                ok, t, u, v = _LpRumLumRp(X, Y, P)
+                ok, t, u, v = _LpRumLumRp(X, Y, P, SP, cphi, best)
             if ok:
                 L = abs(t) + 2.0 * abs(u) + abs(v)
                 if L < best:
@@ -243,10 +252,11 @@ def rs_solve(x, y, phi, seg):
                 X = -x0 if s == 1 or s == 3 else x0
                 Y = -y0 if s >= 2 else y0
                 P = -phi if s == 1 or s == 2 else phi
+                SP = -sphi if s == 1 or s == 2 else sphi
                 if f == 0:
-                    ok, t, u, v = _LpRmSmLm(X, Y, P)
+                    ok, t, u, v = _LpRmSmLm(X, Y, P, SP, cphi, best - 0.5 * PI)
                 else:
-                    ok, t, u, v = _LpRmSmRm(X, Y, P)
+                    ok, t, u, v = _LpRmSmRm(X, Y, P, SP, cphi, best - 0.5 * PI)
                 if ok:
                     L = abs(t) + abs(u) + abs(v)
                     if L < best - 0.5 * PI:
@@ -264,7 +274,8 @@ def rs_solve(x, y, phi, seg):
         X = -x if s == 1 or s == 3 else x
         Y = -y if s >= 2 else y
         P = -phi if s == 1 or s == 2 else phi
-        ok, t, u, v = _LpRmSLmRp(X, Y, P)
+        SP = -sphi if s == 1 or s == 2 else sphi
+        ok, t, u, v = _LpRmSLmRp(X, Y, P, SP, cphi, best - PI)
         if ok:
             L = abs(t) + abs(u) + abs(v)
             if L < best - PI:
@@ -292,7 +303,16 @@ def rs_path(x0, y0, th0, x1, y1, th1, r):
 
 
 @njit(cache=True)
-def rs_distance(q0, q1, r):
+def rs_length(x0, y0, th0, x1, y1, th1, r):
+    """Reeds-Shepp length (m) of one pair (the scalar entry point)."""
+    seg = np.zeros(5)
+    x, y, phi = _local(x0, y0, th0, x1, y1, th1, r)
+    typ, L = rs_solve(x, y, phi, seg)
+    return r * L
+
+
+@njit(cache=True)
+def rs_distance_serial(q0, q1, r):
     """Reeds-Shepp length (m) for rows of (N, 3) arrays (broadcast beforehand)."""
     n = q0.shape[0]
     out = np.empty(n)
@@ -302,6 +322,26 @@ def rs_distance(q0, q1, r):
         typ, L = rs_solve(x, y, phi, seg)
         out[k] = r * L
     return out
+
+
+@njit(cache=True, parallel=True)
+def rs_distance_parallel(q0, q1, r):
+    """As :func:`rs_distance_serial`, the rows split over the cores."""
+    n = q0.shape[0]
+    out = np.empty(n)
+    for k in prange(n):
+        seg = np.zeros(5)
+        x, y, phi = _local(q0[k, 0], q0[k, 1], q0[k, 2], q1[k, 0], q1[k, 1], q1[k, 2], r)
+        typ, L = rs_solve(x, y, phi, seg)
+        out[k] = r * L
+    return out
+
+
+def rs_distance(q0, q1, r):
+    # threads pay off only for large batches (start-up ~ tens of microseconds)
+    if q0.shape[0] >= 2048:
+        return rs_distance_parallel(q0, q1, r)
+    return rs_distance_serial(q0, q1, r)
 
 
 # ------------------------------------------------------------------ Dubins
@@ -386,6 +426,13 @@ def dubins_solve(x0, y0, th0, x1, y1, th1, r, seg):
                 typ = w
                 seg[0], seg[1], seg[2] = t, p, q
     return typ, best
+
+
+@njit(cache=True)
+def dubins_length(x0, y0, th0, x1, y1, th1, r):
+    seg = np.zeros(3)
+    typ, L = dubins_solve(x0, y0, th0, x1, y1, th1, r, seg)
+    return r * L
 
 
 @njit(cache=True)

@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from nhplan.steering._kernels import DUBINS_TYPES, dubins_distance, dubins_solve, dubins_word
+from nhplan.steering._kernels import DUBINS_TYPES, dubins_distance, dubins_length, dubins_solve, dubins_word
 from nhplan.steering.base import Steering, _unpack
 
 WORDS = ("LSL", "RSR", "RSL", "LSR", "RLR", "LRL")
@@ -32,6 +32,9 @@ class Dubins(Steering):
 
     def distance(self, q0, q1):
         """Length (m) of the shortest forward path from q0 to q1 (asymmetric)."""
+        if len(q0) == len(q1) == 3 and np.ndim(q0[0]) == 0 and np.ndim(q1[0]) == 0:
+            return dubins_length(float(q0[0]), float(q0[1]), float(q0[2]),
+                            float(q1[0]), float(q1[1]), float(q1[2]), self.radius)
         a = np.asarray(q0, dtype=float)
         b = np.asarray(q1, dtype=float)
         scalar = a.ndim == 1 and b.ndim == 1

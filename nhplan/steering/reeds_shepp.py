@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from nhplan.steering._kernels import rs_distance, rs_path
+from nhplan.steering._kernels import rs_distance, rs_length, rs_path
 from nhplan.steering.base import Steering, _unpack
 
 
@@ -31,6 +31,9 @@ class ReedsShepp(Steering):
 
     def distance(self, q0, q1):
         """Length (m) of the shortest path; ``(3,)`` -> float, ``(N, 3)`` -> ``(N,)`` (broadcasting)."""
+        if len(q0) == len(q1) == 3 and np.ndim(q0[0]) == 0 and np.ndim(q1[0]) == 0:
+            return rs_length(float(q0[0]), float(q0[1]), float(q0[2]),
+                            float(q1[0]), float(q1[1]), float(q1[2]), self.radius)
         a = np.asarray(q0, dtype=float)
         b = np.asarray(q1, dtype=float)
         scalar = a.ndim == 1 and b.ndim == 1

@@ -1,0 +1,74 @@
+"""``nhplan steer``: one local path between two poses."""
+
+from __future__ import annotations
+
+import math
+
+import click
+import numpy as np
+
+from nhplan.cli.options import dump_json, echo, figure_options, fmt_pose, parse_state
+
+
+@click.command()
+@click.option("--model", "model", type=click.Choice(["reeds-shepp", "dubins"]), default="reeds-shepp",
+              show_default=True, help="Steering method. Dubins is forward only and NOT locally "
+                                      "controllable (no small-time local controllability: sideways steps "
+                                      "need loops).")
+@click.option("--radius", type=float, default=None,
+              help="Turning radius in metres. Default: the vehicle's minimum turning radius.")
+@click.option("--from", "from_", required=True, metavar="X,Y,YAW", help="Start pose (yaw in degrees).")
+@click.option("--to", "to", required=True, metavar="X,Y,YAW", help="Goal pose (yaw in degrees).")
+@click.option("--vehicle", default="car", show_default=True, metavar="NAME|FILE",
+              help="Vehicle whose footprint is drawn (and whose radius is the default).")
+@click.option("--step", type=float, default=0.05, show_default=True, help="Sample spacing (m) for --json.")
+@click.option("--json", "json_out", metavar="FILE|-", default=None,
+              help="Write the path (nhplan-path/1) to FILE, or '-' for stdout.")
+@figure_options
+@click.pass_context
+def steer(ctx, model, radius, from_, to, vehicle, step, json_out, png, svg):
+    """Steer from one pose to another with Reeds-Shepp or Dubins curves.
+
+    Prints the word (L/S/R with + forward, - reverse), the signed segment lengths and
+    the total length, and draws the curve with the car's footprint along it.
+
+    \b
+    Examples:
+      nhplan steer --from 0,0,0 --to 0,2,0 --radius 4          # a sideways step: cusps
+      nhplan steer --model dubins --from 0,0,0 --to 10,5,90 --png dubins.png
+      nhplan steer --from 0,0,0 --to -6,1,30 --json - | jq .metrics
+    """
+    from nhplan.errors import NhplanError
+    from nhplan.steering import make_steering
+    from nhplan.vehicles import load_vehicle
+
+    veh = load_vehicle(vehicle)
+    r = veh.min_turning_radius if radius is None else radius
+    if not (r > 0 and math.isfinite(r)):
+        raise NhplanError(f"must be a positive number, got {radius!r}", entry="--radius")
+    if not step > 0:
+        raise NhplanError(f"must be positive, got {step!r}", entry="--step")
+    q0 = parse_state(from_, "--from", 3)
+    q1 = parse_state(to, "--to", 3)
+    st = make_steering(model, r)
+    p = st.path(q0, q1)
+    S, gear, s = p.sample(step)
+    if json_out:
+        from nhplan.export import path_json
+        dump_json(path_json(samples=S, direction=gear, s=s, segments=[p.segments()], state_names=["x", "y", "yaw"],
+                            status="solved", extra={"model": model, "radius": r,
+                                                    "locally_controllable": st.locally_controllable}), json_out)
+    if json_out != "-":
+        echo(ctx, f"{model}, radius {r:g} m: {fmt_pose(q0)} -> {fmt_pose(q1)}")
+        echo(ctx, f"word     {p.word}")
+        echo(ctx, "segments " + "  ".join(f"{k}{l:+.3f}" for k, l in zip(p.kinds, p.lengths)) + "  (m; - = reverse)")
+        echo(ctx, f"length   {p.length:.4f} m, {p.cusps} cusp{'s' if p.cusps != 1 else ''}")
+        if not st.locally_controllable:
+            echo(ctx, "note     Dubins steering is not locally controllable: the planner's subdivision "
+                      "loses its completeness guarantee with it.")
+    for path in (png, svg):
+        if path:
+            from nhplan.plotting import plot_local_path, save_figure
+            save_figure(plot_local_path(p, veh).figure, path)
+            if json_out != "-":
+                echo(ctx, f"wrote    {path}")

@@ -1,0 +1,53 @@
+"""Writers for paths: JSON (``nhplan-path/1``) and CSV of the samples."""
+
+from __future__ import annotations
+
+import numpy as np
+
+FORMAT = "nhplan-path/1"
+
+
+def path_json(samples, direction, s, segments, state_names, status="solved", metrics=None, extra=None) -> dict:
+    """The ``nhplan-path/1`` dictionary (DESIGN.md "Path JSON"); angles in radians."""
+    S = np.asarray(samples, dtype=float)
+    d = {
+        "format": FORMAT,
+        "status": status,
+        "angle_unit": "rad",
+        "state_names": list(state_names),
+        "samples": S.tolist(),
+        "direction": [int(g) for g in np.asarray(direction)],
+        "s": [float(v) for v in np.asarray(s)],
+        "segments": list(segments),
+    }
+    if metrics is None and len(S) > 1:
+        metrics = path_metrics(S, direction, s)
+    d["metrics"] = metrics or {}
+    if extra:
+        d.update(extra)
+    return d
+
+
+def path_metrics(S, direction, s) -> dict:
+    """Length, cusps, max curvature and Bench-MR's angle-over-length (AOL) from samples."""
+    S = np.asarray(S, dtype=float)
+    g = np.asarray(direction)
+    s = np.asarray(s, dtype=float)
+    length = float(s[-1] - s[0]) if len(s) else 0.0
+    dth = np.abs(np.diff(S[:, 2])) if len(S) > 1 else np.zeros(0)
+    ds = np.diff(s)
+    moving = ds > 1e-9
+    kappa = float((dth[moving] / ds[moving]).max()) if np.any(moving) else 0.0
+    cusps = int(np.sum(g[1:-1] != g[:-2])) if len(g) > 2 else 0
+    return {"length": length, "cusps": cusps, "max_curvature": kappa,
+            "aol": float(dth.sum() / length) if length > 0 else 0.0}
+
+
+def write_csv(path, samples, direction, s, state_names):
+    """CSV of the samples: the state columns, gear, s."""
+    import csv
+    with open(path, "w", newline="") as f:
+        w = csv.writer(f)
+        w.writerow(list(state_names) + ["gear", "s"])
+        for row, g, sv in zip(np.asarray(samples).tolist(), direction, s):
+            w.writerow([f"{v:.9g}" for v in row] + [int(g), f"{sv:.9g}"])

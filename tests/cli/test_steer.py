@@ -1,0 +1,64 @@
+"""`nhplan steer --model ...` through click's CliRunner."""
+
+import json
+import math
+
+import numpy as np
+import pytest
+from click.testing import CliRunner
+
+from nhplan.cli import main
+from nhplan.steering import ReedsShepp
+
+
+def run(*args):
+    return CliRunner().invoke(main, [str(a) for a in args])
+
+
+def test_steer_prints_word_and_length():
+    r = run("steer", "--from", "0,0,0", "--to", "0,2,0", "--radius", "4")
+    assert r.exit_code == 0, r.output
+    p = ReedsShepp(4.0).path([0, 0, 0], [0, 2, 0])
+    assert f"word     {p.word}" in r.output
+    assert f"length   {p.length:.4f} m" in r.output
+
+
+def test_steer_degrees_on_the_command_line():
+    r = run("steer", "--from", "0,0,90", "--to", "0,5,90", "--radius", "1", "--json", "-")
+    d = json.loads(r.output)
+    assert d["format"] == "nhplan-path/1" and d["angle_unit"] == "rad"
+    assert d["segments"][0]["word"] == "S+"
+    assert d["samples"][0][2] == pytest.approx(math.pi / 2)
+    assert d["metrics"]["length"] == pytest.approx(5.0)
+    S = np.array(d["samples"])
+    assert np.hypot(*np.diff(S[:, :2], axis=0).T).max() <= 0.05 + 1e-12
+
+
+def test_steer_dubins_note_and_figure(tmp_path):
+    png = tmp_path / "d.png"
+    r = run("steer", "--model", "dubins", "--from", "0,0,0", "--to", "0,2,0", "--png", png)
+    assert r.exit_code == 0
+    assert "not locally controllable" in r.output
+    assert png.read_bytes()[:4] == b"\x89PNG"
+
+
+def test_steer_json_file(tmp_path):
+    out = tmp_path / "p.json"
+    r = run("steer", "--from", "0,0,0", "--to", "-6,1,30", "--json", out)
+    assert r.exit_code == 0
+    d = json.loads(out.read_text())
+    assert d["direction"][0] == -1 and d["metrics"]["cusps"] >= 0
+    assert d["samples"][-1][:2] == [-6.0, 1.0]
+
+
+@pytest.mark.parametrize("args,words", [
+    (["--from", "0,0", "--to", "1,1,0"], "--from: expected 3 numbers, got 2"),
+    (["--from", "0,a,0", "--to", "1,1,0"], "--from: expected numbers"),
+    (["--from", "0,0,0", "--to", "1,1,nan"], "--to: expected finite numbers"),
+    (["--from", "0,0,0", "--to", "1,1,0", "--radius", "-1"], "--radius: must be a positive number"),
+    (["--from", "0,0,0", "--to", "1,1,0", "--vehicle", "bus"], "unknown vehicle preset"),
+])
+def test_steer_bad_input(args, words):
+    r = run("steer", *args)
+    assert r.exit_code == 2
+    assert words in r.output and "Traceback" not in r.output
