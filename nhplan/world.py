@@ -249,7 +249,8 @@ class Query:
         for which, pose in (("start", self.start), ("goal", self.goal)):
             if len(pose) not in (3, vehicle.n):
                 names = ", ".join(vehicle.state_names)
-                raise QueryError(f"expected 3 or {vehicle.n} numbers ({names}), got {len(pose)}",
+                counts = "3" if vehicle.n == 3 else f"3 or {vehicle.n}"
+                raise QueryError(f"expected {counts} numbers ({names}), got {len(pose)}",
                                  entry=f"{self.entry or self.name}.{which}")
             out.append(vehicle.complete_state(pose))
         return out[0], out[1]

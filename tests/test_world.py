@@ -279,3 +279,22 @@ def test_field_lower_bound_holds_off_grid(world50):
     lb = f.lower_bound(x, y)
     assert np.all(lb <= d + 1e-9)
     assert np.all(lb >= np.minimum(d, f.band) - 2 * 0.05)   # and not far below
+
+
+def test_unknown_query_name(write_map):
+    from nhplan.errors import QueryError
+    path = write_map(GOOD)
+    spec = load_map(path)
+    with pytest.raises(QueryError) as ei:
+        spec.query("park")
+    assert ei.value.line() == f"{path}: --query: no query named 'park'; queries in this map: a"
+
+
+def test_pose_length_for_trailers(write_map):
+    from nhplan.errors import QueryError
+    from nhplan.vehicles import Vehicle
+    spec = load_map(write_map(GOOD.replace("start: [2, 7, 0]", "start: [2, 7, 0, 0, 0]")))
+    with pytest.raises(QueryError, match=r"expected 3 or 4 numbers \(x, y, yaw, trailer1_yaw\), got 5"):
+        spec.query("a").states(Vehicle.preset("truck-trailer"))
+    s, g = spec.query("a").states(Vehicle.preset("car-2-trailers"))
+    assert s.tolist() == [2, 7, 0, 0, 0] and g[3:].tolist() == [math.pi, math.pi]

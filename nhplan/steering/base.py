@@ -125,8 +125,8 @@ def _advance(x, y, th, kind, l, r):
 class Steering:
     """Base class of steering methods for SE(2) cars.
 
-    Subclasses set ``name``, ``locally_controllable``, ``reversible`` and
-    implement ``_solve(q0, q1) -> (kinds, lengths)`` and ``distance``.
+    Subclasses set ``name``, ``locally_controllable``, ``reversible``, the length
+    kernels, and implement ``_solve(q0, q1) -> (kinds, lengths)``.
     """
 
     name = "steering"
@@ -139,6 +139,22 @@ class Steering:
         if not (radius > 0 and math.isfinite(radius)):
             raise ValueError(f"radius must be positive, got {radius!r}")
         self.radius = float(radius)
+
+    #: numba kernels set by subclasses: one pair (floats) and a batch ((N, 3) arrays)
+    _length_one = None
+    _length_many = None
+
+    def distance(self, q0, q1):
+        """Length (m) of the shortest path; ``(3,)`` -> float, ``(N, 3)`` -> ``(N,)`` (broadcasting)."""
+        if len(q0) == len(q1) == 3 and np.ndim(q0[0]) == 0 and np.ndim(q1[0]) == 0:
+            return type(self)._length_one(float(q0[0]), float(q0[1]), float(q0[2]),
+                                          float(q1[0]), float(q1[1]), float(q1[2]), self.radius)
+        a = np.asarray(q0, dtype=float)
+        b = np.asarray(q1, dtype=float)
+        scalar = a.ndim == 1 and b.ndim == 1
+        a2, b2 = np.broadcast_arrays(np.atleast_2d(a[..., :3]), np.atleast_2d(b[..., :3]))
+        out = type(self)._length_many(np.ascontiguousarray(a2), np.ascontiguousarray(b2), self.radius)
+        return float(out[0]) if scalar else out
 
     def path(self, q0, q1) -> LocalPath:
         q0 = np.asarray(q0, dtype=float)[:3]

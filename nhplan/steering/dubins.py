@@ -30,17 +30,8 @@ class Dubins(Steering):
     locally_controllable = False
     reversible = False
 
-    def distance(self, q0, q1):
-        """Length (m) of the shortest forward path from q0 to q1 (asymmetric)."""
-        if len(q0) == len(q1) == 3 and np.ndim(q0[0]) == 0 and np.ndim(q1[0]) == 0:
-            return dubins_length(float(q0[0]), float(q0[1]), float(q0[2]),
-                            float(q1[0]), float(q1[1]), float(q1[2]), self.radius)
-        a = np.asarray(q0, dtype=float)
-        b = np.asarray(q1, dtype=float)
-        scalar = a.ndim == 1 and b.ndim == 1
-        a2, b2 = np.broadcast_arrays(np.atleast_2d(a[..., :3]), np.atleast_2d(b[..., :3]))
-        out = dubins_distance(np.ascontiguousarray(a2), np.ascontiguousarray(b2), self.radius)
-        return float(out[0]) if scalar else out
+    _length_one = staticmethod(dubins_length)
+    _length_many = staticmethod(dubins_distance)
 
     def _solve(self, q0, q1):
         seg = np.zeros(3)

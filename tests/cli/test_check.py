@@ -56,7 +56,7 @@ def test_quiet(write_map):
 @pytest.mark.parametrize("edit,words", [
     (("[4, 3, 0]", "[15, 6, 0]"), "queries[a].start: the car overlaps obstacle polygon 0 by"),
     (("[24, 9, 180]", "[29, 9, 0]"), "queries[a].goal: the car leaves the bounds by 2.60 m"),
-    (("[4, 3, 0]", "[4, 3, 0, 5]"), "queries[a].start: expected 3 or 3 numbers"),
+    (("[4, 3, 0]", "[4, 3, 0, 5]"), "queries[a].start: expected 3 numbers (x, y, yaw), got 4"),
 ])
 def test_bad_query_exit_2(write_map, edit, words):
     path = write_map(GOOD.replace(*edit))
