@@ -56,7 +56,7 @@ def check(ctx, map_file, vehicle, png, svg, as_json):
         x0, y0, x1, y1 = w.bounds
         echo(ctx, f"map      {map_file} ({w.name})")
         echo(ctx, f"bounds   [{x0:g}, {y0:g}, {x1:g}, {y1:g}]  ({x1 - x0:g} x {y1 - y0:g} m)")
-        kinds = f"{len(w.polygons)} polygons, {len(w.circles)} circles"
+        kinds = f"{_n(len(w.polygons), 'polygon')}, {_n(len(w.circles), 'circle')}"
         if w.grid is not None:
             kinds = f"grid {w.grid.occupied.shape[1]} x {w.grid.occupied.shape[0]} cells at {w.grid.resolution:g} m"
         echo(ctx, f"obstacles {w.n_obstacles} ({kinds})")
@@ -75,6 +75,10 @@ def check(ctx, map_file, vehicle, png, svg, as_json):
         for e in report.problems:
             click.echo(f"Error: {e.line()}", err=True)
         ctx.exit(2)
+
+
+def _n(k, word):
+    return f"{k} {word}{'' if k == 1 else 's'}"
 
 
 def _deg(s, idx):
