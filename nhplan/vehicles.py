@@ -25,14 +25,14 @@ from __future__ import annotations
 
 import math
 import os
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
 
 from nhplan.errors import VehicleError
 from nhplan.geometry import rectangle_corners, rectangle_disk_cover
-from nhplan.spec import mapping, number, positive, non_negative, read_yaml
+from nhplan.spec import mapping, positive, non_negative, read_yaml
 
 MODELS = ("car", "dubins", "car-steer", "trailers")
 _MODEL_ALIASES = {"reeds-shepp": "car", "forward": "dubins", "car_steer": "car-steer", "trailer": "trailers"}

@@ -540,8 +540,24 @@ def load_tpcap(path: str, margin: float = 5.0) -> MapSpec:
     return MapSpec(world, [Query("case", start, goal, entry="case")], "tpcap", path, "rad")
 
 
+def _load_yaml(path: str) -> MapSpec:
+    """A YAML map: ROS map_server when it names an ``image`` (and no ``nhplan`` version), else format 1."""
+    doc = read_yaml(path, MapError)
+    if isinstance(doc, dict) and "image" in doc and "nhplan" not in doc:
+        return load_ros(doc, path)
+    if not isinstance(doc, dict):
+        raise MapError("expected a mapping with 'nhplan: 1' at the top"
+                       + ("" if doc is None else f", got {type(doc).__name__}"))
+    return load_format1(doc, path)
+
+
+#: map loaders by file suffix; each takes the path and returns a MapSpec
+LOADERS: dict[str, Callable[[str], MapSpec]] = {
+    ".yaml": _load_yaml, ".yml": _load_yaml, ".map": load_movingai, ".csv": load_tpcap}
+
+
 def load_map(path: str | os.PathLike) -> MapSpec:
-    """Load any supported map file (chosen by suffix and content).
+    """Load any supported map file (chosen by suffix, see :data:`LOADERS`, and content).
 
     Raises
     ------
@@ -552,23 +568,11 @@ def load_map(path: str | os.PathLike) -> MapSpec:
     ext = os.path.splitext(p)[1].lower()
     if not os.path.exists(p):
         raise MapError("no such file", file=p)
+    loader = LOADERS.get(ext)
+    if loader is None:
+        raise MapError(f"unknown map format {ext!r}; expected .yaml (nhplan or ROS), .map (MovingAI) "
+                       "or .csv (TPCAP)", file=p)
     try:
-        if ext in (".yaml", ".yml"):
-            doc = read_yaml(p, MapError)
-            if isinstance(doc, dict) and "image" in doc and "nhplan" not in doc:
-                return load_ros(doc, p)
-            if not isinstance(doc, dict):
-                raise MapError("expected a mapping with 'nhplan: 1' at the top"
-                               + ("" if doc is None else f", got {type(doc).__name__}"))
-            return load_format1(doc, p)
-        if ext == ".map":
-            return load_movingai(p)
-        if ext == ".csv":
-            return load_tpcap(p)
+        return loader(p)
     except NhplanError as e:
         raise e.within(file=p)
-    raise MapError(f"unknown map format {ext!r}; expected .yaml (nhplan or ROS), .map (MovingAI) or .csv (TPCAP)",
-                   file=p)
-
-
-LOADERS: dict[str, Callable] = {".yaml": load_map, ".yml": load_map, ".map": load_movingai, ".csv": load_tpcap}

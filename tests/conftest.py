@@ -3,7 +3,6 @@ and a seeded random world like the benchmark's."""
 
 from __future__ import annotations
 
-import os
 import textwrap
 from pathlib import Path
 

@@ -9,7 +9,6 @@ import shapely
 from nhplan.collision import CollisionChecker
 from nhplan.vehicles import Vehicle
 from nhplan.world import World
-from conftest import random_world
 
 VEHICLES = ["car", "tpcap", "point", "truck-trailer", "car-2-trailers", "car-steer"]
 

@@ -9,7 +9,7 @@ import shapely
 from hypothesis import given, settings, strategies as st, HealthCheck
 
 from nhplan.errors import MapError, NhplanError
-from nhplan.world import load_map, World
+from nhplan.world import load_map
 from conftest import MAPS, SHARED_MAPS, ORACLES, BUNDLED_MAPS, random_world
 
 GOOD = """

@@ -5,7 +5,6 @@ from __future__ import annotations
 import math
 
 import click
-import numpy as np
 
 from nhplan.cli.options import dump_json, echo, figure_options, fmt_pose, parse_state
 

@@ -316,11 +316,8 @@ def rs_distance_serial(q0, q1, r):
     """Reeds-Shepp length (m) for rows of (N, 3) arrays (broadcast beforehand)."""
     n = q0.shape[0]
     out = np.empty(n)
-    seg = np.zeros(5)
     for k in range(n):
-        x, y, phi = _local(q0[k, 0], q0[k, 1], q0[k, 2], q1[k, 0], q1[k, 1], q1[k, 2], r)
-        typ, L = rs_solve(x, y, phi, seg)
-        out[k] = r * L
+        out[k] = rs_length(q0[k, 0], q0[k, 1], q0[k, 2], q1[k, 0], q1[k, 1], q1[k, 2], r)
     return out
 
 
@@ -330,10 +327,7 @@ def rs_distance_parallel(q0, q1, r):
     n = q0.shape[0]
     out = np.empty(n)
     for k in prange(n):
-        seg = np.zeros(5)
-        x, y, phi = _local(q0[k, 0], q0[k, 1], q0[k, 2], q1[k, 0], q1[k, 1], q1[k, 2], r)
-        typ, L = rs_solve(x, y, phi, seg)
-        out[k] = r * L
+        out[k] = rs_length(q0[k, 0], q0[k, 1], q0[k, 2], q1[k, 0], q1[k, 1], q1[k, 2], r)
     return out
 
 
@@ -439,10 +433,8 @@ def dubins_length(x0, y0, th0, x1, y1, th1, r):
 def dubins_distance(q0, q1, r):
     n = q0.shape[0]
     out = np.empty(n)
-    seg = np.zeros(3)
     for k in range(n):
-        typ, L = dubins_solve(q0[k, 0], q0[k, 1], q0[k, 2], q1[k, 0], q1[k, 1], q1[k, 2], r, seg)
-        out[k] = r * L
+        out[k] = dubins_length(q0[k, 0], q0[k, 1], q0[k, 2], q1[k, 0], q1[k, 1], q1[k, 2], r)
     return out
 
 

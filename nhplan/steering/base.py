@@ -8,7 +8,7 @@ the chained form) plugs into the same subdivision and shortcutting code.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 

@@ -8,7 +8,6 @@ topological property the subdivision planner needs (DESIGN.md).
 
 from __future__ import annotations
 
-import numpy as np
 
 from nhplan.steering._kernels import rs_distance, rs_length, rs_path
 from nhplan.steering.base import Steering, _unpack
