@@ -174,3 +174,43 @@ def _draw_gear_path(ax, S, gear, lw=2.0):
         ax.plot(S[a:b + 1, 0], S[a:b + 1, 1], color=FORWARD if fwd else REVERSE, lw=lw, label=lab, zorder=5)
     if len(change):
         ax.plot(S[change, 0], S[change, 1], "o", color="k", ms=4, label="cusp", zorder=6)
+
+
+HOLONOMIC = "#7f7f7f"
+
+
+def plot_plan(result, ax=None, footprints: int = 12, title: str | None = None):
+    """A planning result: the map, the holonomic path (thin, dashed), the feasible path
+    coloured by gear with footprints at regular intervals, start, goal, cusps, a
+    legend, a scale bar and the key metrics in the title."""
+    w = result.world
+    if title is None:
+        name = w.name + (f" / {result.query}" if result.query else "")
+        if result.solved:
+            m = result.metrics
+            t = m.get("time_s", {})
+            title = (f"{name} - {result.vehicle.name}: {m['length']:.1f} m, {m['cusps']} cusp"
+                     f"{'s' if m['cusps'] != 1 else ''}, clearance {m['min_clearance']:.2f} m, "
+                     f"{t.get('total', 0):.2f} s")
+        else:
+            title = f"{name} - {result.vehicle.name}: {result.status}"
+    ax = plot_world(w, ax=ax, title=title)
+    if result.holonomic is not None and len(result.holonomic):
+        H = np.asarray(result.holonomic)
+        ax.plot(H[:, 0], H[:, 1], ls=(0, (4, 3)), lw=0.9, color=HOLONOMIC, label="holonomic path", zorder=3)
+    if result.solved and result.samples is not None:
+        S, g, s = result.samples, result.gear, result.s
+        L = float(s[-1]) if len(s) else 0.0
+        if footprints and L > 0:
+            for sv in np.linspace(0, L, footprints + 2)[1:-1]:
+                k = min(int(np.searchsorted(s, sv)), len(S) - 1)
+                plot_vehicle(result.vehicle, S[k], ax, color=FORWARD if g[k] > 0 else REVERSE, alpha=0.10,
+                             lw=0.6, arrow=False, zorder=3)
+        _draw_gear_path(ax, S, g)
+    elif result.stats.get("stuck") is not None:
+        st = result.stats["stuck"]
+        ax.plot([st[0]], [st[1]], "x", color="k", ms=8, mew=2, label="stuck here", zorder=7)
+    plot_vehicle(result.vehicle, result.start, ax, color=START, alpha=0.35, label="start", zorder=6)
+    plot_vehicle(result.vehicle, result.goal, ax, color=GOAL, alpha=0.35, label="goal", zorder=6)
+    ax.legend(loc="upper left", fontsize=7, framealpha=0.85, ncol=3)
+    return ax

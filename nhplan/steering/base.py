@@ -49,7 +49,7 @@ class LocalPath:
 
     @property
     def length(self) -> float:
-        return float(np.sum(np.abs(self.lengths)))
+        return float(sum(map(abs, self.lengths.tolist())))
 
     @property
     def cusps(self) -> int:
@@ -105,6 +105,42 @@ class LocalPath:
             if remaining <= 0:
                 break
         return np.array([x, y, th])
+
+    def split(self, s: float) -> tuple["LocalPath", "LocalPath"]:
+        """Cut at arc length ``s`` (m) into a head ``q0 -> q(s)`` and a tail ``q(s) -> q1``.
+
+        Both keep this path's segments (cut in two where ``s`` falls inside one),
+        so following head then tail is following this path.
+        """
+        s = min(max(float(s), 0.0), self.length)
+        x, y, th = (float(v) for v in self.q0[:3])
+        head_k, head_l, tail_k, tail_l = [], [], [], []
+        remaining = s
+        for k, l in zip(self.kinds, self.lengths):
+            d = min(abs(l), remaining)
+            if d > 1e-12:
+                head_k.append(k)
+                head_l.append(math.copysign(d, l))
+                x, y, th = _advance(x, y, th, k, math.copysign(d, l), self.radius)
+            rest = abs(l) - d
+            if rest > 1e-12:
+                tail_k.append(k)
+                tail_l.append(math.copysign(rest, l))
+            remaining -= d
+        mid = np.array([x, y, th])
+        head = LocalPath(np.asarray(self.q0, dtype=float), mid, self.radius, tuple(head_k),
+                         np.array(head_l), self.steer)
+        tail = LocalPath(mid.copy(), np.asarray(self.q1, dtype=float), self.radius, tuple(tail_k),
+                         np.array(tail_l), self.steer)
+        return head, tail
+
+    @property
+    def first_gear(self) -> int:
+        return int(np.sign(self.lengths[0])) if len(self.lengths) else 0
+
+    @property
+    def last_gear(self) -> int:
+        return int(np.sign(self.lengths[-1])) if len(self.lengths) else 0
 
     def segments(self) -> dict:
         """The JSON form used in ``nhplan-path/1``."""

@@ -1,0 +1,204 @@
+"""Everything that touches OMPL (the only module importing ``ompl``).
+
+The rest of nhplan sees plain numpy arrays: :func:`solve` takes a state-space
+kind, bounds, a scalar validity function and an optional vectorised motion
+check, and returns the path's states as an ``(K, 3)`` array plus a status.
+
+Pitfalls handled here (``../shared/reference/ompl-2.0-python-notes.md``):
+the RNG seed must be set before any OMPL object exists (and only once per
+process); validity callbacks must return a real ``bool``; solution paths are
+references and are copied out as floats at once; AORRTC is never used on
+Dubins (it crashes); anytime planners stop on an iteration count so that a
+seed gives the same path, with the time budget as a hard cap.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+from nhplan.errors import NhplanError
+
+#: planner names accepted by ``--planner`` -> (OMPL class name, anytime?)
+PLANNERS = {
+    "rrtconnect": ("RRTConnect", False),
+    "rrt": ("RRT", False),
+    "rrtstar": ("RRTstar", True),
+    "informedrrtstar": ("InformedRRTstar", True),
+    "sorrtstar": ("SORRTstar", True),
+    "bitstar": ("BITstar", True),
+    "prmstar": ("PRMstar", True),
+    "prm": ("PRM", True),
+    "fmt": ("FMT", False),
+    "kpiece": ("KPIECE1", False),
+    "bkpiece": ("BKPIECE1", False),
+    "lbkpiece": ("LBKPIECE1", False),
+    "est": ("EST", False),
+    "aorrtc": ("AORRTC", True),
+}
+
+#: planners that assume reversible edges or symmetric distances: unsafe on Dubins
+_NOT_FOR_DUBINS = {"aorrtc", "prmstar", "prm", "bkpiece", "lbkpiece", "rrtstar", "informedrrtstar",
+                   "sorrtstar"}
+
+_seed_used: list[int] = []
+
+
+def seed_rng(seed: int) -> bool:
+    """Seed OMPL's RNG; True when it took effect (only the first call in a process can)."""
+    from ompl import util as ou
+    if not _seed_used:
+        ou.setLogLevel(ou.LOG_NONE)
+        ou.RNG.setSeed(int(seed) & 0x7FFFFFFF or 1)
+        _seed_used.append(int(seed))
+        return True
+    return _seed_used[0] == int(seed)
+
+
+def check_planner(name: str, space: str = "se2") -> str:
+    key = name.lower().replace("-", "").replace("_", "").replace("*", "star")
+    if key not in PLANNERS:
+        raise NhplanError(f"unknown planner {name!r}; planners: {', '.join(PLANNERS)}", entry="--planner")
+    if space == "dubins" and key in _NOT_FOR_DUBINS:
+        raise NhplanError(f"planner {name!r} assumes reversible motions or a symmetric distance and is not "
+                          f"safe in OMPL's DubinsStateSpace; use rrtconnect, rrt, bitstar, kpiece or est",
+                          entry="--planner")
+    return key
+
+
+@dataclass
+class OmplOutcome:
+    """What came back from OMPL: the states (``(K, 3)``, or None) and why it stopped."""
+
+    states: np.ndarray | None
+    status: str            # "solved" | "timeout" | "no-path"
+    time: float
+    iterations: int
+    message: str = ""
+
+
+def solve(kind: str, bounds, start, goal, is_valid, *, radius: float = 1.0, motion_check=None,
+          planner: str = "rrtconnect", time_limit: float = 5.0, iterations: int | None = None,
+          seed: int = 0, resolution: float = 0.05, rotation_weight: float | None = None,
+          simplify: bool = False) -> OmplOutcome:
+    """Plan once with OMPL geometric planning.
+
+    Parameters
+    ----------
+    kind : {"se2", "reeds-shepp", "dubins"}
+        The state space (SE(2) ignores the rolling constraint).
+    bounds : (xmin, ymin, xmax, ymax)
+    start, goal : array_like (3,)
+    is_valid : callable (x, y, yaw) -> bool
+    radius : float
+        Turning radius for the Reeds-Shepp and Dubins spaces.
+    motion_check : callable ((3,), (3,)) -> bool, optional
+        Vectorised motion validator; default: OMPL's discrete validator calling
+        ``is_valid`` every ``resolution`` metres of the space's distance.
+    planner : str
+        A key of :data:`PLANNERS`.
+    time_limit : float
+        Hard cap in seconds.
+    iterations : int, optional
+        For anytime planners: stop after this many iterations (deterministic);
+        default 4000.
+    rotation_weight : float, optional
+        SE(2) only: metres per radian in the distance (OMPL's default is 0.5).
+    simplify : bool
+        Run OMPL's simplifier on the result (the peer's usual post-processing).
+    """
+    from ompl import base as ob, geometric as og
+
+    key = check_planner(planner, kind)
+    seed_rng(seed)
+    xmin, ymin, xmax, ymax = (float(v) for v in bounds)
+    if kind == "se2":
+        space = ob.SE2StateSpace()
+        if rotation_weight is not None:
+            space.setSubspaceWeight(1, float(rotation_weight))
+    elif kind == "reeds-shepp":
+        space = ob.ReedsSheppStateSpace(float(radius))
+    elif kind == "dubins":
+        space = ob.DubinsStateSpace(float(radius))
+    else:  # pragma: no cover - programming error
+        raise ValueError(kind)
+    b = ob.RealVectorBounds(2)
+    b.setLow(0, xmin)
+    b.setLow(1, ymin)
+    b.setHigh(0, xmax)
+    b.setHigh(1, ymax)
+    space.setBounds(b)
+    ss = og.SimpleSetup(space)
+
+    def valid(s):
+        return bool(is_valid(s.getX(), s.getY(), s.getYaw()))
+
+    ss.setStateValidityChecker(valid)
+    si = ss.getSpaceInformation()
+    si.setStateValidityCheckingResolution(min(0.5, max(1e-5, resolution / space.getMaximumExtent())))
+    if motion_check is not None:
+        si.setMotionValidator(_MotionValidator(si, motion_check))
+    a, g = space.allocState(), space.allocState()
+    a.setXY(float(start[0]), float(start[1]))
+    # SO(2) bounds are [-pi, pi): a yaw of exactly pi is "invalid bounds" to OMPL
+    a.setYaw((float(start[2]) + math.pi) % (2 * math.pi) - math.pi)
+    g.setXY(float(goal[0]), float(goal[1]))
+    g.setYaw((float(goal[2]) + math.pi) % (2 * math.pi) - math.pi)
+    ss.setStartAndGoalStates(a, g)
+    ss.setOptimizationObjective(ob.PathLengthOptimizationObjective(si))
+    pl = getattr(og, PLANNERS[key][0])(si)
+    if key == "aorrtc":
+        pl.setup()   # destroying an AORRTC that was never set up segfaults (gotcha 6)
+    ss.setPlanner(pl)
+
+    anytime = PLANNERS[key][1]
+    cap = float(iterations if iterations is not None else 4000) if anytime else math.inf
+    count = [0]
+    t0 = time.perf_counter()
+    deadline = t0 + float(time_limit)
+
+    def stop():
+        count[0] += 1
+        return count[0] > cap or time.perf_counter() > deadline
+
+    status = ss.solve(ob.PlannerTerminationCondition(stop))
+    elapsed = time.perf_counter() - t0
+    if bool(status) and ss.haveExactSolutionPath():
+        if simplify:
+            ss.simplifySolution(min(1.0, max(0.05, 0.1 * time_limit)))
+        path = og.PathGeometric(ss.getSolutionPath())
+        states = np.array([(p.getX(), p.getY(), p.getYaw()) for p in path.getStates()])
+        out = OmplOutcome(states, "solved", elapsed, count[0])
+    else:
+        timed_out = time.perf_counter() > deadline
+        out = OmplOutcome(None, "timeout" if timed_out else "no-path", elapsed, count[0],
+                          f"{PLANNERS[key][0]} found no path in {elapsed:.2f} s"
+                          + ("" if timed_out else f" ({count[0]} iterations)"))
+    del ss, si, pl
+    return out
+
+
+def _motion_validator_class():
+    from ompl import base as ob
+
+    class MV(ob.MotionValidator):
+        def __init__(self, si, check):
+            super().__init__(si)      # do not keep `si` on self (a reference cycle: gotcha 14)
+            self._check = check
+
+        def checkMotion(self, s1, s2):
+            return bool(self._check((s1.getX(), s1.getY(), s1.getYaw()), (s2.getX(), s2.getY(), s2.getYaw())))
+    return MV
+
+
+_MV = None
+
+
+def _MotionValidator(si, check):
+    global _MV
+    if _MV is None:
+        _MV = _motion_validator_class()
+    return _MV(si, check)

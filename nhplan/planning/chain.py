@@ -1,0 +1,130 @@
+"""A feasible path as a chain of local paths (steering outputs), end to end."""
+
+from __future__ import annotations
+
+import numpy as np
+
+
+class PathChain:
+    """Local paths ``pieces[k].q1 == pieces[k + 1].q0`` followed one after the other.
+
+    Parameters
+    ----------
+    pieces : list of LocalPath
+    """
+
+    def __init__(self, pieces, _lengths=None):
+        if _lengths is None:
+            pieces = [p for p in pieces if p.length > 0]
+            _lengths = [p.length for p in pieces]
+        self.pieces = list(pieces)
+        self._lengths = list(_lengths)
+        self.offsets = np.concatenate([[0.0], np.cumsum(self._lengths)])
+        self._gears = None
+
+    @property
+    def length(self) -> float:
+        return float(self.offsets[-1])
+
+    def gears(self) -> list[int]:
+        """The gear of every segment, in order."""
+        if self._gears is None:
+            self._gears = [1 if l > 0 else -1 for p in self.pieces for l in p.lengths.tolist()]
+        return self._gears
+
+    @property
+    def cusps(self) -> int:
+        g = self.gears()
+        return int(sum(1 for a, b in zip(g[:-1], g[1:]) if a != b))
+
+    def cusp_positions(self) -> np.ndarray:
+        """Arc lengths of the cusps."""
+        out, prev, pos = [], None, 0.0
+        for p in self.pieces:
+            for l in p.lengths.tolist():
+                g = 1 if l > 0 else -1
+                if prev is not None and g != prev:
+                    out.append(pos)
+                prev = g
+                pos += abs(l)
+        return np.array(out)
+
+    def cusps_between(self, s0: float, s1: float) -> int:
+        """Cusps strictly inside the arc-length interval (s0, s1)."""
+        count, prev, pos = 0, None, 0.0
+        for p in self.pieces:
+            for l in p.lengths:
+                end = pos + abs(l)
+                g = int(np.sign(l))
+                if end > s0 and pos < s1:
+                    if prev is not None and prev != g and pos > s0:
+                        count += 1
+                    prev = g
+                pos = end
+        return count
+
+    def locate(self, s: float) -> tuple[int, float]:
+        """(piece index, arc length inside it) of global arc length ``s``."""
+        s = min(max(float(s), 0.0), self.length)
+        k = int(np.searchsorted(self.offsets, s, side="right") - 1)
+        k = min(max(k, 0), len(self.pieces) - 1)
+        return k, s - self.offsets[k]
+
+    def state(self, s: float) -> np.ndarray:
+        k, t = self.locate(s)
+        p = self.pieces[k]
+        return p.split(t)[0].q1 if 0 < t < p.length else (p.q0 if t <= 0 else p.q1).copy()
+
+    def replace(self, s0: float, s1: float, new_piece) -> "PathChain":
+        """A new chain: this one up to ``s0``, then ``new_piece``, then this one from ``s1``.
+
+        ``new_piece`` must run from :meth:`state` (s0) to :meth:`state` (s1).
+        """
+        k0, t0 = self.locate(s0)
+        k1, t1 = self.locate(s1)
+        head = self.pieces[k0].split(t0)[0]
+        tail = self.pieces[k1].split(t1)[1]
+        mid = [(q, q.length) for q in (head, new_piece, tail)]
+        mid = [(q, l) for q, l in mid if l > 0]
+        pieces = self.pieces[:k0] + [q for q, _ in mid] + self.pieces[k1 + 1:]
+        lengths = self._lengths[:k0] + [l for _, l in mid] + self._lengths[k1 + 1:]
+        return PathChain(pieces, lengths)
+
+    def sample(self, step: float = 0.05):
+        """Dense samples of the whole chain: states ``(M, 3)``, gear ``(M,)``, arc length ``(M,)``.
+
+        Consecutive samples are at most ``step`` apart in arc length (hence in x, y);
+        yaw is continuous (unwrapped).
+        """
+        Ss, gs, ss = [], [], []
+        off = 0.0
+        for k, p in enumerate(self.pieces):
+            S, g, s = p.sample(step)
+            if k:
+                gs[-1][-1] = g[0]      # the junction sample leaves in this piece's gear
+                S, g, s = S[1:], g[1:], s[1:]
+            Ss.append(S)
+            gs.append(g.copy())
+            ss.append(s + off)
+            off += p.length
+        if not Ss:
+            return np.zeros((0, 3)), np.zeros(0, dtype=int), np.zeros(0)
+        S = np.concatenate(Ss)
+        S[:, 2] = np.unwrap(S[:, 2])
+        return S, np.concatenate(gs).astype(int), np.concatenate(ss)
+
+    def segments(self) -> list[dict]:
+        return [p.segments() for p in self.pieces]
+
+    def words(self) -> str:
+        return " ".join(p.word for p in self.pieces)
+
+    def __len__(self) -> int:
+        return len(self.pieces)
+
+
+def cost(length: float, cusps: int, cusp_cost: float) -> float:
+    return length + cusp_cost * cusps
+
+
+__all__ = ["PathChain", "cost"]

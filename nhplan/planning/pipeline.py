@@ -1,0 +1,194 @@
+"""The planner: holonomic path -> subdivision -> shortcuts -> certified path.
+
+:func:`plan` is the library's entry point (``nhplan plan`` calls it).
+"""
+
+from __future__ import annotations
+
+import math
+import time
+
+import numpy as np
+
+from nhplan.collision import CollisionChecker
+from nhplan.errors import NhplanError
+from nhplan.planning import _ompl
+from nhplan.planning.certify import certify
+from nhplan.planning.chain import PathChain
+from nhplan.planning.holonomic import body_reach, holonomic_path
+from nhplan.planning.optimize import shortcut
+from nhplan.planning.subdivide import approximate
+from nhplan.result import PlanResult, PlanStatus
+from nhplan.steering import Dubins, ReedsShepp
+
+#: models the planner handles today; car-steer and trailers need sinusoidal steering
+PLANNABLE = ("car", "dubins")
+
+DUBINS_NOTE = ("forward only: Dubins steering is not locally controllable, so subdivision would lose "
+               "its completeness guarantee; planned directly in OMPL's DubinsStateSpace instead "
+               "(a failure does not prove that no path exists)")
+
+
+def steering_for(vehicle):
+    """The steering method the planner uses for a vehicle."""
+    if vehicle.model == "car":
+        return ReedsShepp(vehicle.min_turning_radius)
+    if vehicle.model == "dubins":
+        return Dubins(vehicle.min_turning_radius)
+    raise NhplanError(f"planning for model {vehicle.model!r} needs sinusoidal steering on the chained form, "
+                      f"which nhplan does not have yet; plannable models: {', '.join(PLANNABLE)}",
+                      entry="--vehicle")
+
+
+def plan(world, vehicle, start, goal, *, planner: str = "rrtconnect", time_limit: float = 5.0,
+         seed: int = 0, resolution: float = 0.05, margin: float | None = None,
+         optimize: bool = True, rounds: int = 1500, patience: int = 300, cusp_cost: float = 1.0,
+         optimize_time: float = 2.0, max_depth: int = 18, checker: CollisionChecker | None = None,
+         query: str = "") -> PlanResult:
+    """Plan a certified feasible path from ``start`` to ``goal``.
+
+    Parameters
+    ----------
+    world : World
+    vehicle : Vehicle
+        ``car`` models use Reeds-Shepp steering and the decomposition; ``dubins``
+        is planned directly in OMPL's Dubins space (no completeness guarantee).
+    start, goal : array_like (3,)
+        Poses in radians.
+    planner : str
+        OMPL planner for the global step (``rrtconnect``, ``rrtstar``, ``bitstar``, ...).
+    time_limit : float
+        Budget (s) for the global step and for the subdivision (each a hard cap).
+    seed : int
+        Seeds OMPL (once per process: see :func:`nhplan.planning._ompl.seed_rng`) and the shortcuts.
+    resolution : float
+        Output sample spacing (m) and the spacing at which local paths are checked.
+    margin : float, optional
+        Clearance (m) of the holonomic path; default ``min(0.15, 0.8 * clearance of start and goal)``
+        as seen by the fast check.
+    optimize : bool
+        Shortcut the path (``rounds`` attempts at most, stopping after ``patience``
+        failures in a row or ``optimize_time`` s).
+    cusp_cost : float
+        Metres of length one cusp is worth to the shortcuts.
+    max_depth : int
+        Subdivision depth bound.
+
+    Returns
+    -------
+    PlanResult
+        ``status`` is ``solved`` only for a path that passed :func:`~nhplan.planning.certify.certify`.
+
+    Examples
+    --------
+    >>> import nhplan
+    >>> spec = nhplan.load_map("maps/parking.yaml")                     # doctest: +SKIP
+    >>> q = spec.query("park")                                            # doctest: +SKIP
+    >>> r = plan(spec.world, spec.default_vehicle(), q.start, q.goal)    # doctest: +SKIP
+    >>> r.status, r.metrics["cusps"]                                      # doctest: +SKIP
+    (<PlanStatus.SOLVED: 'solved'>, 2)
+    """
+    t_start = time.perf_counter()
+    steer = steering_for(vehicle)
+    if not (resolution > 0 and math.isfinite(resolution)):
+        raise NhplanError(f"must be a positive number of metres, got {resolution!r}", entry="--resolution")
+    if not (time_limit > 0):
+        raise NhplanError(f"must be positive, got {time_limit!r}", entry="--time")
+    _ompl.check_planner(planner, "dubins" if vehicle.model == "dubins" else "se2")
+    start = np.asarray(start, dtype=float)[:3]
+    goal = np.asarray(goal, dtype=float)[:3]
+    times = {"global": 0.0, "approximate": 0.0, "optimize": 0.0, "certify": 0.0, "total": 0.0}
+    stats = {"planner": planner, "seed": int(seed), "steering": steer.name, "radius": steer.radius,
+             "locally_controllable": steer.locally_controllable, "resolution": resolution,
+             "method": "decomposition" if steer.locally_controllable else "direct"}
+    base = dict(vehicle=vehicle, world=world, start=start, goal=goal, query=query, stats=stats)
+
+    def finish(status, message="", **kw):
+        times["total"] = time.perf_counter() - t_start
+        metrics = kw.pop("metrics", {})
+        metrics["time_s"] = times
+        return PlanResult(status, message=message, metrics=metrics, **base, **kw)
+
+    cc = checker or CollisionChecker(world, vehicle)
+    for which, q, st in (("start", start, PlanStatus.INVALID_START), ("goal", goal, PlanStatus.INVALID_GOAL)):
+        if not cc.exact_valid(q)[0]:
+            return finish(st, f"the {which} is in collision: {cc.describe_collision(q)}")
+    # the fast check is conservative by up to ~2 cells; refine the field if it refuses an end
+    lb = float(cc.clearance_lb(np.array([start, goal])).min())
+    for _ in range(2):
+        if lb > 0:
+            break
+        cc = CollisionChecker(world, vehicle, resolution=cc.field.h / 2)
+        lb = float(cc.clearance_lb(np.array([start, goal])).min())
+    if lb <= 0:
+        return finish(PlanStatus.INVALID_START if cc.clearance_lb(start)[0] <= 0 else PlanStatus.INVALID_GOAL,
+                      "the start or goal is closer than the collision check's tolerance "
+                      f"({cc.field.h:g} m cells) to an obstacle")
+    m = float(margin) if margin is not None else min(0.15, 0.8 * lb)
+    stats["margin"] = m
+    stats["field_resolution"] = cc.field.h
+
+    deadline = t_start + time_limit
+    if steer.locally_controllable:
+        hp = holonomic_path(cc, start, goal, margin=m, planner=planner, time_limit=time_limit, seed=seed)
+        times["global"] = hp.time
+        stats["ompl_iterations"] = hp.iterations
+        if hp.states is None:
+            return finish(PlanStatus.TIMEOUT if hp.status == "timeout" else PlanStatus.NO_PATH,
+                          f"no holonomic path: {hp.message}")
+        stats["holonomic_vertices"] = [hp.raw_vertices, len(hp.states)]
+        t0 = time.perf_counter()
+        ap = approximate(hp.states, steer, cc, reach=body_reach(vehicle), step=resolution,
+                         max_depth=max_depth, deadline=max(deadline, t0 + 1.0))
+        times["approximate"] = time.perf_counter() - t0
+        stats["depth"] = ap.depth
+        stats["steering_calls"] = ap.steers
+        if not ap.ok:
+            return finish(PlanStatus.TIMEOUT if ap.timeout else PlanStatus.NO_PATH, ap.message,
+                          holonomic=hp.states)
+        chain = PathChain(ap.pieces)
+        holo = hp.states
+    else:
+        from nhplan.planning.direct import direct_path
+        dp = direct_path(cc, start, goal, steer, planner=planner, time_limit=time_limit, seed=seed,
+                         step=resolution)
+        times["global"] = dp.time
+        stats["ompl_iterations"] = dp.iterations
+        if dp.chain is None:
+            return finish(PlanStatus.TIMEOUT if dp.status == "timeout" else PlanStatus.NO_PATH,
+                          f"{dp.message}; {DUBINS_NOTE}")
+        chain = dp.chain
+        holo = None
+    stats["cusps_before"] = chain.cusps
+    stats["length_before"] = chain.length
+    stats["pieces_before"] = len(chain)
+
+    t0 = time.perf_counter()
+    cert = certify(chain, cc, start, goal, radius=steer.radius, step=resolution,
+                   forward_only=not steer.reversible)
+    times["certify"] += time.perf_counter() - t0
+    times["first_path"] = time.perf_counter() - t_start
+    first_ok = cert.ok
+    if optimize:
+        t0 = time.perf_counter()
+        opt, sst = shortcut(chain, steer, cc, seed=seed, step=resolution, rounds=rounds, patience=patience,
+                            cusp_cost=cusp_cost, deadline=t0 + optimize_time)
+        times["optimize"] = time.perf_counter() - t0
+        stats["shortcuts"] = {"attempts": sst.attempts, "accepted": sst.accepted, "stopped": sst.stopped}
+        t0 = time.perf_counter()
+        cert2 = certify(opt, cc, start, goal, radius=steer.radius, step=resolution,
+                        forward_only=not steer.reversible)
+        times["certify"] += time.perf_counter() - t0
+        if cert2.ok or not first_ok:
+            chain, cert = opt, cert2
+    stats["certificate"] = {"ok": cert.ok, "end_error": cert.end_error, "max_lateral": cert.max_lateral,
+                            "continuous": cert.continuous, "problems": list(cert.problems)}
+    if not cert.ok:
+        return finish(PlanStatus.NO_PATH, "the path failed certification: " + "; ".join(cert.problems),
+                      holonomic=holo)
+    from nhplan.export import path_metrics
+    metrics = path_metrics(cert.samples, cert.gear, cert.s)
+    metrics["min_clearance"] = cert.min_clearance
+    metrics["pieces"] = len(chain)
+    return finish(PlanStatus.SOLVED, "" if steer.locally_controllable else DUBINS_NOTE,
+                  samples=cert.samples, gear=cert.gear, s=cert.s, chain=chain, holonomic=holo, metrics=metrics)

@@ -1,0 +1,125 @@
+"""What a planner returns: a status (never an exception for "no path") and the certified path."""
+
+from __future__ import annotations
+
+import enum
+import math
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+
+class PlanStatus(str, enum.Enum):
+    """Outcome of a planning query. Only ``SOLVED`` carries a (certified) path."""
+
+    SOLVED = "solved"
+    NO_PATH = "no-path"
+    TIMEOUT = "timeout"
+    INVALID_START = "invalid-start"
+    INVALID_GOAL = "invalid-goal"
+
+    def __str__(self) -> str:
+        return self.value
+
+
+@dataclass
+class PlanResult:
+    """A planning result.
+
+    Attributes
+    ----------
+    status : PlanStatus
+    message : str
+        Why it failed, or notes (e.g. "Dubins: completeness not guaranteed").
+    start, goal : ndarray (n,)
+    samples : ndarray (M, n) or None
+        Dense certified states (None unless solved).
+    gear : ndarray (M,)
+        +1 forward, -1 reverse, per sample (the motion leaving it).
+    s : ndarray (M,)
+        Arc length of the reference point.
+    chain : PathChain or None
+        The local paths (steering method, word, lengths).
+    holonomic : ndarray (K, 3) or None
+        The holonomic path the feasible one approximates (None for direct planning).
+    metrics : dict
+        ``length``, ``cusps``, ``max_curvature``, ``min_clearance``, ``aol``, ``time_s``
+        (``global``, ``approximate``, ``optimize``, ``certify``, ``total``).
+    stats : dict
+        Method details: planner, seed, steering, subdivision depth, steering calls,
+        cusps before/after optimisation, margin, certificate.
+    """
+
+    status: PlanStatus
+    vehicle: Any
+    world: Any
+    start: np.ndarray
+    goal: np.ndarray
+    message: str = ""
+    query: str = ""
+    samples: np.ndarray | None = None
+    gear: np.ndarray | None = None
+    s: np.ndarray | None = None
+    chain: Any = None
+    holonomic: np.ndarray | None = None
+    metrics: dict = field(default_factory=dict)
+    stats: dict = field(default_factory=dict)
+
+    @property
+    def solved(self) -> bool:
+        return self.status is PlanStatus.SOLVED
+
+    def to_json(self) -> dict:
+        """The ``nhplan-path/1`` dictionary (DESIGN.md), with ``query``, ``message``, ``holonomic``, ``stats``."""
+        from nhplan.export import path_json
+        extra = {"query": self.query, "message": self.message, "vehicle": self.vehicle.name,
+                 "map": self.world.name, "start": np.asarray(self.start).tolist(),
+                 "goal": np.asarray(self.goal).tolist(),
+                 "holonomic": None if self.holonomic is None else np.asarray(self.holonomic).tolist(),
+                 "stats": _plain(self.stats)}
+        if self.world.offset is not None and any(self.world.offset):
+            extra["frame_offset"] = list(self.world.offset)
+        S = self.samples if self.samples is not None else np.zeros((0, self.vehicle.n))
+        g = self.gear if self.gear is not None else np.zeros(0, dtype=int)
+        s = self.s if self.s is not None else np.zeros(0)
+        segs = self.chain.segments() if self.chain is not None and self.solved else []
+        return path_json(S, g, s, segs, self.vehicle.state_names, status=str(self.status),
+                         metrics=_plain(self.metrics), extra=extra)
+
+    def summary(self) -> str:
+        """A few human-readable lines."""
+        name = f"{self.world.name}" + (f" / {self.query}" if self.query else "")
+        t = self.metrics.get("time_s", {})
+        lines = [f"{name}: {self.status}" + (f" - {self.message}" if self.message and not self.solved else "")]
+        if self.solved:
+            m, st = self.metrics, self.stats
+            lines.append(f"  length {m['length']:.2f} m, {m['cusps']} cusp{'s' if m['cusps'] != 1 else ''}"
+                         f" (before shortcuts {st.get('cusps_before', '?')}), min clearance "
+                         f"{m['min_clearance']:.3f} m, max curvature {m['max_curvature']:.3f} 1/m")
+            if self.message:
+                lines.append(f"  note: {self.message}")
+        if t:
+            lines.append("  time " + ", ".join(f"{k} {v:.3f} s" for k, v in t.items()))
+        return "\n".join(lines)
+
+    def plot(self, ax=None, footprints: int = 12, title: str | None = None):
+        """Draw the result (see :func:`nhplan.plotting.plot_plan`); returns the Axes."""
+        from nhplan.plotting import plot_plan
+        return plot_plan(self, ax=ax, footprints=footprints, title=title)
+
+
+def _plain(d):
+    if isinstance(d, dict):
+        return {k: _plain(v) for k, v in d.items()}
+    if isinstance(d, (list, tuple)):
+        return [_plain(v) for v in d]
+    if isinstance(d, np.ndarray):
+        return d.tolist()
+    if isinstance(d, (np.floating,)):
+        return float(d)
+    if isinstance(d, (np.integer,)):
+        return int(d)
+    if isinstance(d, float) and not math.isfinite(d):
+        return None
+    return d
