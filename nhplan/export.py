@@ -36,7 +36,7 @@ def path_metrics(S, direction, s) -> dict:
     length = float(s[-1] - s[0]) if len(s) else 0.0
     dth = np.abs(np.diff(S[:, 2])) if len(S) > 1 else np.zeros(0)
     ds = np.diff(s)
-    moving = ds > 1e-9
+    moving = ds > 1e-6
     kappa = float((dth[moving] / ds[moving]).max()) if np.any(moving) else 0.0
     cusps = int(np.sum(g[1:-1] != g[:-2])) if len(g) > 2 else 0
     return {"length": length, "cusps": cusps, "max_curvature": kappa,

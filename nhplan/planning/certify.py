@@ -97,11 +97,15 @@ def certify(chain, checker, start, goal, *, radius: float, step: float = 0.05, t
             problems.append(f"motion against the gear at s = {s[k]:.2f} m")
         if forward_only and (gear < 0).any():
             problems.append("a forward-only vehicle reverses")
-        nz = ds > 1e-12
+        # |dyaw| <= ds / r, with an absolute slack for intervals of 1e-9 m and less
+        over = np.abs(dth) - ds / radius * (1 + 1e-6) - 1e-9
+        nz = ds > 1e-6
         kappa = np.abs(dth[nz]) / ds[nz]
         cert.max_curvature = float(kappa.max()) if kappa.size else 0.0
-        if cert.max_curvature > (1.0 / radius) * (1 + 1e-6):
-            problems.append(f"curvature {cert.max_curvature:.4f} 1/m beyond 1/r = {1 / radius:.4f}")
+        if (over > 0).any():
+            k = int(np.argmax(over))
+            problems.append(f"curvature {abs(dth[k]) / max(ds[k], 1e-300):.4f} 1/m beyond 1/r = "
+                            f"{1 / radius:.4f} at s = {s[k]:.2f} m")
         if (chord > ds + 1e-9).any():
             problems.append("a chord longer than its arc")
     # exact collision check of every sample

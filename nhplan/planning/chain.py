@@ -90,6 +90,16 @@ class PathChain:
         lengths = self._lengths[:k0] + [l for _, l in mid] + self._lengths[k1 + 1:]
         return PathChain(pieces, lengths)
 
+    def subchain(self, s0: float, s1: float) -> list:
+        """The pieces of this chain between arc lengths ``s0 < s1`` (cut where needed)."""
+        k0, t0 = self.locate(s0)
+        k1, t1 = self.locate(s1)
+        if k0 == k1:
+            p = self.pieces[k0].split(t0)[1]
+            return [p.split(t1 - t0)[0]]
+        out = [self.pieces[k0].split(t0)[1]] + self.pieces[k0 + 1:k1] + [self.pieces[k1].split(t1)[0]]
+        return [p for p in out if p.length > 0]
+
     def sample(self, step: float = 0.05):
         """Dense samples of the whole chain: states ``(M, 3)``, gear ``(M,)``, arc length ``(M,)``.
 

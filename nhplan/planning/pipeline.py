@@ -16,7 +16,7 @@ from nhplan.planning import _ompl
 from nhplan.planning.certify import certify
 from nhplan.planning.chain import PathChain
 from nhplan.planning.holonomic import body_reach, holonomic_path
-from nhplan.planning.optimize import shortcut
+from nhplan.planning.optimize import roadmap_shortcut, shortcut, vertex_shortcut
 from nhplan.planning.subdivide import approximate
 from nhplan.result import PlanResult, PlanStatus
 from nhplan.steering import Dubins, ReedsShepp
@@ -171,7 +171,13 @@ def plan(world, vehicle, start, goal, *, planner: str = "rrtconnect", time_limit
     first_ok = cert.ok
     if optimize:
         t0 = time.perf_counter()
-        opt, sst = shortcut(chain, steer, cc, seed=seed, step=resolution, rounds=rounds, patience=patience,
+        opt, vinfo = vertex_shortcut(chain, steer, cc, step=resolution, cusp_cost=cusp_cost,
+                                     deadline=t0 + 0.3 * optimize_time)
+        stats["vertex_shortcuts"] = vinfo
+        opt, rinfo = roadmap_shortcut(opt, steer, cc, seed=seed, step=resolution, cusp_cost=cusp_cost,
+                                      deadline=t0 + 0.8 * optimize_time)
+        stats["roadmap_shortcuts"] = rinfo
+        opt, sst = shortcut(opt, steer, cc, seed=seed, step=resolution, rounds=rounds, patience=patience,
                             cusp_cost=cusp_cost, deadline=t0 + optimize_time)
         times["optimize"] = time.perf_counter() - t0
         stats["shortcuts"] = {"attempts": sst.attempts, "accepted": sst.accepted, "stopped": sst.stopped}
@@ -181,6 +187,8 @@ def plan(world, vehicle, start, goal, *, planner: str = "rrtconnect", time_limit
         times["certify"] += time.perf_counter() - t0
         if cert2.ok or not first_ok:
             chain, cert = opt, cert2
+        else:   # keep the certified first path; say why the optimised one was refused
+            stats["optimized_rejected"] = list(cert2.problems)
     stats["certificate"] = {"ok": cert.ok, "end_error": cert.end_error, "max_lateral": cert.max_lateral,
                             "continuous": cert.continuous, "problems": list(cert.problems)}
     if not cert.ok:

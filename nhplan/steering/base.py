@@ -134,6 +134,11 @@ class LocalPath:
                          np.array(tail_l), self.steer)
         return head, tail
 
+    def reversed(self) -> "LocalPath":
+        """The same curve driven from ``q1`` to ``q0`` (segments in reverse order, gears flipped)."""
+        return LocalPath(np.asarray(self.q1, dtype=float), np.asarray(self.q0, dtype=float), self.radius,
+                         tuple(reversed(self.kinds)), -np.asarray(self.lengths, dtype=float)[::-1], self.steer)
+
     @property
     def first_gear(self) -> int:
         return int(np.sign(self.lengths[0])) if len(self.lengths) else 0

@@ -1,0 +1,147 @@
+"""``nhplan plan``: plan a certified feasible path for the queries of a map."""
+
+from __future__ import annotations
+
+import os
+
+import click
+
+from nhplan.cli.options import dump_json, echo, figure_options, parse_state, vehicle_option
+
+PLANNER_NAMES = ("rrtconnect", "rrt", "rrtstar", "informedrrtstar", "sorrtstar", "bitstar", "prmstar",
+                 "prm", "fmt", "kpiece", "bkpiece", "lbkpiece", "est", "aorrtc")
+
+
+@click.command()
+@click.option("--map", "map_file", required=True, metavar="FILE", type=click.Path(dir_okay=False),
+              help="The map: nhplan YAML, ROS map_server YAML, MovingAI .map or TPCAP .csv.")
+@click.option("--query", "queries", multiple=True, metavar="NAME",
+              help="A query of the map (repeatable). Default: every query in the map.")
+@click.option("--start", metavar="X,Y,YAW", default=None, help="Start pose instead of a query (yaw in degrees).")
+@click.option("--goal", metavar="X,Y,YAW", default=None, help="Goal pose instead of a query (yaw in degrees).")
+@vehicle_option
+@click.option("--planner", type=click.Choice(PLANNER_NAMES), default="rrtconnect", show_default=True,
+              help="OMPL planner for the holonomic path (Dubins vehicles: in the Dubins space).")
+@click.option("--time", "time_limit", type=float, default=5.0, show_default=True,
+              help="Time budget in seconds for the global step and for the subdivision.")
+@click.option("--seed", type=int, default=0, show_default=True,
+              help="Random seed (OMPL and the shortcuts): the same seed gives the same path.")
+@click.option("--resolution", type=float, default=0.05, show_default=True,
+              help="Output sample spacing in metres; local paths are checked at this spacing.")
+@click.option("--margin", type=float, default=None,
+              help="Clearance (m) of the holonomic path. Default: min(0.15, 0.8 x the start's and goal's).")
+@click.option("--optimize/--no-optimize", default=True, show_default=True,
+              help="Shorten the path by random shortcuts with the same steering method.")
+@click.option("--cusp-cost", type=float, default=1.0, show_default=True,
+              help="Metres of path one cusp is worth to the shortcuts.")
+@click.option("--json", "json_out", metavar="FILE|-", default=None,
+              help="Write the path (nhplan-path/1) to FILE or '-' for stdout; several queries: "
+                   "FILE gets -QUERY before its suffix, '-' prints a JSON list.")
+@click.option("--csv", "csv_out", metavar="FILE", default=None,
+              help="Write the samples (state, gear, s) as CSV (several queries: -QUERY suffix).")
+@figure_options
+@click.pass_context
+def plan(ctx, map_file, queries, start, goal, vehicle, planner, time_limit, seed, resolution, margin,
+         optimize, cusp_cost, json_out, csv_out, png, svg):
+    """Plan a path the vehicle can really drive, certify it, and show it.
+
+    \b
+    The method (Murray 1990 §5.4; Laumond et al. 1994):
+      1. OMPL finds a holonomic path for the real footprint in SE(2),
+         ignoring the rolling constraint, at a clearance margin;
+      2. Reeds-Shepp steering replaces it by recursive subdivision
+         (complete: Reeds-Shepp curves are locally controllable);
+      3. random shortcuts with the same steering remove manoeuvres;
+      4. the path is certified: samples every --resolution metres are
+         collision-free by the exact check (and so is the motion between
+         them), no sideways motion, curvature <= 1/r, ends exact to 1e-6.
+
+    Forward-only (`--vehicle dubins`) vehicles are planned directly in OMPL's
+    Dubins space: Dubins steering is not locally controllable, so the
+    subdivision's completeness guarantee does not hold for them.
+
+    Exit status: 0 every query solved, 1 some query not solved (the JSON is
+    still written), 2 bad input.
+
+    \b
+    Examples:
+      nhplan plan --map maps/parking.yaml --query park --png park.png
+      nhplan plan --map maps/deadend.yaml --json - | jq '.[].metrics'
+      nhplan plan --map maps/slalom.yaml --start 3,8,0 --goal 40,8,0 --seed 7
+      nhplan plan --map maps/warehouse.yaml --vehicle dubins --planner bitstar
+    """
+    from nhplan.errors import NhplanError
+    from nhplan.planning import plan as run_plan
+    from nhplan.result import PlanStatus
+    from nhplan.vehicles import load_vehicle
+    from nhplan.world import Query, load_map
+
+    spec = load_map(map_file)
+    veh = load_vehicle(vehicle) if vehicle else spec.default_vehicle()
+    if (start is None) != (goal is None):
+        raise NhplanError("give both --start and --goal, or neither", entry="--start" if start is None else "--goal")
+    if start is not None:
+        if queries:
+            raise NhplanError("give --query or --start/--goal, not both", entry="--query")
+        todo = [Query("cli", parse_state(start, "--start", None, veh.angle_states),
+                      parse_state(goal, "--goal", None, veh.angle_states), "--start/--goal")]
+    elif queries:
+        todo = [spec.query(n) for n in queries]
+    else:
+        todo = list(spec.queries)
+        if not todo:
+            raise NhplanError("the map has no queries; give --start and --goal", file=map_file, entry="queries")
+    for name, v in (("--time", time_limit), ("--resolution", resolution)):
+        if not v > 0:
+            raise NhplanError(f"must be positive, got {v:g}", entry=name)
+    if margin is not None and not margin >= 0:
+        raise NhplanError(f"must be >= 0, got {margin:g}", entry="--margin")
+
+    to_stdout = json_out == "-"
+    say = (lambda text: click.echo(text, err=True) if not ctx.obj.get("quiet") else None) if to_stdout \
+        else (lambda text: echo(ctx, text))
+    several = len(todo) > 1
+    results, docs = [], []
+    bad_input = None
+    for k, q in enumerate(todo):
+        try:
+            s0, g0 = q.states(veh)
+        except NhplanError as e:
+            raise e.within(map_file) from None
+        if several:
+            say(f"[{k + 1}/{len(todo)}] {q.name} ...")
+        r = run_plan(spec.world, veh, s0, g0, planner=planner, time_limit=time_limit, seed=seed,
+                     resolution=resolution, margin=margin, optimize=optimize, cusp_cost=cusp_cost,
+                     query=q.name)
+        results.append(r)
+        say(r.summary())
+        doc = r.to_json()
+        doc["map_file"] = map_file
+        docs.append(doc)
+        if json_out and not to_stdout:
+            dump_json(doc, _name(json_out, q.name, several))
+        if csv_out and r.solved:
+            from nhplan.export import write_csv
+            write_csv(_name(csv_out, q.name, several), r.samples, r.gear, r.s, veh.state_names)
+        for fig in (png, svg):
+            if fig:
+                from nhplan.plotting import save_figure
+                out = save_figure(r.plot().figure, _name(fig, q.name, several))
+                say(f"  wrote {out}")
+        if r.status in (PlanStatus.INVALID_START, PlanStatus.INVALID_GOAL) and bad_input is None:
+            which = "start" if r.status is PlanStatus.INVALID_START else "goal"
+            entry = f"{q.entry or q.name}.{which}" if q.entry != "--start/--goal" else f"--{which}"
+            bad_input = NhplanError(r.message, file=map_file if q.entry != "--start/--goal" else None,
+                                    entry=entry)
+    if to_stdout:
+        dump_json(docs if several else docs[0], "-")
+    if bad_input is not None:
+        raise bad_input
+    ctx.exit(0 if all(r.solved for r in results) else 1)
+
+
+def _name(path: str, query: str, several: bool) -> str:
+    if not several:
+        return path
+    root, ext = os.path.splitext(path)
+    return f"{root}-{query}{ext}"
