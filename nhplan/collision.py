@@ -308,12 +308,15 @@ def _depth(geom, other, inside=False) -> float:
     pts = np.asarray(geom.exterior.coords)
     if inside:
         part = geom.intersection(other)
-        if part.is_empty:
+        if part.is_empty or part.area <= 0:
             return 0.0
         b = other.exterior
         cs = np.asarray(part.exterior.coords) if hasattr(part, "exterior") else \
             np.vstack([np.asarray(g.exterior.coords) for g in part.geoms if hasattr(g, "exterior")])
-        return float(max(shapely.distance(shapely.points(cs), b).max(), 0.0))
+        # corners reaching inside, or (when the outlines run along each other) the
+        # overlap's thickness: twice its largest inscribed circle
+        thick = 2 * shapely.maximum_inscribed_circle(part).length
+        return float(max(shapely.distance(shapely.points(cs), b).max(), thick, 0.0))
     return float(shapely.distance(shapely.points(pts), other).max())
 
 

@@ -131,7 +131,7 @@ def plan(ctx, map_file, queries, start, goal, vehicle, planner, time_limit, seed
         if r.status in (PlanStatus.INVALID_START, PlanStatus.INVALID_GOAL) and bad_input is None:
             which = "start" if r.status is PlanStatus.INVALID_START else "goal"
             entry = f"{q.entry or q.name}.{which}" if q.entry != "--start/--goal" else f"--{which}"
-            bad_input = NhplanError(r.message, file=map_file if q.entry != "--start/--goal" else None,
+            bad_input = NhplanError(r.stats.get("invalid_reason", r.message), file=map_file if q.entry != "--start/--goal" else None,
                                     entry=entry)
     if to_stdout:
         dump_json(docs if several else docs[0], "-")

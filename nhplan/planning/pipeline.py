@@ -112,7 +112,8 @@ def plan(world, vehicle, start, goal, *, planner: str = "rrtconnect", time_limit
     cc = checker or CollisionChecker(world, vehicle)
     for which, q, st in (("start", start, PlanStatus.INVALID_START), ("goal", goal, PlanStatus.INVALID_GOAL)):
         if not cc.exact_valid(q)[0]:
-            return finish(st, f"the {which} is in collision: {cc.describe_collision(q)}")
+            stats["invalid_reason"] = cc.describe_collision(q)
+            return finish(st, f"the {which} is in collision: {stats['invalid_reason']}")
     # the fast check is conservative by up to ~2 cells; refine the field if it refuses an end
     lb = float(cc.clearance_lb(np.array([start, goal])).min())
     for _ in range(2):

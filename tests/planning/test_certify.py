@@ -1,0 +1,84 @@
+"""The certificate: every way a path can be wrong is caught."""
+
+import math
+
+import numpy as np
+import pytest
+
+from nhplan.collision import CollisionChecker
+from nhplan.planning.certify import certify
+from nhplan.planning.chain import PathChain
+from nhplan.steering import ReedsShepp
+from nhplan.steering.base import LocalPath
+from nhplan.vehicles import Vehicle
+from nhplan.world import World
+
+CAR = Vehicle.preset("car")
+
+
+@pytest.fixture(scope="module")
+def cc():
+    return CollisionChecker(World((0, 0, 30, 20), circles=[(15, 10, 1.5)]), CAR)
+
+
+def test_a_good_path_passes(cc):
+    rs = ReedsShepp(4.0)
+    ch = PathChain([rs.path([3, 3, 0], [12, 4, 0.3]), rs.path([12, 4, 0.3], [20, 3, 0])])
+    c = certify(ch, cc, [3, 3, 0], [20, 3, 0], radius=4.0)
+    assert c.ok, c.problems
+    assert c.continuous is True
+    assert c.end_error < 1e-9
+    assert c.min_clearance == pytest.approx(float(cc.clearance(c.samples).min()))
+
+
+def test_collision_is_caught(cc):
+    rs = ReedsShepp(4.0)
+    ch = PathChain([rs.path([3, 10, 0], [27, 10, 0])])        # straight through the circle
+    c = certify(ch, cc, [3, 10, 0], [27, 10, 0], radius=4.0)
+    assert not c.ok and any("collides" in p and "circle 0" in p for p in c.problems)
+
+
+def test_wrong_goal_is_caught(cc):
+    rs = ReedsShepp(4.0)
+    ch = PathChain([rs.path([3, 3, 0], [10, 3, 0])])
+    c = certify(ch, cc, [3, 3, 0], [10, 3 + 1e-5, 0], radius=4.0)
+    assert not c.ok and any("miss" in p for p in c.problems)
+
+
+def test_tight_curvature_is_caught(cc):
+    tight = ReedsShepp(2.0)                    # the car cannot turn this sharply
+    ch = PathChain([tight.path([5, 3, 0], [8, 6, math.pi / 2])])
+    c = certify(ch, cc, [5, 3, 0], [8, 6, math.pi / 2], radius=4.0)
+    assert not c.ok and any("curvature" in p for p in c.problems)
+
+
+def test_sideways_jump_is_caught(cc):
+    rs = ReedsShepp(4.0)
+    a = rs.path([3, 3, 0], [8, 3, 0])
+    b = rs.path([8, 3.01, 0], [12, 3.01, 0])   # 1 cm to the side: the wheels would slip
+    c = certify(PathChain([a, b]), cc, [3, 3, 0], [12, 3.01, 0], radius=4.0)
+    assert not c.ok
+    assert any("sideways" in p for p in c.problems) and any("miss" in p for p in c.problems)
+
+
+def test_forward_only_vehicle_must_not_reverse(cc):
+    p = LocalPath(np.array([5.0, 3, 0]), np.array([3.0, 3, 0]), 4.0, ("S",), np.array([-2.0]), "x")
+    c = certify(PathChain([p]), cc, [5, 3, 0], [3, 3, 0], radius=4.0, forward_only=True)
+    assert not c.ok and any("reverses" in p for p in c.problems)
+
+
+def test_grazing_between_samples_is_not_certified():
+    # a wall corner that pokes between two samples spaced 1 m apart
+    import shapely
+    w = World((0, 0, 30, 20), [shapely.box(10.0, 4.02, 10.2, 6.0)])
+    cc = CollisionChecker(w, Vehicle.preset("point"))        # disc radius 0.5 at y = 3.5
+    p = LocalPath(np.array([5.0, 3.5, 0]), np.array([15.0, 3.5, 0]), 1.0, ("S",), np.array([10.0]), "x")
+    c = certify(PathChain([p]), cc, [5, 3.5, 0], [15, 3.5, 0], radius=1.0, step=1.0)
+    # samples at x = 5, 6, ... all clear the wall by 0.02 m: the certificate must still hold
+    assert c.ok and c.continuous
+    w2 = World((0, 0, 30, 20), [shapely.box(10.35, 3.9, 10.65, 6.0)])   # overlaps the disc only between samples
+    cc2 = CollisionChecker(w2, Vehicle.preset("point"))
+    S = p.sample(1.0)[0]
+    assert cc2.exact_valid(S).all()                           # the samples alone would pass
+    c2 = certify(PathChain([p]), cc2, [5, 3.5, 0], [15, 3.5, 0], radius=1.0, step=1.0)
+    assert not c2.ok

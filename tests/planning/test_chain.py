@@ -1,0 +1,74 @@
+"""PathChain and LocalPath surgery: split, reverse, replace, subchain, sample."""
+
+import math
+
+import numpy as np
+from hypothesis import given, settings, strategies as st
+
+from nhplan.planning.chain import PathChain
+from nhplan.steering import ReedsShepp
+
+coord = st.floats(-8, 8, allow_nan=False)
+yaw = st.floats(-math.pi, math.pi, allow_nan=False)
+pose = st.tuples(coord, coord, yaw)
+RS = ReedsShepp(2.0)
+
+
+def chain_of(poses):
+    return PathChain([RS.path(a, b) for a, b in zip(poses[:-1], poses[1:])])
+
+
+@settings(max_examples=60, deadline=None)
+@given(a=pose, b=pose, t=st.floats(0, 1))
+def test_split_keeps_the_curve(a, b, t):
+    p = RS.path(a, b)
+    h, tl = p.split(t * p.length)
+    assert abs(h.length + tl.length - p.length) < 1e-9
+    assert np.allclose(h.end(), tl.q0, atol=1e-9)
+    assert np.allclose(tl.end()[:2], p.end()[:2], atol=1e-9)
+    assert h.cusps + tl.cusps + (1 if h.last_gear and tl.first_gear and h.last_gear != tl.first_gear else 0) \
+        == p.cusps
+
+
+@settings(max_examples=60, deadline=None)
+@given(a=pose, b=pose)
+def test_reversed_drives_back(a, b):
+    p = RS.path(a, b)
+    r = p.reversed()
+    assert np.allclose(r.end()[:2], a[:2], atol=1e-9)
+    assert abs(math.remainder(r.end()[2] - a[2], 2 * math.pi)) < 1e-9
+    assert r.cusps == p.cusps and abs(r.length - p.length) < 1e-12
+    # a reversed Reeds-Shepp shortest path is a shortest path the other way
+    assert abs(r.length - RS.distance(b, a)) < 1e-9
+
+
+@settings(max_examples=40, deadline=None)
+@given(ps=st.lists(pose, min_size=3, max_size=5), u=st.floats(0, 1), v=st.floats(0, 1))
+def test_replace_and_subchain(ps, u, v):
+    ch = chain_of(ps)
+    if ch.length == 0:
+        return
+    s0, s1 = sorted((u * ch.length, v * ch.length))
+    a, b = ch.state(s0), ch.state(s1)
+    new = ch.replace(s0, s1, RS.path(a, b))
+    assert np.allclose(new.pieces[0].q0, ch.pieces[0].q0)
+    assert np.allclose(new.pieces[-1].end()[:2], ch.pieces[-1].end()[:2], atol=1e-8)
+    # the new length is the kept parts plus the new piece
+    assert abs(new.length - (ch.length - (s1 - s0) + RS.distance(a, b))) < 1e-8
+    if s1 - s0 > 1e-6:
+        sub = PathChain(ch.subchain(s0, s1))
+        assert abs(sub.length - (s1 - s0)) < 1e-8
+        assert np.allclose(sub.pieces[0].q0[:2], a[:2], atol=1e-9)
+
+
+@settings(max_examples=40, deadline=None)
+@given(ps=st.lists(pose, min_size=2, max_size=5))
+def test_sample_is_dense_and_counts_cusps(ps):
+    ch = chain_of(ps)
+    if ch.length == 0:
+        return
+    S, g, s = ch.sample(0.05)
+    assert np.hypot(*np.diff(S[:, :2], axis=0).T).max() <= 0.05 + 1e-9
+    assert abs(s[-1] - ch.length) < 1e-9
+    assert int(np.sum(g[1:-1] != g[:-2])) == ch.cusps == len(ch.cusp_positions())
+    assert np.abs(np.diff(S[:, 2])).max() < 0.05 / RS.radius + 1e-9    # yaw unwrapped

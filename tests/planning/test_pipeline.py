@@ -1,0 +1,139 @@
+"""The planner end to end: every bundled query solved and certified; statuses for the failures."""
+
+import math
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+import shapely
+
+import nhplan
+from nhplan.collision import CollisionChecker
+from nhplan.planning import plan
+from nhplan.planning.holonomic import body_reach, holonomic_path, segment_states
+from nhplan.planning.subdivide import approximate
+from nhplan.result import PlanStatus
+from nhplan.steering import ReedsShepp
+from nhplan.vehicles import Vehicle
+from nhplan.world import World
+
+from tests.conftest import BUNDLED_MAPS, MAPS
+
+CASES = [(m, q.name) for m in BUNDLED_MAPS for q in nhplan.load_map(MAPS / m).queries]
+
+
+def ompl_rs_distance(r, a, b):
+    """OMPL's own Reeds-Shepp distance: a lower bound on any feasible path's length."""
+    from ompl import base as ob
+    sp = ob.ReedsSheppStateSpace(r)
+    s, g = sp.allocState(), sp.allocState()
+    s.setXY(a[0], a[1]); s.setYaw(a[2]); g.setXY(b[0], b[1]); g.setYaw(b[2])
+    return sp.distance(s, g)
+
+
+@pytest.mark.parametrize("map_name,query", CASES)
+def test_bundled_queries_are_solved_and_certified(map_name, query):
+    spec = nhplan.load_map(MAPS / map_name)
+    veh = spec.default_vehicle()
+    q = spec.query(query)
+    r = plan(spec.world, veh, q.start, q.goal, seed=0, query=query)
+    assert r.status is PlanStatus.SOLVED, r.message
+    S = r.samples
+    # re-check independently of the certificate
+    cc = CollisionChecker(spec.world, veh)
+    assert cc.exact_valid(S).all()
+    assert np.allclose(S[0], q.start, atol=1e-9) and np.allclose(S[-1][:2], q.goal[:2], atol=1e-6)
+    assert abs(math.remainder(S[-1][2] - q.goal[2], 2 * math.pi)) < 1e-6
+    assert np.hypot(*np.diff(S[:, :2], axis=0).T).max() <= 0.05 + 1e-9
+    assert r.metrics["max_curvature"] <= 1 / veh.min_turning_radius + 1e-6
+    assert r.metrics["length"] >= ompl_rs_distance(veh.min_turning_radius, q.start, q.goal) - 1e-6
+    assert r.metrics["cusps"] == int(np.sum(r.gear[1:-1] != r.gear[:-2]))
+    assert r.metrics["cusps"] <= r.stats["cusps_before"]
+    assert r.stats["certificate"]["continuous"] is True
+    assert r.metrics["min_clearance"] > 0
+    t = r.metrics["time_s"]
+    assert set(t) >= {"global", "approximate", "optimize", "total"}
+    assert t["total"] >= t["global"] + t["approximate"] + t["optimize"] - 1e-9
+
+
+def test_invalid_start_and_goal_are_statuses():
+    w = World((0, 0, 20, 10), circles=[(10, 5, 1.0)])
+    car = Vehicle.preset("car")
+    r = plan(w, car, [10, 5, 0], [3, 3, 0])
+    assert r.status is PlanStatus.INVALID_START and "circle 0" in r.message and r.samples is None
+    r = plan(w, car, [3, 3, 0], [19.5, 5, 0])
+    assert r.status is PlanStatus.INVALID_GOAL and "bounds" in r.message
+
+
+def test_enclosed_goal_is_no_path_not_an_exception():
+    ring = shapely.Point(14, 5).buffer(4.5).difference(shapely.Point(14, 5).buffer(4.0))
+    w = World((0, 0, 30, 12), [shapely.Polygon(ring.exterior.coords, [ring.interiors[0].coords])])
+    r = plan(w, Vehicle.preset("car"), [3, 5, 0], [14, 5, 0], time_limit=0.5)
+    assert r.status in (PlanStatus.NO_PATH, PlanStatus.TIMEOUT)
+    assert not r.solved and r.samples is None and "holonomic" in r.message
+    d = r.to_json()
+    assert d["status"] == str(r.status) and d["samples"] == []
+
+
+def test_dubins_is_planned_directly_and_says_so():
+    w = World((0, 0, 40, 30), circles=[(20, 15, 3.0)])
+    veh = Vehicle.preset("dubins")
+    r = plan(w, veh, [5, 15, 0], [35, 15, 0], seed=1)
+    assert r.solved, r.message
+    assert (r.gear > 0).all()
+    assert "not locally controllable" in r.message and r.stats["method"] == "direct"
+    assert r.holonomic is None
+    from nhplan.steering import Dubins
+    assert r.metrics["length"] >= Dubins(veh.min_turning_radius).distance([5, 15, 0], [35, 15, 0]) - 1e-9
+
+
+def test_unplannable_models_are_refused_clearly():
+    with pytest.raises(nhplan.NhplanError, match="sinusoidal"):
+        plan(World((0, 0, 30, 30)), Vehicle.preset("truck-trailer"), [5, 5, 0, 0], [20, 20, 0, 0])
+
+
+def test_holonomic_path_keeps_the_margin():
+    from tests.conftest import random_world
+    car = Vehicle.preset("car")
+    cc = CollisionChecker(random_world(3, n_rect=12, n_circ=6), car)
+    grid = np.array([[x, y, 0.5] for x in np.arange(2, 38, 0.5) for y in np.arange(2, 38, 0.5)])
+    free = grid[cc.valid(grid, 0.3)]
+    a, b = free[0], free[-1]                 # near opposite corners
+    h = holonomic_path(cc, a, b, margin=0.1, seed=0)
+    assert h.status == "solved"
+    reach = body_reach(car)
+    dense = np.concatenate([segment_states(p, q, reach, 0.05) for p, q in zip(h.states[:-1], h.states[1:])])
+    assert cc.valid(dense, 0.1).all()
+    assert np.allclose(h.states[0], a) and np.allclose(h.states[-1], b)
+
+
+def test_subdivision_reports_where_it_gets_stuck():
+    # a holonomic path straight through an obstacle cannot be followed: say where
+    w = World((0, 0, 30, 10), circles=[(15, 5, 1.0)])
+    cc = CollisionChecker(w, Vehicle.preset("car"))
+    H = np.array([[3.0, 5, 0], [27.0, 5, 0]])
+    ap = approximate(H, ReedsShepp(4.0), cc, reach=3.7, max_depth=6)
+    assert not ap.ok and ap.pieces == []
+    assert "stuck near" in ap.message and "depth 6" in ap.message
+    assert 9 < ap.stuck[0] < 21
+
+
+def test_subdivision_terminates_on_a_sideways_step():
+    # thesis Lemma 5.7: a holonomic path in the open free space is approximated at finite depth
+    w = World((0, 0, 30, 10))
+    cc = CollisionChecker(w, Vehicle.preset("car"))
+    H = np.array([[10.0, 4.0, 0], [10.0, 6.0, 0]])          # pure sideways motion
+    ap = approximate(H, ReedsShepp(4.0), cc, reach=3.7)
+    assert ap.ok and ap.depth >= 0
+    assert np.allclose(ap.pieces[0].q0, H[0]) and np.allclose(ap.pieces[-1].q1, H[-1])
+
+
+def test_same_seed_same_path_across_processes():
+    code = ("import nhplan, json; from nhplan.planning import plan; s = nhplan.load_map('maps/parking.yaml'); "
+            "q = s.query('park'); r = plan(s.world, s.default_vehicle(), q.start, q.goal, seed=5); "
+            "print(json.dumps([r.metrics['length'], r.samples[::50].round(12).tolist()]))")
+    from tests.conftest import ROOT
+    outs = [subprocess.run([sys.executable, "-c", code], cwd=ROOT, capture_output=True, text=True, check=True).stdout
+            for _ in range(2)]
+    assert outs[0] == outs[1] and len(outs[0]) > 100
