@@ -110,6 +110,7 @@ def holonomic_path(checker, start, goal, *, margin: float, planner: str = "rrtco
     raw = len(S)
     if shortcut_rounds:
         S = shortcut_polyline(S, mc, np.random.default_rng(seed), shortcut_rounds)
+        S = orient_polyline(S, mc)
     S[:, 2] = _unwrap_shortest(S[:, 2])
     return HolonomicPath(S, "solved", out.time, raw, out.iterations)
 
@@ -137,6 +138,38 @@ def shortcut_polyline(S: np.ndarray, check, rng, rounds: int) -> np.ndarray:
         else:
             fails += 1
     return np.array(S)
+
+
+def orient_polyline(S: np.ndarray, check, max_gap: float = 3.0) -> np.ndarray:
+    """Turn the path's headings towards its direction of travel where the motions stay free.
+
+    OMPL's SE(2) vertices carry random headings; a car approximating them drives
+    sideways and backwards. Long segments get intermediate vertices every
+    ``max_gap`` m; each interior vertex then takes the heading of its travel
+    direction (or the opposite, reversing) when both motions at the vertex stay
+    valid, else keeps its own. Subdivision then mostly produces forward motion.
+    """
+    pts = [np.asarray(S[0], dtype=float)]
+    for a, b in zip(S[:-1], S[1:]):
+        d = math.hypot(b[0] - a[0], b[1] - a[1])
+        k = int(d // max_gap)
+        dth = math.remainder(b[2] - a[2], 2 * math.pi)
+        for i in range(1, k + 1):
+            t = i / (k + 1)
+            pts.append(np.array([a[0] + t * (b[0] - a[0]), a[1] + t * (b[1] - a[1]), a[2] + t * dth]))
+        pts.append(np.asarray(b, dtype=float))
+    P = np.array(pts)
+    for i in range(1, len(P) - 1):
+        d = P[i + 1, :2] - P[i - 1, :2]
+        if np.hypot(*d) < 1e-9:
+            continue
+        heading = math.atan2(d[1], d[0])
+        for cand in (heading, heading + math.pi):
+            q = np.array([P[i, 0], P[i, 1], cand])
+            if check(P[i - 1], q) and check(q, P[i + 1]):
+                P[i] = q
+                break
+    return P
 
 
 def interpolate_polyline(S: np.ndarray, u: np.ndarray, reach: float) -> np.ndarray:

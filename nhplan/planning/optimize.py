@@ -268,9 +268,11 @@ def _roadmap_round(chain, steering, checker, rng, step, nv, ns, k, spread, cusp_
         if sum(len(e) for e in extra) >= ns:
             break
         base = S_path[rng.integers(0, len(S_path), 4 * ns)]
+        # half the headings near the path's own (they make short detours), half anything
+        yaw = np.where(rng.random(len(base)) < 0.5, base[:, 2] + rng.normal(0, 0.4, len(base)),
+                       rng.uniform(-math.pi, math.pi, len(base)))
         cand = np.column_stack([base[:, 0] + rng.normal(0, spread, len(base)),
-                                base[:, 1] + rng.normal(0, spread, len(base)),
-                                rng.uniform(-math.pi, math.pi, len(base))])
+                                base[:, 1] + rng.normal(0, spread, len(base)), yaw])
         extra.append(cand[checker.valid(cand, 0.0)])
     X = np.concatenate(extra)[:ns] if extra else np.zeros((0, 3))
     V = np.concatenate([P, X])
