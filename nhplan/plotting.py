@@ -212,5 +212,5 @@ def plot_plan(result, ax=None, footprints: int = 12, title: str | None = None):
         ax.plot([st[0]], [st[1]], "x", color="k", ms=8, mew=2, label="stuck here", zorder=7)
     plot_vehicle(result.vehicle, result.start, ax, color=START, alpha=0.35, label="start", zorder=6)
     plot_vehicle(result.vehicle, result.goal, ax, color=GOAL, alpha=0.35, label="goal", zorder=6)
-    ax.legend(loc="upper left", fontsize=7, framealpha=0.85, ncol=3)
+    ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.13), fontsize=7, frameon=False, ncol=7)
     return ax

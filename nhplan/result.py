@@ -97,6 +97,9 @@ class PlanResult:
             lines.append(f"  length {m['length']:.2f} m, {m['cusps']} cusp{'s' if m['cusps'] != 1 else ''}"
                          f" (before shortcuts {st.get('cusps_before', '?')}), min clearance "
                          f"{m['min_clearance']:.3f} m, max curvature {m['max_curvature']:.3f} 1/m")
+            if "depth" in st:
+                lines.append(f"  subdivision depth {st['depth']}, {st['steering_calls']} steering calls, "
+                             f"{st['pieces_before']} pieces -> {m.get('pieces', '?')} after shortcuts")
             if self.message:
                 lines.append(f"  note: {self.message}")
         if t:

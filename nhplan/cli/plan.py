@@ -9,7 +9,7 @@ import click
 from nhplan.cli.options import dump_json, echo, figure_options, parse_state, vehicle_option
 
 PLANNER_NAMES = ("rrtconnect", "rrt", "rrtstar", "informedrrtstar", "sorrtstar", "bitstar", "prmstar",
-                 "prm", "fmt", "kpiece", "bkpiece", "lbkpiece", "est", "aorrtc")
+                 "prm", "fmt", "kpiece", "bkpiece", "lbkpiece", "aorrtc")
 
 
 @click.command()

@@ -9,7 +9,9 @@ the RNG seed must be set before any OMPL object exists (and only once per
 process); validity callbacks must return a real ``bool``; solution paths are
 references and are copied out as floats at once; AORRTC is never used on
 Dubins (it crashes); anytime planners stop on an iteration count so that a
-seed gives the same path, with the time budget as a hard cap.
+seed gives the same path, with the time budget as a hard cap; PRM and PRM*,
+which grow their roadmap in a second thread, get C++ termination conditions
+(a Python one deadlocks them) and so depend on timing.
 """
 
 from __future__ import annotations
@@ -36,13 +38,15 @@ PLANNERS = {
     "kpiece": ("KPIECE1", False),
     "bkpiece": ("BKPIECE1", False),
     "lbkpiece": ("LBKPIECE1", False),
-    "est": ("EST", False),
     "aorrtc": ("AORRTC", True),
 }
 
 #: planners that assume reversible edges or symmetric distances: unsafe on Dubins
 _NOT_FOR_DUBINS = {"aorrtc", "prmstar", "prm", "bkpiece", "lbkpiece", "rrtstar", "informedrrtstar",
                    "sorrtstar"}
+
+#: planners with an internal thread: C++ termination conditions only, time-dependent results
+_THREADED = {"prm", "prmstar"}
 
 _seed_used: list[int] = []
 
@@ -52,7 +56,7 @@ def seed_rng(seed: int) -> bool:
     from ompl import util as ou
     if not _seed_used:
         ou.setLogLevel(ou.LOG_NONE)
-        ou.RNG.setSeed(int(seed) & 0x7FFFFFFF or 1)
+        ou.RNG.setSeed(int(seed) % 2147483646 + 1)     # OMPL wants a positive seed; keep seeds distinct
         _seed_used.append(int(seed))
         return True
     return _seed_used[0] == int(seed)
@@ -64,7 +68,7 @@ def check_planner(name: str, space: str = "se2") -> str:
         raise NhplanError(f"unknown planner {name!r}; planners: {', '.join(PLANNERS)}", entry="--planner")
     if space == "dubins" and key in _NOT_FOR_DUBINS:
         raise NhplanError(f"planner {name!r} assumes reversible motions or a symmetric distance and is not "
-                          f"safe in OMPL's DubinsStateSpace; use rrtconnect, rrt, bitstar, kpiece or est",
+                          f"safe in OMPL's DubinsStateSpace; use rrtconnect, rrt, bitstar or kpiece",
                           entry="--planner")
     return key
 
@@ -164,7 +168,14 @@ def solve(kind: str, bounds, start, goal, is_valid, *, radius: float = 1.0, moti
         count[0] += 1
         return count[0] > cap or time.perf_counter() > deadline
 
-    status = ss.solve(ob.PlannerTerminationCondition(stop))
+    if key in _THREADED:
+        # PRM grows its roadmap in a second C++ thread; a Python termination callback
+        # would then deadlock (the bindings never release the GIL), so use C++ ones
+        ptc = ob.plannerOrTerminationCondition(ob.timedPlannerTerminationCondition(float(time_limit)),
+                                               ob.exactSolnPlannerTerminationCondition(ss.getProblemDefinition()))
+        status = ss.solve(ptc)
+    else:
+        status = ss.solve(ob.PlannerTerminationCondition(stop))
     elapsed = time.perf_counter() - t0
     if bool(status) and ss.haveExactSolutionPath():
         if simplify:

@@ -145,6 +145,7 @@ def plan(world, vehicle, start, goal, *, planner: str = "rrtconnect", time_limit
         stats["depth"] = ap.depth
         stats["steering_calls"] = ap.steers
         if not ap.ok:
+            stats["stuck"] = None if ap.stuck is None else [float(v) for v in ap.stuck]
             return finish(PlanStatus.TIMEOUT if ap.timeout else PlanStatus.NO_PATH, ap.message,
                           holonomic=hp.states)
         chain = PathChain(ap.pieces)

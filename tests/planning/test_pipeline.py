@@ -137,3 +137,16 @@ def test_same_seed_same_path_across_processes():
     outs = [subprocess.run([sys.executable, "-c", code], cwd=ROOT, capture_output=True, text=True, check=True).stdout
             for _ in range(2)]
     assert outs[0] == outs[1] and len(outs[0]) > 100
+
+
+def test_plot_has_what_the_issue_lists():
+    spec = nhplan.load_map(MAPS / "parking.yaml")
+    q = spec.query("leave")
+    r = plan(spec.world, spec.default_vehicle(), q.start, q.goal, seed=0, query="leave")
+    ax = r.plot()
+    labels = {t.get_text() for t in ax.get_legend().get_texts()}
+    assert {"holonomic path", "forward", "start", "goal"} <= labels
+    assert f"{r.metrics['length']:.1f} m" in ax.get_title() and "cusp" in ax.get_title()
+    assert any(t.get_text().endswith(" m") for t in ax.texts)          # the scale bar
+    import matplotlib.pyplot as plt
+    plt.close(ax.figure)
