@@ -42,6 +42,7 @@ def main(ctx, verbose, quiet):
     Examples:
       nhplan plan --map maps/parking.yaml --query park --png park.png
       nhplan check maps/parking.yaml --png parking.png
+      nhplan analyze --system trailers:2
       nhplan check maps/deadend.yaml --vehicle tpcap --json
       nhplan steer --from 0,0,0 --to 0,2,0 --png sideways.png
     """
@@ -53,8 +54,9 @@ def main(ctx, verbose, quiet):
         warnings.simplefilter("ignore")
 
 
-from nhplan.cli import check, plan, steer  # noqa: E402,F401
+from nhplan.cli import analyze, check, plan, steer  # noqa: E402,F401
 
 main.add_command(check.check)
 main.add_command(steer.steer)
 main.add_command(plan.plan)
+main.add_command(analyze.analyze)

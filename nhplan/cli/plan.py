@@ -117,6 +117,8 @@ def plan(ctx, map_file, queries, start, goal, vehicle, planner, time_limit, seed
         say(r.summary())
         doc = r.to_json()
         doc["map_file"] = map_file
+        if json_out:
+            doc["analysis"] = _analysis(veh, s0)
         docs.append(doc)
         if json_out and not to_stdout:
             dump_json(doc, _name(json_out, q.name, several))
@@ -138,6 +140,13 @@ def plan(ctx, map_file, queries, start, goal, vehicle, planner, time_limit, seed
     if bad_input is not None:
         raise bad_input
     ctx.exit(0 if all(r.solved for r in results) else 1)
+
+
+def _analysis(vehicle, start):
+    """The controllability analysis of the vehicle at its start (``nhplan analyze``'s JSON)."""
+    from nhplan.analysis import analyze
+    from nhplan.analysis.systems import system_for_vehicle
+    return analyze(system_for_vehicle(vehicle), start).to_json()
 
 
 def _name(path: str, query: str, several: bool) -> str:

@@ -1,0 +1,227 @@
+"""Lie brackets, the filtration G1 ⊂ G2 ⊂ ..., growth vector, regularity, controllability.
+
+Brackets are symbolic (sympy), [f, g] = (dg/dx) f - (df/dx) g; they are
+evaluated numerically (lambdify). Level k of the filtration is spanned by the
+brackets of the P. Hall basis elements of length <= k (a basis of the free Lie
+algebra, so nothing redundant is computed and nothing is missed).
+
+Ranks at a point are numerical: singular values of the matrix of evaluated
+fields, with the tolerance ``tol * sigma_max`` reported alongside the gap
+between the last singular value kept and the first one dropped.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from nhplan.analysis.hall import hall_basis, length, to_string
+
+
+def lie_bracket(f, g, x):
+    """[f, g] = (dg/dx) f - (df/dx) g for sympy column matrices ``f``, ``g`` over states ``x``."""
+    import sympy as sp
+    X = sp.Matrix(x)
+    return g.jacobian(X) * f - f.jacobian(X) * g
+
+
+class Brackets:
+    """The brackets of a system's input fields along a P. Hall basis, computed once and cached.
+
+    Parameters
+    ----------
+    system : System
+    depth : int
+        Longest bracket (level of the filtration).
+    """
+
+    def __init__(self, system, depth: int):
+        import sympy as sp
+        self.system = system
+        self.depth = int(depth)
+        self.words = hall_basis(system.m, self.depth) if system.m > 1 else [0]
+        names = list(system.input_names)
+        self.labels = [to_string(w, ["g%d" % (i + 1) for i in range(system.m)]) for w in self.words]
+        self.input_labels = [to_string(w, names) for w in self.words]
+        cache = {}
+        for i in range(system.m):
+            cache[i] = system.fields[i]
+        exprs = []
+        for w in self.words:
+            if w not in cache:
+                cache[w] = lie_bracket(cache[w[0]], cache[w[1]], system.x)
+            exprs.append(cache[w])
+        self.symbolic = exprs
+        self.levels = np.array([length(w) for w in self.words])
+        flat = [e for col in exprs for e in col]
+        self._f = sp.lambdify([system.x], flat, modules="numpy", cse=True)
+
+    def evaluate(self, point) -> np.ndarray:
+        """``(n, N)``: every bracket field at ``point``."""
+        vals = self._f(np.asarray(point, dtype=float))
+        n = self.system.n
+        M = np.array([float(v) for v in vals]).reshape(len(self.words), n).T
+        return M
+
+
+def numerical_rank(M: np.ndarray, tol: float = 1e-8) -> tuple[int, float, float, float]:
+    """(rank, threshold, smallest kept singular value, largest dropped) of ``M``."""
+    if M.size == 0:
+        return 0, 0.0, math.nan, math.nan
+    s = np.linalg.svd(M, compute_uv=False)
+    thr = tol * max(s[0], 1e-300)
+    r = int(np.sum(s > thr))
+    return r, float(thr), float(s[r - 1]) if r else math.nan, float(s[r]) if r < len(s) else 0.0
+
+
+@dataclass
+class Filtration:
+    """Ranks of G1 ⊂ G2 ⊂ ... at one point."""
+
+    point: np.ndarray
+    ranks: list
+    spanning: list = field(default_factory=list)     # labels of brackets that raised the rank
+    gaps: list = field(default_factory=list)          # (kept, dropped) singular values per level
+    tol: float = 1e-8
+    finite: bool = True
+
+
+def filtration(br: Brackets, point, tol: float = 1e-8) -> Filtration:
+    """Ranks of each level at ``point``, and a choice of brackets spanning the increments."""
+    M = br.evaluate(point)
+    if not np.all(np.isfinite(M)):
+        return Filtration(np.asarray(point, dtype=float), [], [], [], tol, False)
+    ranks, gaps, spanning = [], [], []
+    basis_cols = []
+    for k in range(1, br.depth + 1):
+        cols = np.flatnonzero(br.levels <= k)
+        r, _, kept, dropped = numerical_rank(M[:, cols], tol)
+        ranks.append(r)
+        gaps.append((kept, dropped))
+        # greedy: brackets of this level that add a direction
+        for c in np.flatnonzero(br.levels == k):
+            trial = basis_cols + [c]
+            if numerical_rank(M[:, trial], tol)[0] == len(trial):
+                basis_cols = trial
+                spanning.append(br.labels[c])
+        if r == br.system.n:
+            break
+    return Filtration(np.asarray(point, dtype=float), ranks, spanning, gaps, tol)
+
+
+@dataclass
+class Analysis:
+    """What :func:`analyze` found. See the fields; ``to_json`` gives the CLI's keys."""
+
+    system: object
+    point: np.ndarray
+    depth: int
+    growth_vector: list
+    relative_growth_vector: list
+    degree_of_nonholonomy: int | None
+    controllable: bool
+    regular: bool
+    regular_reason: str
+    generic_growth_vector: list
+    spanning: list
+    tol: float
+    gaps: list
+    brockett: dict
+    notes: list
+    time_s: float = 0.0
+
+    def to_json(self) -> dict:
+        s = self.system
+        return {
+            "system": s.name, "description": s.description, "n": s.n, "m": s.m,
+            "state_names": list(s.state_names), "input_names": list(s.input_names),
+            "point": [float(v) for v in self.point], "angle_unit": "rad", "depth": self.depth,
+            "growth_vector": self.growth_vector, "relative_growth_vector": self.relative_growth_vector,
+            "degree_of_nonholonomy": self.degree_of_nonholonomy,
+            "degree_convention": "bracket levels beyond the inputs (Murray 1990); texts that count the "
+                                 "inputs' level too give one more",
+            "controllable": self.controllable, "regular": self.regular, "regular_reason": self.regular_reason,
+            "generic_growth_vector": self.generic_growth_vector, "spanning_brackets": self.spanning,
+            "rank_tolerance": self.tol,
+            "singular_value_gaps": [[_num(a), _num(b)] for a, b in self.gaps],
+            "brockett": self.brockett, "notes": self.notes, "time_s": self.time_s,
+        }
+
+
+def _num(v):
+    return None if v is None or (isinstance(v, float) and not math.isfinite(v)) else float(v)
+
+
+def analyze(system, point=None, depth: int | None = None, tol: float = 1e-8, seed: int = 0,
+            perturbations: int = 8, radius: float = 1e-3) -> Analysis:
+    """Controllability analysis of ``system`` at ``point`` (default: the system's regular point).
+
+    Parameters
+    ----------
+    depth : int, optional
+        Longest bracket; default ``n - m + 1`` (enough when every level adds a direction).
+    tol : float
+        Relative singular-value threshold for ranks.
+    perturbations, radius :
+        Regularity test: the growth vector must be the same at this many random
+        points within ``radius`` (each coordinate) of ``point``.
+
+    Examples
+    --------
+    >>> from nhplan.analysis import get_system
+    >>> a = analyze(get_system("car-steer"))
+    >>> a.growth_vector, a.degree_of_nonholonomy, a.brockett["verdict"]
+    ([2, 3, 4], 2, 'fails')
+    """
+    import time
+    from nhplan.analysis.brockett import brockett_condition
+    t0 = time.perf_counter()
+    n, m = system.n, system.m
+    depth = int(depth or max(1, n - m + 1))
+    p = np.asarray(point if point is not None else system.point, dtype=float)
+    if p.shape != (n,):
+        from nhplan.errors import NhplanError
+        raise NhplanError(f"expected {n} numbers ({', '.join(system.state_names)}), got {p.size}", entry="--at")
+    br = Brackets(system, depth)
+    f0 = filtration(br, p, tol)
+    notes = list(system.notes)
+    if not f0.finite:
+        notes.append("the vector fields are undefined at this point (a singularity of the model)")
+    ranks = f0.ranks
+    rng = np.random.default_rng(seed)
+    near = [filtration(br, p + rng.uniform(-radius, radius, n), tol).ranks for _ in range(perturbations)]
+    regular = f0.finite and all(r == ranks for r in near)
+    if regular:
+        why = f"the ranks are the same at {perturbations} random points within {radius:g} of it"
+    else:
+        higher = [r for r in near if r != ranks]
+        why = (f"the ranks differ nearby (here {ranks}, nearby e.g. {higher[0] if higher else '?'}): a singular "
+               f"configuration, where more bracket levels can be needed")
+    # generic: the largest ranks over random points
+    generic = []
+    gen_pts = [np.where(np.isin(np.arange(n), system.angle_states), rng.uniform(-0.6, 0.6, n),
+                        rng.uniform(-1, 1, n)) for _ in range(5)]
+    for q in gen_pts:
+        generic = _max_ranks(generic, filtration(br, q, tol).ranks)
+    full = bool(ranks) and ranks[-1] == n
+    degree = len(ranks) - 1 if full else None
+    if not full:
+        notes.append(f"rank {ranks[-1] if ranks else 0} < {n} after brackets of length {depth}: not shown "
+                     f"controllable at this point (try a larger --depth)")
+    rel = [ranks[0]] + [b - a for a, b in zip(ranks[:-1], ranks[1:])] if ranks else []
+    bro = brockett_condition(system, p, tol)
+    return Analysis(system, p, depth, ranks, rel, degree, full, regular, why, generic, f0.spanning, tol, f0.gaps,
+                    bro, notes, time.perf_counter() - t0)
+
+
+def _max_ranks(a, b):
+    L = max(len(a), len(b))
+    a = a + [a[-1]] * (L - len(a)) if a else [0] * L
+    b = b + [b[-1]] * (L - len(b)) if b else [0] * L
+    out = [max(x, y) for x, y in zip(a, b)]
+    # stop the list at the first level reaching its final value
+    while len(out) > 1 and out[-1] == out[-2]:
+        out.pop()
+    return out
