@@ -292,7 +292,7 @@ _MAP_KEYS = ("nhplan", "name", "description", "angles", "bounds", "obstacles", "
 def _pose(value, entry, to_rad) -> np.ndarray:
     if not isinstance(value, (list, tuple)) or len(value) < 3:
         n = len(value) if isinstance(value, (list, tuple)) else None
-        raise MapError(f"expected a pose [x, y, yaw, ...] of at least 3 numbers"
+        raise MapError("expected a pose [x, y, yaw, ...] of at least 3 numbers"
                        + (f", got {n}" if n is not None else f", got {value!r}"), entry=entry)
     v = numbers(value, entry, err=MapError)
     return np.array(v[:2] + [to_rad(a) for a in v[2:]])
