@@ -127,6 +127,17 @@ class CollisionChecker:
             ok &= self.within_limits(s)
         return ok
 
+    def segment_free(self, a, b, reach: float, step: float, margin: float | None = None) -> bool:
+        """Fast check of the SE(2) straight motion ``a -> b`` (yaw along the shorter arc) for a
+        single-body vehicle: states no more than ``step`` apart for any body point (``reach`` is
+        the farthest body point from the reference), checked in bisection order with an early exit."""
+        m = self.margin if margin is None else float(margin)
+        starts, dx, dy, r, bd = self._pack()
+        f = self.field
+        return bool(_kernel_segment(float(a[0]), float(a[1]), float(a[2]), float(b[0]), float(b[1]), float(b[2]),
+                                    float(reach), float(step), f.safe_flat, f.shape[1], f.shape[0], f.x0, f.y0,
+                                    1.0 / f.h, bd[0, 0], bd[0, 1], dx, dy, r, m))
+
     # ------------------------------------------------------------ fast, scalar
     def is_valid(self, state, margin: float | None = None) -> bool:
         """Scalar fast check of one state (for OMPL's callbacks); same answer as :meth:`valid`."""
@@ -378,3 +389,36 @@ def _kernel_clearance(poses, S, nx, ny, x0, y0, inv, starts, dx, dy, r):
                     best = v
         out[k] = best
     return out
+
+
+@njit(cache=True, nogil=True)
+def _kernel_segment(ax, ay, ath, bx, by, bth, reach, step, S, nx, ny, x0, y0, inv, bdx, bdr, dx, dy, r, m):
+    dth = bth - ath
+    dth = (dth + np.pi) % (2 * np.pi) - np.pi
+    d = np.hypot(bx - ax, by - ay) + reach * abs(dth)
+    n = max(2, int(np.ceil(d / step)) + 1)
+    # bisection order (as OMPL's discrete validator): ends first, then midpoints
+    k = 1
+    while k < n:
+        k *= 2
+    stride = k
+    seen_end = False
+    while stride >= 1:
+        first = 0 if not seen_end else stride
+        inc = stride if not seen_end else 2 * stride
+        i = first
+        while i <= k:
+            if i <= n - 1 or (i == k and not seen_end):
+                j = i if i <= n - 1 else n - 1
+                t = j / (n - 1)
+                px, py, th = ax + t * (bx - ax), ay + t * (by - ay), ath + t * dth
+                c, s = np.cos(th), np.sin(th)
+                if not _at(S, nx, ny, x0, y0, inv, px + bdx * c, py + bdx * s) > bdr + m:
+                    for q in range(len(r)):
+                        if not _at(S, nx, ny, x0, y0, inv, px + dx[q] * c - dy[q] * s,
+                                   py + dx[q] * s + dy[q] * c) > r[q] + m:
+                            return False
+            i += inc
+        seen_end = True
+        stride //= 2
+    return True

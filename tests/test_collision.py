@@ -109,3 +109,16 @@ def test_jackknife_limit():
     assert cc.is_valid(ok) and cc.exact_valid(np.array([ok]))[0]
     assert not cc.is_valid(bad) and not cc.valid(np.array([bad]))[0] and not cc.exact_valid(np.array([bad]))[0]
     assert "jack-knifed" in cc.describe_collision(bad)
+
+
+def test_segment_free_agrees_with_checking_every_state(world50):
+    from nhplan.planning.holonomic import body_reach, segment_states
+    car = Vehicle.preset("car")
+    cc = CollisionChecker(world50, car)
+    reach = body_reach(car)
+    rng = np.random.default_rng(4)
+    A = np.column_stack([rng.uniform(0, 40, 800), rng.uniform(0, 40, 800), rng.uniform(-4, 4, 800)])
+    B = A + np.column_stack([rng.normal(0, 2, 800), rng.normal(0, 2, 800), rng.normal(0, 1.5, 800)])
+    fast = [cc.segment_free(a, b, reach, 0.05, 0.1) for a, b in zip(A, B)]
+    slow = [bool(cc.valid(segment_states(a, b, reach, 0.05), 0.1).all()) for a, b in zip(A, B)]
+    assert fast == slow and 0 < sum(fast) < len(fast)

@@ -115,8 +115,8 @@ def certify(chain, checker, start, goal, *, radius: float, step: float = 0.05, t
         problems.append(f"sample {k} (s = {s[k]:.2f} m) collides: {checker.describe_collision(S[k])}")
         cert.min_clearance = 0.0
         return cert
-    clr = checker.clearance(S)
-    cert.min_clearance = float(clr.min())
+    clr = _clearances(checker, S)
+    cert.min_clearance = clr.min()
     if len(checker.vehicle.bodies) == 1 and len(S) > 1:
         cert.continuous, cert.refined = _swept_free(chain, checker, S, s, clr, body_reach(checker.vehicle))
         if not cert.continuous:
@@ -126,11 +126,51 @@ def certify(chain, checker, start, goal, *, radius: float, step: float = 0.05, t
     return cert
 
 
+class _Clearance:
+    """Exact clearances computed only where they matter.
+
+    The fast lower bound ``lb`` (never above the exact clearance, and at most
+    ``delta = sqrt(2) h + overshoot`` below it) decides most questions; the
+    exact value (shapely) is computed on demand, and for every sample whose
+    bound is within ``delta`` of the smallest, so that the minimum is exact.
+    """
+
+    def __init__(self, checker, S):
+        self.cc, self.S = checker, S
+        self.lb = np.maximum(checker.clearance_lb(S), 0.0)
+        self.exact = np.full(len(S), np.nan)
+        f = checker.field
+        delta = math.sqrt(2) * f.h + checker.overshoot + 1e-5
+        clipped = self.lb.min() + delta >= f.band - max(r for _, r in checker.bound_disks) - 2 * f.h
+        self._fill(np.arange(len(S)) if clipped else np.flatnonzero(self.lb <= self.lb.min() + delta))
+
+    def _fill(self, idx):
+        idx = idx[np.isnan(self.exact[idx])]
+        if len(idx):
+            self.exact[idx] = self.cc.clearance(self.S[idx])
+
+    def min(self):
+        return float(np.nanmin(self.exact))
+
+    def best(self, idx):
+        """Exact where known, else the lower bound."""
+        return np.where(np.isnan(self.exact[idx]), self.lb[idx], self.exact[idx])
+
+
+def _clearances(checker, S):
+    return _Clearance(checker, S)
+
+
 def _swept_free(chain, checker, S, s, clr, reach, levels: int = 4, split: int = 8):
     """Prove every interval between samples free (see module docstring); refine where needed."""
     # use the arc length (not the chord) for the point travel on arcs
     ell = np.diff(s) + reach * np.abs(np.diff(S[:, 2]))
-    bad = np.flatnonzero(clr[:-1] + clr[1:] <= ell)
+    c = clr.best(np.arange(len(S)))
+    bad = np.flatnonzero(c[:-1] + c[1:] <= ell)
+    if len(bad):                      # the bound was not enough: use the exact clearances there
+        clr._fill(np.unique(np.concatenate([bad, bad + 1])))
+        c = clr.best(np.arange(len(S)))
+        bad = np.flatnonzero(c[:-1] + c[1:] <= ell)
     refined = 0
     for k in bad:
         todo = [(s[k], s[k + 1], 0)]

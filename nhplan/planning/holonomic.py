@@ -59,7 +59,7 @@ def segment_states(a, b, reach: float, step: float) -> np.ndarray:
     """States along the SE(2) straight motion a -> b, no body point moving more than ``step``."""
     a = np.asarray(a, dtype=float)
     b = np.asarray(b, dtype=float)
-    dth = math.remainder(b[2] - a[2], 2 * math.pi)
+    dth = float(shorter_arc(b[2] - a[2]))
     d = math.hypot(b[0] - a[0], b[1] - a[1]) + reach * abs(dth)
     n = max(2, int(math.ceil(d / step)) + 1)
     t = np.linspace(0.0, 1.0, n)[:, None]
@@ -70,10 +70,14 @@ def segment_states(a, b, reach: float, step: float) -> np.ndarray:
 def motion_checker(checker, margin: float, step: float):
     """A vectorised SE(2) motion check ``f(a, b) -> bool`` at clearance ``margin``."""
     reach = body_reach(checker.vehicle)
+    if len(checker.vehicle.bodies) == 1:
+        def check(a, b):     # one numba call, bisection order, early exit
+            return checker.segment_free(a, b, reach, step, margin)
+        return check
 
-    def check(a, b):
+    def check_many(a, b):
         return bool(checker.valid(segment_states(a, b, reach, step), margin).all())
-    return check
+    return check_many
 
 
 def holonomic_path(checker, start, goal, *, margin: float, planner: str = "rrtconnect",
@@ -115,10 +119,15 @@ def holonomic_path(checker, start, goal, *, margin: float, planner: str = "rrtco
     return HolonomicPath(S, "solved", out.time, raw, out.iterations)
 
 
+def shorter_arc(d):
+    """The yaw step taken by SE(2) interpolation, in [-pi, pi): the same formula as the
+    collision kernel's, so that a half turn goes the way that was checked."""
+    return (np.asarray(d, dtype=float) + math.pi) % (2 * math.pi) - math.pi
+
+
 def _unwrap_shortest(yaw: np.ndarray) -> np.ndarray:
     """Yaws such that each step is the shorter arc (what SE(2) interpolation does)."""
-    d = np.array([math.remainder(v, 2 * math.pi) for v in np.diff(yaw)])
-    return np.concatenate([[yaw[0]], yaw[0] + np.cumsum(d)])
+    return np.concatenate([[yaw[0]], yaw[0] + np.cumsum(shorter_arc(np.diff(yaw)))])
 
 
 def shortcut_polyline(S: np.ndarray, check, rng, rounds: int) -> np.ndarray:
@@ -153,7 +162,7 @@ def orient_polyline(S: np.ndarray, check, max_gap: float = 3.0) -> np.ndarray:
     for a, b in zip(S[:-1], S[1:]):
         d = math.hypot(b[0] - a[0], b[1] - a[1])
         k = int(d // max_gap)
-        dth = math.remainder(b[2] - a[2], 2 * math.pi)
+        dth = float(shorter_arc(b[2] - a[2]))
         for i in range(1, k + 1):
             t = i / (k + 1)
             pts.append(np.array([a[0] + t * (b[0] - a[0]), a[1] + t * (b[1] - a[1]), a[2] + t * dth]))

@@ -105,7 +105,8 @@ def test_holonomic_path_keeps_the_margin():
     reach = body_reach(car)
     dense = np.concatenate([segment_states(p, q, reach, 0.05) for p, q in zip(h.states[:-1], h.states[1:])])
     assert cc.valid(dense, 0.1).all()
-    assert np.allclose(h.states[0], a) and np.allclose(h.states[-1], b)
+    assert np.allclose(h.states[0], a) and np.allclose(h.states[-1][:2], b[:2])
+    assert abs(math.remainder(h.states[-1][2] - b[2], 2 * math.pi)) < 1e-9     # yaw is unwrapped
 
 
 def test_subdivision_reports_where_it_gets_stuck():
