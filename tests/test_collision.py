@@ -122,3 +122,14 @@ def test_segment_free_agrees_with_checking_every_state(world50):
     fast = [cc.segment_free(a, b, reach, 0.05, 0.1) for a, b in zip(A, B)]
     slow = [bool(cc.valid(segment_states(a, b, reach, 0.05), 0.1).all()) for a, b in zip(A, B)]
     assert fast == slow and 0 < sum(fast) < len(fast)
+
+
+def test_half_turn_is_checked_the_way_it_is_interpolated():
+    # a yaw step of exactly pi is ambiguous; the check and the interpolation must agree on it
+    from nhplan.planning.holonomic import body_reach, segment_states, shorter_arc
+    w = World((0, 0, 20, 20), circles=[(10.0, 12.6, 0.4)])
+    cc = CollisionChecker(w, Vehicle.preset("car"))
+    a, b = np.array([9.0, 10.0, np.pi / 2]), np.array([9.0, 10.0, 3 * np.pi / 2])
+    S = segment_states(a, b, body_reach(cc.vehicle), 0.05)
+    assert S[-1, 2] - S[0, 2] == pytest.approx(float(shorter_arc(np.pi)))
+    assert cc.segment_free(a, b, body_reach(cc.vehicle), 0.05, 0.0) == bool(cc.valid(S, 0.0).all())

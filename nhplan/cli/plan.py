@@ -34,6 +34,9 @@ PLANNER_NAMES = ("rrtconnect", "rrt", "rrtstar", "informedrrtstar", "sorrtstar",
               help="Shorten the path by random shortcuts with the same steering method.")
 @click.option("--cusp-cost", type=float, default=1.0, show_default=True,
               help="Metres of path one cusp is worth to the shortcuts.")
+@click.option("--restarts", type=int, default=2, show_default=True,
+              help="Further holonomic paths to approximate and optimise (within --time); the "
+                   "cheapest certified result is kept.")
 @click.option("--json", "json_out", metavar="FILE|-", default=None,
               help="Write the path (nhplan-path/1) to FILE or '-' for stdout; several queries: "
                    "FILE gets -QUERY before its suffix, '-' prints a JSON list.")
@@ -42,7 +45,7 @@ PLANNER_NAMES = ("rrtconnect", "rrt", "rrtstar", "informedrrtstar", "sorrtstar",
 @figure_options
 @click.pass_context
 def plan(ctx, map_file, queries, start, goal, vehicle, planner, time_limit, seed, resolution, margin,
-         optimize, cusp_cost, json_out, csv_out, png, svg):
+         optimize, cusp_cost, restarts, json_out, csv_out, png, svg):
     """Plan a path the vehicle can really drive, certify it, and show it.
 
     \b
@@ -51,7 +54,9 @@ def plan(ctx, map_file, queries, start, goal, vehicle, planner, time_limit, seed
          ignoring the rolling constraint, at a clearance margin;
       2. Reeds-Shepp steering replaces it by recursive subdivision
          (complete: Reeds-Shepp curves are locally controllable);
-      3. random shortcuts with the same steering remove manoeuvres;
+      3. shortcuts with the same steering remove manoeuvres (over the
+         path's configurations, a small roadmap around it, random pairs;
+         --restarts more holonomic paths, the cheapest result kept);
       4. the path is certified: samples every --resolution metres are
          collision-free by the exact check (and so is the motion between
          them), no sideways motion, curvature <= 1/r, ends exact to 1e-6.
@@ -94,6 +99,8 @@ def plan(ctx, map_file, queries, start, goal, vehicle, planner, time_limit, seed
     for name, v in (("--time", time_limit), ("--resolution", resolution)):
         if not v > 0:
             raise NhplanError(f"must be positive, got {v:g}", entry=name)
+    if restarts < 0:
+        raise NhplanError(f"must be >= 0, got {restarts}", entry="--restarts")
     if margin is not None and not margin >= 0:
         raise NhplanError(f"must be >= 0, got {margin:g}", entry="--margin")
 
@@ -111,7 +118,7 @@ def plan(ctx, map_file, queries, start, goal, vehicle, planner, time_limit, seed
         if several:
             say(f"[{k + 1}/{len(todo)}] {q.name} ...")
         r = run_plan(spec.world, veh, s0, g0, planner=planner, time_limit=time_limit, seed=seed,
-                     resolution=resolution, margin=margin, optimize=optimize, cusp_cost=cusp_cost,
+                     resolution=resolution, margin=margin, optimize=optimize, cusp_cost=cusp_cost, restarts=restarts,
                      query=q.name)
         results.append(r)
         say(r.summary())

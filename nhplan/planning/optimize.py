@@ -268,9 +268,12 @@ def _roadmap_round(chain, steering, checker, rng, step, nv, ns, k, spread, cusp_
         if sum(len(e) for e in extra) >= ns:
             break
         base = S_path[rng.integers(0, len(S_path), 4 * ns)]
-        # half the headings near the path's own (they make short detours), half anything
-        yaw = np.where(rng.random(len(base)) < 0.5, base[:, 2] + rng.normal(0, 0.4, len(base)),
-                       rng.uniform(-math.pi, math.pi, len(base)))
+        # headings near the path's own (short detours), near its opposite (to drive a
+        # reversing stretch forwards, or back), or anything
+        u = rng.random(len(base))
+        yaw = np.where(u < 0.4, base[:, 2] + rng.normal(0, 0.4, len(base)),
+                       np.where(u < 0.7, base[:, 2] + math.pi + rng.normal(0, 0.4, len(base)),
+                                rng.uniform(-math.pi, math.pi, len(base))))
         cand = np.column_stack([base[:, 0] + rng.normal(0, spread, len(base)),
                                 base[:, 1] + rng.normal(0, spread, len(base)), yaw])
         extra.append(cand[checker.valid(cand, 0.0)])

@@ -14,7 +14,7 @@ from nhplan.collision import CollisionChecker
 from nhplan.errors import NhplanError
 from nhplan.planning import _ompl
 from nhplan.planning.certify import certify
-from nhplan.planning.chain import PathChain
+from nhplan.planning.chain import PathChain, cost
 from nhplan.planning.holonomic import body_reach, holonomic_path
 from nhplan.planning.optimize import roadmap_shortcut, shortcut, vertex_shortcut
 from nhplan.planning.subdivide import approximate
@@ -43,7 +43,7 @@ def steering_for(vehicle):
 def plan(world, vehicle, start, goal, *, planner: str = "rrtconnect", time_limit: float = 5.0,
          seed: int = 0, resolution: float = 0.05, margin: float | None = None,
          optimize: bool = True, rounds: int = 1500, patience: int = 300, cusp_cost: float = 1.0,
-         optimize_time: float = 2.0, max_depth: int = 18, checker: CollisionChecker | None = None,
+         optimize_time: float = 1.5, restarts: int = 2, max_depth: int = 18, checker: CollisionChecker | None = None,
          query: str = "") -> PlanResult:
     """Plan a certified feasible path from ``start`` to ``goal``.
 
@@ -71,6 +71,9 @@ def plan(world, vehicle, start, goal, *, planner: str = "rrtconnect", time_limit
         failures in a row or ``optimize_time`` s).
     cusp_cost : float
         Metres of length one cusp is worth to the shortcuts.
+    restarts : int
+        Further holonomic paths, each approximated and optimised; the cheapest
+        certified result is kept (local optima differ from path to path).
     max_depth : int
         Subdivision depth bound.
 
@@ -172,17 +175,46 @@ def plan(world, vehicle, start, goal, *, planner: str = "rrtconnect", time_limit
     times["first_path"] = time.perf_counter() - t_start
     first_ok = cert.ok
     if optimize:
+        def optimise(ch, sd, budget):
+            t1 = time.perf_counter()
+            o, vinfo = vertex_shortcut(ch, steer, cc, step=resolution, cusp_cost=cusp_cost,
+                                       deadline=t1 + 0.3 * budget)
+            o, rinfo = roadmap_shortcut(o, steer, cc, seed=sd, step=resolution, cusp_cost=cusp_cost,
+                                        deadline=t1 + 0.8 * budget)
+            o, sst = shortcut(o, steer, cc, seed=sd, step=resolution, rounds=rounds, patience=patience,
+                              cusp_cost=cusp_cost, deadline=t1 + budget)
+            return o, {"vertex": vinfo, "roadmap": rinfo,
+                       "random": {"attempts": sst.attempts, "accepted": sst.accepted, "stopped": sst.stopped}}
+
         t0 = time.perf_counter()
-        opt, vinfo = vertex_shortcut(chain, steer, cc, step=resolution, cusp_cost=cusp_cost,
-                                     deadline=t0 + 0.3 * optimize_time)
-        stats["vertex_shortcuts"] = vinfo
-        opt, rinfo = roadmap_shortcut(opt, steer, cc, seed=seed, step=resolution, cusp_cost=cusp_cost,
-                                      deadline=t0 + 0.8 * optimize_time)
-        stats["roadmap_shortcuts"] = rinfo
-        opt, sst = shortcut(opt, steer, cc, seed=seed, step=resolution, rounds=rounds, patience=patience,
-                            cusp_cost=cusp_cost, deadline=t0 + optimize_time)
+        opt, info = optimise(chain, seed, optimize_time)
+        stats["optimization"] = info
+        best_cost = cost(opt.length, opt.cusps, cusp_cost)
+        tries = [round(best_cost, 3)]
+        # restarts: other holonomic paths lead to other local optima; keep the cheapest
+        for k in range(1, restarts + 1 if steer.locally_controllable else 1):
+            left = t_start + time_limit - time.perf_counter()     # restarts only within --time
+            if left < 0.3:
+                stats["restarts_skipped"] = restarts - k + 1
+                break
+            hk = holonomic_path(cc, start, goal, margin=m, planner=planner, time_limit=left, seed=seed + k)
+            if hk.states is None:
+                continue
+            ak = approximate(hk.states, steer, cc, reach=body_reach(vehicle), step=resolution,
+                             max_depth=max_depth, deadline=time.perf_counter() + time_limit)
+            if not ak.ok:
+                continue
+            ok_, _ = optimise(PathChain(ak.pieces), seed + k,
+                              min(optimize_time, max(0.1, t_start + time_limit - time.perf_counter())))
+            c = cost(ok_.length, ok_.cusps, cusp_cost)
+            tries.append(round(c, 3))
+            if c < best_cost - 1e-9:
+                ck = certify(ok_, cc, start, goal, radius=steer.radius, step=resolution,
+                             forward_only=not steer.reversible)
+                if ck.ok:
+                    opt, best_cost, holo = ok_, c, hk.states
+        stats["restart_costs"] = tries
         times["optimize"] = time.perf_counter() - t0
-        stats["shortcuts"] = {"attempts": sst.attempts, "accepted": sst.accepted, "stopped": sst.stopped}
         t0 = time.perf_counter()
         cert2 = certify(opt, cc, start, goal, radius=steer.radius, step=resolution,
                         forward_only=not steer.reversible)
