@@ -28,42 +28,58 @@ def lie_bracket(f, g, x):
 
 
 class Brackets:
-    """The brackets of a system's input fields along a P. Hall basis, computed once and cached.
+    """The brackets of a system's input fields along a P. Hall basis, computed level by level
+    on demand and cached (a level is only built when a rank question needs it).
 
     Parameters
     ----------
     system : System
     depth : int
-        Longest bracket (level of the filtration).
+        Longest bracket (level of the filtration) that may be asked for.
     """
 
     def __init__(self, system, depth: int):
-        import sympy as sp
         self.system = system
         self.depth = int(depth)
-        self.words = hall_basis(system.m, self.depth) if system.m > 1 else [0]
-        names = list(system.input_names)
-        self.labels = [to_string(w, ["g%d" % (i + 1) for i in range(system.m)]) for w in self.words]
-        self.input_labels = [to_string(w, names) for w in self.words]
-        cache = {}
-        for i in range(system.m):
-            cache[i] = system.fields[i]
-        exprs = []
-        for w in self.words:
-            if w not in cache:
-                cache[w] = lie_bracket(cache[w[0]], cache[w[1]], system.x)
-            exprs.append(cache[w])
-        self.symbolic = exprs
-        self.levels = np.array([length(w) for w in self.words])
-        flat = [e for col in exprs for e in col]
-        self._f = sp.lambdify([system.x], flat, modules="numpy", cse=True)
+        self.words, self.labels, self.symbolic, self._funcs = [], [], [], []
+        self._cache = {i: system.fields[i] for i in range(system.m)}
+        self.built = 0
+        self.levels = np.zeros(0, dtype=int)
 
-    def evaluate(self, point) -> np.ndarray:
-        """``(n, N)``: every bracket field at ``point``."""
-        vals = self._f(np.asarray(point, dtype=float))
+    def ensure(self, level: int) -> None:
+        """Compute the brackets of every length up to ``level``."""
+        import sympy as sp
+        s = self.system
+        level = min(int(level), self.depth)
+        if level <= self.built:
+            return
+        basis = hall_basis(s.m, level) if s.m > 1 else [0]
+        names = ["g%d" % (i + 1) for i in range(s.m)]
+        for L in range(self.built + 1, level + 1):
+            new = [w for w in basis if length(w) == L]
+            exprs = []
+            for w in new:
+                if w not in self._cache:
+                    self._cache[w] = lie_bracket(self._cache[w[0]], self._cache[w[1]], s.x)
+                exprs.append(self._cache[w])
+            self.words += new
+            self.labels += [to_string(w, names) for w in new]
+            self.symbolic += exprs
+            flat = [e for col in exprs for e in col]
+            self._funcs.append((len(new), sp.lambdify([s.x], flat, modules="numpy", cse=True) if new else None))
+        self.built = level
+        self.levels = np.array([length(w) for w in self.words])
+
+    def evaluate(self, point, level: int | None = None) -> np.ndarray:
+        """``(n, N)``: every bracket field of length ``<= level`` at ``point``."""
+        self.ensure(level or self.depth)
         n = self.system.n
-        M = np.array([float(v) for v in vals]).reshape(len(self.words), n).T
-        return M
+        p = np.asarray(point, dtype=float)
+        cols = []
+        for k, (count, f) in enumerate(self._funcs[: (level or self.depth)]):
+            if count:
+                cols.append(np.array([float(v) for v in f(p)]).reshape(count, n).T)
+        return np.hstack(cols) if cols else np.zeros((n, 0))
 
 
 def numerical_rank(M: np.ndarray, tol: float = 1e-8) -> tuple[int, float, float, float]:
@@ -90,13 +106,13 @@ class Filtration:
 
 def filtration(br: Brackets, point, tol: float = 1e-8) -> Filtration:
     """Ranks of each level at ``point``, and a choice of brackets spanning the increments."""
-    M = br.evaluate(point)
-    if not np.all(np.isfinite(M)):
-        return Filtration(np.asarray(point, dtype=float), [], [], [], tol, False)
     ranks, gaps, spanning = [], [], []
     basis_cols = []
     for k in range(1, br.depth + 1):
-        cols = np.flatnonzero(br.levels <= k)
+        M = br.evaluate(point, k)
+        if not np.all(np.isfinite(M)):
+            return Filtration(np.asarray(point, dtype=float), [], [], [], tol, False)
+        cols = np.flatnonzero(br.levels[: M.shape[1]] <= k)
         r, _, kept, dropped = numerical_rank(M[:, cols], tol)
         ranks.append(r)
         gaps.append((kept, dropped))

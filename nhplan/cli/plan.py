@@ -20,8 +20,9 @@ PLANNER_NAMES = ("rrtconnect", "rrt", "rrtstar", "informedrrtstar", "sorrtstar",
 @click.option("--start", metavar="X,Y,YAW", default=None, help="Start pose instead of a query (yaw in degrees).")
 @click.option("--goal", metavar="X,Y,YAW", default=None, help="Goal pose instead of a query (yaw in degrees).")
 @vehicle_option
-@click.option("--planner", type=click.Choice(PLANNER_NAMES), default="rrtconnect", show_default=True,
-              help="OMPL planner for the holonomic path (Dubins vehicles: in the Dubins space).")
+@click.option("--planner", type=click.Choice(("auto",) + PLANNER_NAMES), default="auto", show_default=True,
+              help="OMPL planner for the holonomic path (Dubins vehicles: in the Dubins space). "
+                   "auto: rrtconnect, or rrt for Dubins (one tree suits a forward-only space).")
 @click.option("--time", "time_limit", type=float, default=5.0, show_default=True,
               help="Time budget in seconds for the global step and for the subdivision.")
 @click.option("--seed", type=int, default=0, show_default=True,
@@ -73,7 +74,8 @@ def plan(ctx, map_file, queries, start, goal, vehicle, planner, time_limit, seed
       nhplan plan --map maps/parking.yaml --query park --png park.png
       nhplan plan --map maps/deadend.yaml --json - | jq '.[].metrics'
       nhplan plan --map maps/slalom.yaml --start 3,8,0 --goal 40,8,0 --seed 7
-      nhplan plan --map maps/warehouse.yaml --vehicle dubins --planner bitstar
+      nhplan plan --map maps/warehouse.yaml --vehicle dubins
+      nhplan plan --map maps/cluttered.yaml --planner bitstar --seed 3
     """
     from nhplan.errors import NhplanError
     from nhplan.planning import plan as run_plan

@@ -40,7 +40,7 @@ def steering_for(vehicle):
                       entry="--vehicle")
 
 
-def plan(world, vehicle, start, goal, *, planner: str = "rrtconnect", time_limit: float = 5.0,
+def plan(world, vehicle, start, goal, *, planner: str = "auto", time_limit: float = 5.0,
          seed: int = 0, resolution: float = 0.05, margin: float | None = None,
          optimize: bool = True, rounds: int = 1500, patience: int = 300, cusp_cost: float = 1.0,
          optimize_time: float = 1.5, restarts: int = 2, max_depth: int = 18, checker: CollisionChecker | None = None,
@@ -56,7 +56,8 @@ def plan(world, vehicle, start, goal, *, planner: str = "rrtconnect", time_limit
     start, goal : array_like (3,)
         Poses in radians.
     planner : str
-        OMPL planner for the global step (``rrtconnect``, ``rrtstar``, ``bitstar``, ...).
+        OMPL planner for the global step (``rrtconnect``, ``rrtstar``, ``bitstar``, ...);
+        ``"auto"``: RRTConnect in SE(2), RRT in the Dubins space.
     time_limit : float
         Budget (s) for the global step and for the subdivision (each a hard cap).
     seed : int
@@ -97,6 +98,10 @@ def plan(world, vehicle, start, goal, *, planner: str = "rrtconnect", time_limit
         raise NhplanError(f"must be a positive number of metres, got {resolution!r}", entry="--resolution")
     if not (time_limit > 0):
         raise NhplanError(f"must be positive, got {time_limit!r}", entry="--time")
+    if planner in (None, "auto"):
+        # RRTConnect's second tree grows backwards, which a forward-only (asymmetric)
+        # space makes slow; one tree with goal bias does much better there
+        planner = "rrt" if not steer.locally_controllable else "rrtconnect"
     _ompl.check_planner(planner, "dubins" if vehicle.model == "dubins" else "se2")
     start = np.asarray(start, dtype=float)[:3]
     goal = np.asarray(goal, dtype=float)[:3]
