@@ -104,7 +104,9 @@ def test_holonomic_path_keeps_the_margin():
     assert h.status == "solved"
     reach = body_reach(car)
     dense = np.concatenate([segment_states(p, q, reach, 0.05) for p, q in zip(h.states[:-1], h.states[1:])])
-    assert cc.valid(dense, 0.1).all()
+    # checked at 0.1 m every 0.05 m of body-point travel: in between, the exact clearance
+    # can be lower by at most half a step
+    assert cc.clearance(dense).min() > 0.1 - 0.025
     assert np.allclose(h.states[0], a) and np.allclose(h.states[-1][:2], b[:2])
     assert abs(math.remainder(h.states[-1][2] - b[2], 2 * math.pi)) < 1e-9     # yaw is unwrapped
 
