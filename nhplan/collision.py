@@ -422,3 +422,24 @@ def _kernel_segment(ax, ay, ath, bx, by, bth, reach, step, S, nx, ny, x0, y0, in
         seen_end = True
         stride //= 2
     return True
+
+
+_warm = []
+
+
+def warm_up() -> float:
+    """Compile (or load from numba's cache) the collision and steering kernels once per
+    process, so that no timed step pays for it; returns the seconds spent (0 after the first)."""
+    import time
+    if _warm:
+        return 0.0
+    t = time.perf_counter()
+    from nhplan.steering._kernels import warm_up as steering_warm_up
+    steering_warm_up()
+    cc = CollisionChecker(World((0.0, 0.0, 6.0, 6.0)), Vehicle.preset("car"), resolution=0.1)
+    s = np.array([[3.0, 3.0, 0.1]])
+    cc.valid(s)
+    cc.clearance_lb(s)
+    cc.segment_free(s[0], s[0] + 0.01, 1.0, 0.05, 0.0)
+    _warm.append(True)
+    return time.perf_counter() - t

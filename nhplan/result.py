@@ -104,6 +104,9 @@ class PlanResult:
                 lines.append(f"  note: {self.message}")
         if t:
             lines.append("  time " + ", ".join(f"{k} {v:.3f} s" for k, v in t.items()))
+        if self.stats.get("warm_up_s", 0) > 1.0:
+            lines.append(f"  (compiled the numba kernels first: {self.stats['warm_up_s']:.1f} s, once after "
+                         f"installing; not in the times above)")
         return "\n".join(lines)
 
     def plot(self, ax=None, footprints: int = 12, title: str | None = None):

@@ -92,6 +92,8 @@ def plan(world, vehicle, start, goal, *, planner: str = "auto", time_limit: floa
     >>> r.status, r.metrics["cusps"]                                      # doctest: +SKIP
     (<PlanStatus.SOLVED: 'solved'>, 2)
     """
+    from nhplan.collision import warm_up
+    warm = warm_up()      # numba compiles on a fresh install: not part of any time budget
     t_start = time.perf_counter()
     steer = steering_for(vehicle)
     if not (resolution > 0 and math.isfinite(resolution)):
@@ -108,7 +110,7 @@ def plan(world, vehicle, start, goal, *, planner: str = "auto", time_limit: floa
     times = {"global": 0.0, "approximate": 0.0, "optimize": 0.0, "certify": 0.0, "total": 0.0}
     stats = {"planner": planner, "seed": int(seed), "steering": steer.name, "radius": steer.radius,
              "locally_controllable": steer.locally_controllable, "resolution": resolution,
-             "method": "decomposition" if steer.locally_controllable else "direct"}
+             "method": "decomposition" if steer.locally_controllable else "direct", "warm_up_s": warm}
     base = dict(vehicle=vehicle, world=world, start=start, goal=goal, query=query, stats=stats)
 
     def finish(status, message="", **kw):
