@@ -92,6 +92,24 @@ def numerical_rank(M: np.ndarray, tol: float = 1e-8) -> tuple[int, float, float,
     return r, float(thr), float(s[r - 1]) if r else math.nan, float(s[r]) if r < len(s) else 0.0
 
 
+def symbolic_growth(br: Brackets, max_level: int | None = None) -> list[int]:
+    """Generic ranks of G1, G2, ... computed symbolically (sympy, with simplification as the
+    zero test). Exact where sympy decides zero correctly; slow beyond a few states, so it is
+    only run on request (``nhplan analyze --symbolic``)."""
+    import sympy as sp
+    n = br.system.n
+    out = []
+    for k in range(1, (max_level or br.depth) + 1):
+        br.ensure(k)
+        cols = [br.symbolic[i] for i in range(len(br.words)) if br.levels[i] <= k]
+        M = sp.Matrix.hstack(*cols)
+        r = M.rank(iszerofunc=lambda e: sp.simplify(e) == 0, simplify=True)
+        out.append(int(r))
+        if r == n:
+            break
+    return out
+
+
 @dataclass
 class Filtration:
     """Ranks of G1 ⊂ G2 ⊂ ... at one point."""
@@ -147,6 +165,7 @@ class Analysis:
     brockett: dict
     notes: list
     time_s: float = 0.0
+    symbolic_growth_vector: list | None = None
 
     def to_json(self) -> dict:
         s = self.system
@@ -163,6 +182,7 @@ class Analysis:
             "rank_tolerance": self.tol,
             "singular_value_gaps": [[_num(a), _num(b)] for a, b in self.gaps],
             "brockett": self.brockett, "notes": self.notes, "time_s": self.time_s,
+            "symbolic_growth_vector": self.symbolic_growth_vector,
         }
 
 
@@ -171,7 +191,7 @@ def _num(v):
 
 
 def analyze(system, point=None, depth: int | None = None, tol: float = 1e-8, seed: int = 0,
-            perturbations: int = 8, radius: float = 1e-3) -> Analysis:
+            perturbations: int = 8, radius: float = 1e-3, symbolic: bool = False) -> Analysis:
     """Controllability analysis of ``system`` at ``point`` (default: the system's regular point).
 
     Parameters
@@ -183,6 +203,8 @@ def analyze(system, point=None, depth: int | None = None, tol: float = 1e-8, see
     perturbations, radius :
         Regularity test: the growth vector must be the same at this many random
         points within ``radius`` (each coordinate) of ``point``.
+    symbolic : bool
+        Also compute the generic growth vector symbolically (:func:`symbolic_growth`).
 
     Examples
     --------
@@ -228,8 +250,12 @@ def analyze(system, point=None, depth: int | None = None, tol: float = 1e-8, see
                      f"controllable at this point (try a larger --depth)")
     rel = [ranks[0]] + [b - a for a, b in zip(ranks[:-1], ranks[1:])] if ranks else []
     bro = brockett_condition(system, p, tol)
-    return Analysis(system, p, depth, ranks, rel, degree, full, regular, why, generic, f0.spanning, tol, f0.gaps,
-                    bro, notes, time.perf_counter() - t0)
+    out = Analysis(system, p, depth, ranks, rel, degree, full, regular, why, generic, f0.spanning, tol, f0.gaps,
+                   bro, notes, time.perf_counter() - t0)
+    if symbolic:
+        out.symbolic_growth_vector = symbolic_growth(br)
+        out.time_s = time.perf_counter() - t0
+    return out
 
 
 def _max_ranks(a, b):

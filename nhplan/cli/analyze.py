@@ -20,9 +20,11 @@ from nhplan.cli.options import dump_json, echo, parse_state
               help="Longest Lie bracket to compute. Default n - m + 1.")
 @click.option("--hall", nargs=2, type=int, metavar="M K", default=None,
               help="Print a P. Hall basis on M generators up to length K instead.")
+@click.option("--symbolic", is_flag=True,
+              help="Also compute the generic growth vector symbolically (sympy; slow beyond ~5 states).")
 @click.option("--json", "as_json", is_flag=True, help="Print JSON on stdout.")
 @click.pass_context
-def analyze(ctx, system_name, at, depth, hall, as_json):
+def analyze(ctx, system_name, at, depth, hall, symbolic, as_json):
     """Controllability of a nonholonomic system: growth vector, degree of
     nonholonomy, regularity, the Lie-algebra rank condition, and Brockett's
     necessary condition for stabilising a point by continuous feedback.
@@ -64,7 +66,7 @@ def analyze(ctx, system_name, at, depth, hall, as_json):
         point = parse_state(at, "--at", sysm.n, sysm.angle_states)
     if depth is not None and not 1 <= depth <= 12:
         raise NhplanError(f"must be between 1 and 12, got {depth}", entry="--depth")
-    a = run(sysm, point, depth)
+    a = run(sysm, point, depth, symbolic=symbolic)
     if as_json:
         dump_json(a.to_json(), "-")
         return
@@ -76,7 +78,9 @@ def analyze(ctx, system_name, at, depth, hall, as_json):
               f"({', '.join(sysm.input_names)}){', with drift' if sysm.drift is not None else ', driftless'}")
     echo(ctx, f"at          {pt}")
     echo(ctx, f"growth      {tuple(a.growth_vector)} (relative {tuple(a.relative_growth_vector)}); generic "
-              f"{tuple(a.generic_growth_vector)}")
+              f"{tuple(a.generic_growth_vector)} (max ranks at 5 random points)")
+    if a.symbolic_growth_vector is not None:
+        echo(ctx, f"symbolic    {tuple(a.symbolic_growth_vector)} (generic ranks by sympy)")
     echo(ctx, f"brackets    {', '.join(a.spanning)}")
     if a.degree_of_nonholonomy is not None:
         echo(ctx, f"degree      {a.degree_of_nonholonomy} (bracket levels beyond the inputs; some texts count "

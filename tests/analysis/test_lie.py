@@ -103,3 +103,11 @@ def test_unknown_system():
         get_system("boat")
     with pytest.raises(NhplanError, match="integer"):
         get_system("trailers:x")
+
+
+@pytest.mark.parametrize("name,growth", [("car", [2, 3]), ("car-steer", [2, 3, 4]), ("hopper", [2, 3]),
+                                         ("rolling-sphere", [2, 3, 5]), ("trailers:1", [2, 3, 4]),
+                                         ("chained:5", [2, 3, 4, 5]), ("brockett:3", [3, 6])])
+def test_symbolic_generic_growth_agrees(name, growth):
+    a = analyze(get_system(name), symbolic=True)
+    assert a.symbolic_growth_vector == growth == a.generic_growth_vector

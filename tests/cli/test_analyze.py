@@ -61,3 +61,8 @@ def test_plan_json_carries_the_analysis(tmp_path):
     assert r.exit_code == 0
     a = json.loads(out.read_text())["analysis"]
     assert a["system"] == "car" and a["growth_vector"] == [2, 3] and a["brockett"]["verdict"] == "fails"
+
+
+def test_symbolic_flag():
+    r = run("analyze", "--system", "car-steer", "--symbolic")
+    assert r.exit_code == 0 and "symbolic    (2, 3, 4)" in r.output
