@@ -1,0 +1,194 @@
+"""Chained forms of the vehicles, and sinusoidal steering through them.
+
+``car-steer`` (rear-wheel drive, wheelbase l), state (x, y, theta, phi)::
+
+    z = (x, tan(phi) / (l cos^3 theta), tan(theta), y)
+    v1 = cos(theta) u1,   v2 = z2' (solved for the steering rate u2)
+
+valid for |theta| < pi/2 and |phi| < pi/2. Steering works in a frame rotated
+to the start, so the start is at theta = 0 and only a goal whose heading differs
+from the start's by 90 degrees or more is outside the domain (an error says so).
+The back map z -> state is defined for every z (theta = atan z3), so a steered
+path never leaves the domain in between.
+
+The front-wheel-drive car of the thesis (eq. 6.6: x' = cos(theta) cos(phi) u1,
+y' = sin(theta) cos(phi) u1, theta' = sin(phi)/l u1, phi' = u2) has the same
+chained coordinates with v1 = cos(theta) cos(phi) u1.
+
+:class:`SinusoidSteering` steers in z with :func:`~nhplan.steering.sinusoid.steer_chained`,
+then maps the samples and inputs back and re-integrates the true kinematics
+(DOP853, tolerances 1e-12) with those inputs to check that they really drive
+the vehicle along the samples.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from nhplan.errors import NhplanError
+from nhplan.steering.sinusoid import ChainedPath, steer_chained
+
+
+class CarSteerChain:
+    """State <-> chained coordinates for the car with steering angle (rear or front drive)."""
+
+    def __init__(self, wheelbase: float = 2.7, front: bool = False):
+        self.l = float(wheelbase)
+        self.front = bool(front)
+        self.n = 4
+
+    # state (x, y, theta, phi) <-> z, in the local frame
+    def to_chained(self, q) -> np.ndarray:
+        q = np.atleast_2d(np.asarray(q, dtype=float))
+        x, y, th, phi = q.T
+        if np.any(np.abs(th) >= math.pi / 2) or np.any(np.abs(phi) >= math.pi / 2):
+            raise NhplanError("outside the chained form's domain: the heading must stay within 90 deg of "
+                              "the start's and the steering angle within 90 deg", entry="--to")
+        z = np.stack([x, np.tan(phi) / (self.l * np.cos(th) ** 3), np.tan(th), y], axis=-1)
+        return z if np.ndim(q) > 1 and len(q) > 1 else z[0]
+
+    def from_chained(self, z) -> np.ndarray:
+        z = np.atleast_2d(np.asarray(z, dtype=float))
+        th = np.arctan(z[:, 2])
+        phi = np.arctan(z[:, 1] * self.l * np.cos(th) ** 3)
+        return np.stack([z[:, 0], z[:, 3], th, phi], axis=-1)
+
+    def inputs(self, q, z, v) -> np.ndarray:
+        """Vehicle inputs (u1 = speed, u2 = steering rate) from chained inputs ``v`` at states ``q``."""
+        q = np.atleast_2d(q)
+        v = np.atleast_2d(v)
+        th, phi = q[:, 2], q[:, 3]
+        c = np.cos(th)
+        u1 = v[:, 0] / (c * np.cos(phi)) if self.front else v[:, 0] / c
+        dth = (np.sin(phi) if self.front else np.tan(phi)) / self.l * u1
+        # z2 = tan(phi) / (l cos^3 th):  z2' = sec^2(phi) phi' / (l c^3) + 3 tan(phi) sin(th) th' / (l c^4)
+        u2 = (v[:, 1] - 3 * np.tan(phi) * np.sin(th) * dth / (self.l * c ** 4)) * self.l * c ** 3 * np.cos(phi) ** 2
+        return np.stack([u1, u2], axis=-1)
+
+    def rhs(self, q, u) -> np.ndarray:
+        """The true kinematics x' = g1 u1 + g2 u2."""
+        x, y, th, phi = q
+        if self.front:
+            return np.array([math.cos(th) * math.cos(phi) * u[0], math.sin(th) * math.cos(phi) * u[0],
+                             math.sin(phi) / self.l * u[0], u[1]])
+        return np.array([math.cos(th) * u[0], math.sin(th) * u[0], math.tan(phi) / self.l * u[0], u[1]])
+
+
+@dataclass
+class SinusoidPath:
+    """A steered trajectory of a chained vehicle, in the world frame.
+
+    Attributes
+    ----------
+    q0, q1 : ndarray (n,)
+        Start and goal states.
+    chained : ChainedPath
+        The inputs and states in chained coordinates (local frame).
+    frame : ndarray (3,)
+        The local frame (the start pose).
+    """
+
+    q0: np.ndarray
+    q1: np.ndarray
+    chained: ChainedPath
+    chain: CarSteerChain
+    frame: np.ndarray
+    steer: str = "sinusoid"
+
+    def _to_world(self, Ql):
+        x0, y0, t0 = self.frame
+        c, s = math.cos(t0), math.sin(t0)
+        Q = Ql.copy()
+        Q[:, 0] = x0 + c * Ql[:, 0] - s * Ql[:, 1]
+        Q[:, 1] = y0 + s * Ql[:, 0] + c * Ql[:, 1]
+        Q[:, 2] = Ql[:, 2] + t0
+        return Q
+
+    def sample(self, per_stage: int = 200):
+        """Times ``(K,)``, states ``(K, n)`` (world frame), vehicle inputs ``(K, 2)``, chained states."""
+        t, z, v = self.chained.sample(per_stage)
+        Ql = self.chain.from_chained(z)
+        u = self.chain.inputs(Ql, z, v)
+        return t, self._to_world(Ql), u, z
+
+    def end(self) -> np.ndarray:
+        return self._to_world(self.chain.from_chained(self.chained.end()[None, :]))[0]
+
+    @property
+    def goal_error(self) -> float:
+        e = self.end() - self.q1
+        e[2] = math.remainder(e[2], 2 * math.pi)
+        return float(np.max(np.abs(e)))
+
+    @property
+    def duration(self) -> float:
+        return self.chained.duration
+
+    def reintegrate(self, rtol: float = 1e-10):
+        """Integrate the true kinematics with this path's inputs (as functions of time).
+
+        Returns times and states ``(K, n)`` at the sample times, world frame.
+        """
+        from numpy.polynomial import chebyshev as C
+        from scipy.integrate import solve_ivp
+        t, Q, u, z = self.sample()
+        ql0 = self.chain.from_chained(self.chained.z0[None, :])[0]
+        out = []
+        q = ql0
+        start = 0.0
+        # stage by stage: the inputs are smooth inside a stage
+        for st, coef in zip(self.chained.stages, self.chained._coefs()):
+            w, T = st.omega, st.T
+
+            def rhs(tt, qq, st=st, coef=coef, start=start, w=w, T=T):
+                s = tt - start
+                x = min(max(2 * s / T - 1, -1.0), 1.0)
+                zz = C.chebval(x, coef)[None, :]
+                v1 = st.a0 + st.a1 * math.sin(w * s)
+                v2 = st.b0 + sum(bk * math.cos((k + 1) * w * s) for k, bk in enumerate(st.b))
+                uu = self.chain.inputs(self.chain.from_chained(zz), zz, np.array([[v1, v2]]))[0]
+                return self.chain.rhs(qq, uu)
+            m = (t >= start - 1e-12) & (t <= start + T + 1e-12)
+            sol = solve_ivp(rhs, (start, start + T), q, method="DOP853", rtol=rtol, atol=rtol, t_eval=t[m])
+            ys = sol.y.T
+            out.append(ys if not out else ys[1:])
+            q = ys[-1]
+            start += T
+        return t, self._to_world(np.concatenate(out))
+
+
+class SinusoidSteering:
+    """Sinusoidal steering of a chained-form vehicle (same spirit as the Reeds-Shepp interface).
+
+    Parameters
+    ----------
+    chain : CarSteerChain
+    method : {"sinusoid", "onestep"}
+    """
+
+    locally_controllable_methods = {"onestep": True, "sinusoid": False}
+
+    def __init__(self, chain: CarSteerChain, method: str = "sinusoid"):
+        if method not in ("sinusoid", "onestep"):
+            raise NhplanError(f"unknown method {method!r}", entry="--method")
+        self.chain = chain
+        self.method = method
+        self.name = "sinusoid" if method == "sinusoid" else "sinusoid-onestep"
+        self.locally_controllable = self.locally_controllable_methods[method]
+
+    def path(self, q0, q1) -> SinusoidPath:
+        q0 = np.asarray(q0, dtype=float)
+        q1 = np.asarray(q1, dtype=float)
+        frame = q0[:3].copy()
+        c, s = math.cos(frame[2]), math.sin(frame[2])
+
+        def local(q):
+            dx, dy = q[0] - frame[0], q[1] - frame[1]
+            return np.array([c * dx + s * dy, -s * dx + c * dy, math.remainder(q[2] - frame[2], 2 * math.pi), q[3]])
+        z0 = self.chain.to_chained(local(q0))
+        z1 = self.chain.to_chained(local(q1))
+        cp = steer_chained(z0, z1, self.method)
+        return SinusoidPath(q0, q1, cp, self.chain, frame, self.name)
