@@ -214,3 +214,59 @@ def plot_plan(result, ax=None, footprints: int = 12, title: str | None = None):
     plot_vehicle(result.vehicle, result.goal, ax, color=GOAL, alpha=0.35, label="goal", zorder=6)
     ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.13), fontsize=7, frameon=False, ncol=7)
     return ax
+
+
+def plot_sinusoid(p, names, input_names, angle_idx=(), vehicle=None):
+    """A sinusoidal steer drawn like the thesis' figures: the path, states and inputs against
+    time, and the phase portrait of the inputs (the Lissajous figure of the harmonics)."""
+    plt = _plt()
+    t, Q, u, z = p.sample()
+    fig, axs = plt.subplots(2, 2, figsize=(11, 8), dpi=110)
+    ax = axs[0, 0]
+    if getattr(p.chain, "planar", False):
+        ax.set_aspect("equal")
+        g = np.where(u[:, 0] >= 0, 1, -1)
+        _draw_gear_path(ax, Q, g)
+        if vehicle is not None:
+            for k in np.linspace(0, len(Q) - 1, 7).astype(int):
+                plot_vehicle(vehicle, Q[k, :3], ax, color=START if k == 0 else (GOAL if k == len(Q) - 1
+                                                                                  else FORWARD),
+                             alpha=0.15, arrow=False)
+        ax.set_xlabel("x [m]")
+        ax.set_ylabel("y [m]")
+        ax.set_title("path")
+        ax.legend(fontsize=7)
+    else:
+        ax.plot(z[:, 0], z[:, -1], color=FORWARD)
+        ax.plot(z[0, 0], z[0, -1], "o", color=START, label="start")
+        ax.plot(z[-1, 0], z[-1, -1], "o", color=GOAL, label="goal")
+        ax.set_xlabel(names[0])
+        ax.set_ylabel(names[-1])
+        ax.set_title(f"{names[-1]} against {names[0]}")
+        ax.legend(fontsize=7)
+    ax = axs[0, 1]
+    for k, nm in enumerate(names):
+        v = np.degrees(Q[:, k]) if k in angle_idx else Q[:, k]
+        ax.plot(t, v, label=nm + (" [deg]" if k in angle_idx else ""))
+    ax.set_xlabel("t")
+    ax.set_title("states")
+    ax.legend(fontsize=7)
+    ax = axs[1, 0]
+    for k, nm in enumerate(input_names):
+        ax.plot(t, u[:, k], label=nm)
+    start = 0.0
+    for st in p.chained.stages[:-1]:
+        start += st.T
+        ax.axvline(start, color="0.8", lw=0.8)
+    ax.set_xlabel("t")
+    ax.set_title("inputs (stage boundaries grey)")
+    ax.legend(fontsize=7)
+    ax = axs[1, 1]
+    t2, z2, v2 = p.chained.sample()
+    ax.plot(v2[:, 0], v2[:, 1], color="k", lw=1)
+    ax.set_xlabel("v1 (chained)")
+    ax.set_ylabel("v2 (chained)")
+    ax.set_title("phase portrait of the chained inputs")
+    fig.suptitle(f"{p.steer}: duration {p.duration:.3g}, goal error {p.goal_error:.1e}", fontsize=10)
+    fig.tight_layout()
+    return fig

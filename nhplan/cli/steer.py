@@ -16,8 +16,14 @@ from nhplan.cli.options import dump_json, echo, figure_options, fmt_pose, parse_
                                       "need loops).")
 @click.option("--radius", type=float, default=None,
               help="Turning radius in metres. Default: the vehicle's minimum turning radius.")
-@click.option("--from", "from_", required=True, metavar="X,Y,YAW", help="Start pose (yaw in degrees).")
-@click.option("--to", "to", required=True, metavar="X,Y,YAW", help="Goal pose (yaw in degrees).")
+@click.option("--system", "system_name", default=None, metavar="NAME",
+              help="Steer a chained-form system with sinusoids instead: car-steer, car-steer:front, "
+                   "chained:n. STATEs then follow the system's state names (angles in degrees).")
+@click.option("--method", type=click.Choice(["sinusoid", "sinusoid-onestep", "reeds-shepp", "dubins"]),
+              default=None, help="With --system: sinusoid (the thesis' stage-by-stage algorithm, default) or "
+                                 "sinusoid-onestep (one linear solve; locally controllable).")
+@click.option("--from", "from_", required=True, metavar="STATE", help="Start (x,y,yaw; angles in degrees).")
+@click.option("--to", "to", required=True, metavar="STATE", help="Goal (x,y,yaw; angles in degrees).")
 @click.option("--vehicle", default="car", show_default=True, metavar="NAME|FILE",
               help="Vehicle whose footprint is drawn (and whose radius is the default).")
 @click.option("--step", type=float, default=0.05, show_default=True, help="Sample spacing (m) for --json.")
@@ -25,7 +31,7 @@ from nhplan.cli.options import dump_json, echo, figure_options, fmt_pose, parse_
               help="Write the path (nhplan-path/1) to FILE, or '-' for stdout.")
 @figure_options
 @click.pass_context
-def steer(ctx, model, radius, from_, to, vehicle, step, json_out, png, svg):
+def steer(ctx, model, system_name, method, radius, from_, to, vehicle, step, json_out, png, svg):
     """Steer from one pose to another with Reeds-Shepp or Dubins curves.
 
     Prints the word (L/S/R with + forward, - reverse), the signed segment lengths and
@@ -36,10 +42,17 @@ def steer(ctx, model, radius, from_, to, vehicle, step, json_out, png, svg):
       nhplan steer --from 0,0,0 --to 0,2,0 --radius 4          # a sideways step: cusps
       nhplan steer --model dubins --from 0,0,0 --to 10,5,90 --png dubins.png
       nhplan steer --from 0,0,0 --to -6,1,30 --json - | jq .metrics
+      nhplan steer --system car-steer --from 0,0,0,0 --to 0,2,0,0 --png park.png
+      nhplan steer --system chained:5 --method sinusoid-onestep --from 0,0,0,0,0 --to 1,0,0,0,1
     """
     from nhplan.errors import NhplanError
     from nhplan.steering import make_steering
     from nhplan.vehicles import load_vehicle
+
+    if system_name is not None and method not in ("reeds-shepp", "dubins"):
+        return _steer_system(ctx, system_name, method or "sinusoid", from_, to, json_out, png, svg)
+    if method in ("reeds-shepp", "dubins"):
+        model = method
 
     veh = load_vehicle(vehicle)
     r = veh.min_turning_radius if radius is None else radius
@@ -69,5 +82,51 @@ def steer(ctx, model, radius, from_, to, vehicle, step, json_out, png, svg):
         if path:
             from nhplan.plotting import plot_local_path, save_figure
             save_figure(plot_local_path(p, veh).figure, path)
+            if json_out != "-":
+                echo(ctx, f"wrote    {path}")
+
+
+def _steer_system(ctx, system_name, method, from_, to, json_out, png, svg):
+    """Sinusoidal steering of a chained-form system (thesis chapter 6)."""
+    import numpy as np
+    from nhplan.analysis.systems import get_system
+    from nhplan.steering.chained import SinusoidSteering, chain_for
+    chain = chain_for(system_name)
+    sysm = get_system(system_name)
+    names, ang = sysm.state_names, sysm.angle_states
+    q0 = parse_state(from_, "--from", sysm.n, ang)
+    q1 = parse_state(to, "--to", sysm.n, ang)
+    st = SinusoidSteering(chain, "onestep" if method == "sinusoid-onestep" else "sinusoid")
+    p = st.path(q0, q1)
+    t, Q, u, z = p.sample()
+    if json_out:
+        from nhplan.export import path_json
+        if getattr(chain, "planar", False):
+            ds = np.hypot(*np.diff(Q[:, :2], axis=0).T)
+        else:
+            ds = np.linalg.norm(np.diff(Q, axis=0), axis=1)
+        s = np.concatenate([[0.0], np.cumsum(ds)])
+        gear = np.where(u[:, 0] >= 0, 1, -1)
+        segs = [{"steer": method, "T": stg.T, "omega": stg.omega, "a0": stg.a0, "a1": stg.a1, "b0": stg.b0,
+                 "b": [float(v) for v in stg.b]} for stg in p.chained.stages]
+        doc = path_json(Q, gear, s, segs, names, status="solved",
+                        metrics={"duration": p.duration, "goal_error": p.goal_error},
+                        extra={"system": sysm.name, "method": method, "t": t.tolist(), "inputs": u.tolist(),
+                               "input_names": list(sysm.input_names), "goal_error": p.goal_error,
+                               "angle_unit": "rad", "locally_controllable": st.locally_controllable})
+        dump_json(doc, json_out)
+    if json_out != "-":
+        echo(ctx, f"{sysm.name}, {method}: {fmt_pose(q0, ang)} -> {fmt_pose(q1, ang)}")
+        for i, stg in enumerate(p.chained.stages):
+            echo(ctx, f"stage {i + 1}  {stg.describe()}")
+        echo(ctx, f"duration {p.duration:.4g}, final error {p.goal_error:.2e} (max over the state)")
+    for path in (png, svg):
+        if path:
+            from nhplan.plotting import plot_sinusoid, save_figure
+            veh = None
+            if getattr(chain, "planar", False):
+                from nhplan.vehicles import Vehicle
+                veh = Vehicle.preset("car")
+            save_figure(plot_sinusoid(p, names, sysm.input_names, ang, veh), path)
             if json_out != "-":
                 echo(ctx, f"wrote    {path}")

@@ -35,6 +35,8 @@ from nhplan.steering.sinusoid import ChainedPath, steer_chained
 class CarSteerChain:
     """State <-> chained coordinates for the car with steering angle (rear or front drive)."""
 
+    planar = True
+
     def __init__(self, wheelbase: float = 2.7, front: bool = False):
         self.l = float(wheelbase)
         self.front = bool(front)
@@ -77,6 +79,30 @@ class CarSteerChain:
         return np.array([math.cos(th) * u[0], math.sin(th) * u[0], math.tan(phi) / self.l * u[0], u[1]])
 
 
+class IdentityChain:
+    """The chained system itself (``chained:n``): z is the state, v the inputs."""
+
+    planar = False
+
+    def __init__(self, n: int):
+        self.n = int(n)
+
+    def to_chained(self, q):
+        return np.asarray(q, dtype=float)
+
+    def from_chained(self, z):
+        return np.atleast_2d(np.asarray(z, dtype=float))
+
+    def inputs(self, q, z, v):
+        return np.atleast_2d(v)
+
+    def rhs(self, q, u):
+        out = np.empty(self.n)
+        out[0], out[1] = u[0], u[1]
+        out[2:] = q[1:-1] * u[0]
+        return out
+
+
 @dataclass
 class SinusoidPath:
     """A steered trajectory of a chained vehicle, in the world frame.
@@ -99,6 +125,8 @@ class SinusoidPath:
     steer: str = "sinusoid"
 
     def _to_world(self, Ql):
+        if not self.chain.planar:
+            return Ql
         x0, y0, t0 = self.frame
         c, s = math.cos(t0), math.sin(t0)
         Q = Ql.copy()
@@ -120,7 +148,8 @@ class SinusoidPath:
     @property
     def goal_error(self) -> float:
         e = self.end() - self.q1
-        e[2] = math.remainder(e[2], 2 * math.pi)
+        if self.chain.planar:
+            e[2] = math.remainder(e[2], 2 * math.pi)
         return float(np.max(np.abs(e)))
 
     @property
@@ -182,6 +211,9 @@ class SinusoidSteering:
     def path(self, q0, q1) -> SinusoidPath:
         q0 = np.asarray(q0, dtype=float)
         q1 = np.asarray(q1, dtype=float)
+        if not self.chain.planar:
+            cp = steer_chained(q0, q1, self.method)
+            return SinusoidPath(q0, q1, cp, self.chain, np.zeros(3), self.name)
         frame = q0[:3].copy()
         c, s = math.cos(frame[2]), math.sin(frame[2])
 
@@ -192,3 +224,22 @@ class SinusoidSteering:
         z1 = self.chain.to_chained(local(q1))
         cp = steer_chained(z0, z1, self.method)
         return SinusoidPath(q0, q1, cp, self.chain, frame, self.name)
+
+
+def chain_for(system_name: str):
+    """The chained-form map for a system name: ``car-steer``, ``car-steer:front``, ``chained:n``."""
+    base, _, arg = system_name.partition(":")
+    if base == "car-steer":
+        if arg not in ("", "rear", "front"):
+            raise NhplanError(f"car-steer takes ':front' or ':rear', got {arg!r}", entry="--system")
+        return CarSteerChain(2.7, front=(arg == "front"))
+    if base == "chained":
+        try:
+            n = int(arg or 4)
+        except ValueError:
+            raise NhplanError(f"chained needs an integer after ':', got {arg!r}", entry="--system") from None
+        if n < 2:
+            raise NhplanError(f"chained:n needs n >= 2, got {n}", entry="--system")
+        return IdentityChain(n)
+    raise NhplanError(f"sinusoidal steering of {system_name!r} is not available yet; systems with a chained "
+                      f"form here: car-steer, car-steer:front, chained:n", entry="--system")
