@@ -62,3 +62,25 @@ def test_steer_bad_input(args, words):
     r = run("steer", *args)
     assert r.exit_code == 2
     assert words in r.output and "Traceback" not in r.output
+
+
+def test_steer_system_sinusoid_json():
+    r = CliRunner().invoke(main, ["steer", "--system", "car-steer", "--from", "0,0,0,0", "--to", "0,2,0,0",
+                                  "--json", "-"])
+    assert r.exit_code == 0, r.output
+    d = json.loads(r.stdout)
+    assert d["format"] == "nhplan-path/1" and d["state_names"] == ["x", "y", "yaw", "steer"]
+    assert d["goal_error"] < 1e-8 and len(d["t"]) == len(d["inputs"]) == len(d["samples"])
+    assert d["samples"][-1][1] == pytest.approx(2.0, abs=1e-8)
+
+
+def test_steer_system_text_and_errors():
+    r = run("steer", "--system", "chained:5", "--method", "sinusoid-onestep", "--from", "0,0,0,0,0",
+            "--to", "1,0,0,0,1")
+    assert r.exit_code == 0 and "final error" in r.output and "stage 1" in r.output
+    r = run("steer", "--system", "car-steer", "--from", "0,0,0", "--to", "0,2,0,0")
+    assert r.exit_code == 2 and "--from: expected 4 numbers" in r.output
+    r = run("steer", "--system", "car-steer", "--from", "0,0,0,0", "--to", "0,2,95,0")
+    assert r.exit_code == 2 and "domain" in r.output
+    r = run("steer", "--system", "hopper", "--from", "0,0,0", "--to", "0,0,10")
+    assert r.exit_code == 2 and "not available" in r.output

@@ -1,0 +1,104 @@
+"""Sinusoidal steering on the chained form: the thesis' amplitude formula, exact endpoints,
+feasibility by re-integrating the true kinematics."""
+
+import math
+
+import numpy as np
+import pytest
+from hypothesis import given, settings, strategies as st
+
+from nhplan.errors import NhplanError
+from nhplan.steering.chained import CarSteerChain, IdentityChain, SinusoidSteering, chain_for
+from nhplan.steering.sinusoid import Stage, integrate_stage, stage_increment, steer_chained
+
+
+@pytest.mark.parametrize("n", [4, 5, 6, 7, 8])
+@pytest.mark.parametrize("a,b", [(0.8, 1.3), (2.0, -0.7), (6.0, 3.0)])
+def test_amplitude_formula(n, a, b):
+    # thesis §6.3: v1 = a sin wt, v2 = b cos kwt return z1 .. z_(k+1) and move z_(k+2) by the formula
+    w = 2 * math.pi
+    k = n - 2
+    rng = np.random.default_rng(n)
+    z0 = rng.normal(0, 1, n)
+    st_ = Stage(1.0, a1=a, b=np.r_[np.zeros(k - 1), b])
+    z = integrate_stage(st_, z0)[1][-1]
+    assert np.allclose(z[:k + 1], z0[:k + 1], atol=1e-12)
+    assert z[k + 1] - z0[k + 1] == pytest.approx(stage_increment(a, b, k, w), rel=1e-10, abs=1e-14)
+    # the closed form (a / 2w)^k b / k! * 2pi / w
+    assert stage_increment(a, b, k, w) == pytest.approx((a / (2 * w)) ** k * b / math.factorial(k) * 2 * math.pi / w)
+
+
+def test_spectral_integration_against_quadrature():
+    from scipy.integrate import solve_ivp
+    st_ = Stage(1.0, a0=0.3, a1=2.0, b0=-0.2, b=np.array([0.5, -1.0, 0.7]))
+    z0 = np.array([0.1, -0.2, 0.3, 0.0, 0.5])
+    ch = IdentityChain(5)
+    sol = solve_ivp(lambda t, z: ch.rhs(z, st_.inputs(np.array([t]))[0]), (0, 1), z0, method="DOP853",
+                    rtol=1e-13, atol=1e-13)
+    assert np.allclose(integrate_stage(st_, z0)[1][-1], sol.y[:, -1], atol=1e-11)
+
+
+@settings(max_examples=40, deadline=None)
+@given(n=st.integers(2, 8), seed=st.integers(0, 10**6), method=st.sampled_from(["sinusoid", "onestep"]))
+def test_goal_reached_to_1e_8(n, seed, method):
+    rng = np.random.default_rng(seed)
+    z0, z1 = rng.normal(0, 1, n), rng.normal(0, 1, n)
+    p = steer_chained(z0, z1, method)
+    assert p.goal_error < 1e-8
+    t, z, v = p.sample(40)
+    assert np.allclose(z[0], z0) and np.allclose(z[-1], z1, atol=1e-8)
+
+
+def test_onestep_amplitude_shrinks_with_the_distance():
+    # the topological property: as the goal approaches the start the whole path shrinks to it
+    z0 = np.zeros(5)
+    sizes = []
+    for d in (1e-1, 1e-2, 1e-3, 1e-4):
+        p = steer_chained(z0, d * np.array([1.0, -0.5, 0.3, 0.2, 0.7]), "onestep")
+        z = p.sample(200)[1]
+        sizes.append(np.abs(z).max())
+    assert all(b < a for a, b in zip(sizes, sizes[1:]))
+    # a1 = w d^(1/(n-1)): the excursion shrinks like d^(1/4) for n = 5
+    for d, size in zip((1e-1, 1e-2, 1e-3, 1e-4), sizes):
+        assert size <= 3 * d ** 0.25
+
+
+@pytest.mark.parametrize("front", [False, True])
+def test_car_steer_round_trip_and_domain(front):
+    ch = CarSteerChain(2.7, front)
+    rng = np.random.default_rng(1)
+    q = np.column_stack([rng.normal(0, 3, 50), rng.normal(0, 3, 50), rng.uniform(-1.5, 1.5, 50),
+                         rng.uniform(-1.2, 1.2, 50)])
+    assert np.abs(ch.from_chained(ch.to_chained(q)) - q).max() < 1e-10
+    with pytest.raises(NhplanError, match="domain"):
+        ch.to_chained([0, 0, math.pi / 2, 0])
+    with pytest.raises(NhplanError, match="domain"):
+        ch.to_chained([0, 0, 0.1, -math.pi / 2])
+
+
+@pytest.mark.parametrize("system", ["car-steer", "car-steer:front", "chained:4", "chained:6"])
+@pytest.mark.parametrize("method", ["sinusoid", "onestep"])
+def test_steered_inputs_really_drive_the_system(system, method):
+    ch = chain_for(system)
+    if ch.planar:
+        q0, q1 = np.array([1.0, 2.0, 0.3, 0.1]), np.array([4.0, 3.0, 0.8, -0.2])
+    else:
+        rng = np.random.default_rng(3)
+        q0, q1 = rng.normal(0, 0.5, ch.n), rng.normal(0, 0.5, ch.n)
+    p = SinusoidSteering(ch, method).path(q0, q1)
+    assert p.goal_error < 1e-8
+    t, Q, u, z = p.sample()
+    tr, Qr = p.reintegrate()
+    assert np.abs(Qr - Q).max() < 1e-7        # the true kinematics, integrated, follow the samples
+    assert np.allclose(Q[0], q0) and np.abs(Qr[-1] - q1).max() < 1e-7
+
+
+def test_rotated_frame_keeps_world_headings_valid():
+    # a start heading of 170 deg is fine: steering works in a frame rotated to the start
+    ch = CarSteerChain(2.7)
+    q0 = np.array([0.0, 0.0, math.radians(170), 0.0])
+    q1 = np.array([-3.0, 0.5, math.radians(160), 0.0])
+    p = SinusoidSteering(ch, "sinusoid").path(q0, q1)
+    assert p.goal_error < 1e-9
+    with pytest.raises(NhplanError, match="domain"):
+        SinusoidSteering(ch, "sinusoid").path(q0, np.array([0, 0, math.radians(-80), 0.0]))
