@@ -227,6 +227,17 @@ def plot_sinusoid(p, names, input_names, angle_idx=(), vehicle=None):
         ax.set_aspect("equal")
         g = np.where(u[:, 0] >= 0, 1, -1)
         _draw_gear_path(ax, Q, g)
+        hitch = getattr(p.chain, "hitch", None)
+        if hitch is not None:      # trailers: draw each trailer's axle path and the hitch bars
+            px, py = Q[:, 0].copy(), Q[:, 1].copy()
+            pts = [(px.copy(), py.copy())]
+            for i, d in enumerate(hitch):
+                px, py = px - d * np.cos(Q[:, 3 + i]), py - d * np.sin(Q[:, 3 + i])
+                pts.append((px.copy(), py.copy()))
+                ax.plot(px, py, lw=1, color=f"C{i + 2}", label=f"trailer {i + 1} axle")
+            for k in np.linspace(0, len(Q) - 1, 9).astype(int):
+                ax.plot([a[0][k] for a in pts], [a[1][k] for a in pts], "-o", color="0.4", ms=2, lw=0.8)
+            vehicle = None
         if vehicle is not None:
             for k in np.linspace(0, len(Q) - 1, 7).astype(int):
                 plot_vehicle(vehicle, Q[k, :3], ax, color=START if k == 0 else (GOAL if k == len(Q) - 1

@@ -102,3 +102,29 @@ def test_rotated_frame_keeps_world_headings_valid():
     assert p.goal_error < 1e-9
     with pytest.raises(NhplanError, match="domain"):
         SinusoidSteering(ch, "sinusoid").path(q0, np.array([0, 0, math.radians(-80), 0.0]))
+
+
+@pytest.mark.parametrize("N", [1, 2])
+@pytest.mark.parametrize("method", ["sinusoid", "onestep"])
+def test_trailers_through_their_chained_form(N, method):
+    ch = chain_for(f"trailers:{N}")
+    q0 = np.r_[1.0, 2.0, 0.3, np.full(N, 0.3)]
+    q1 = np.r_[4.0, 2.5, 0.5, np.linspace(0.45, 0.35, N)]
+    p = SinusoidSteering(ch, method).path(q0, q1)
+    assert p.goal_error < 1e-8
+    t, Q, u, z = p.sample()
+    # the states come from integrating the true kinematics; their chained image must follow the
+    # chained solution: a check of the Lie-derivative coordinates and of the input map
+    c, s = math.cos(0.3), math.sin(0.3)
+    Ql = Q.copy()
+    Ql[:, 0] = c * (Q[:, 0] - 1.0) + s * (Q[:, 1] - 2.0)
+    Ql[:, 1] = -s * (Q[:, 0] - 1.0) + c * (Q[:, 1] - 2.0)
+    Ql[:, 2:] -= 0.3
+    zz = np.array([ch.to_chained(q) for q in Ql])
+    assert np.abs(zz - z).max() < 1e-7
+
+
+def test_trailer_domain_is_enforced():
+    ch = chain_for("trailers:1")
+    with pytest.raises(NhplanError, match="hitch"):
+        SinusoidSteering(ch).path(np.zeros(4), np.array([1.0, 0, 1.2, -0.5]))

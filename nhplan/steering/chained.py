@@ -189,6 +189,53 @@ class SinusoidPath:
         return t, self._to_world(np.concatenate(out))
 
 
+@dataclass
+class IntegratedSinusoidPath:
+    """A steered trajectory whose states come from integrating the true kinematics with the
+    chained inputs mapped back (trailers). Same reading interface as :class:`SinusoidPath`."""
+
+    q0: np.ndarray
+    q1: np.ndarray
+    chained: ChainedPath
+    chain: object
+    frame: np.ndarray
+    steer: str = "sinusoid"
+
+    def _run(self):
+        if not hasattr(self, "_res"):
+            c, s = math.cos(self.frame[2]), math.sin(self.frame[2])
+            dx, dy = self.q0[0] - self.frame[0], self.q0[1] - self.frame[1]
+            ql = np.r_[c * dx + s * dy, -s * dx + c * dy, self.q0[2:] - self.frame[2]]
+            t, Ql, U = integrate_trailers(self.chain, self.chained, ql)
+            Q = Ql.copy()
+            Q[:, 0] = self.frame[0] + c * Ql[:, 0] - s * Ql[:, 1]
+            Q[:, 1] = self.frame[1] + s * Ql[:, 0] + c * Ql[:, 1]
+            Q[:, 2:] = Ql[:, 2:] + self.frame[2]
+            self._res = (t, Q, U)
+        return self._res
+
+    def sample(self, per_stage: int = 200):
+        t, Q, U = self._run()
+        return t, Q, U, self.chained.z_at(t)
+
+    def end(self) -> np.ndarray:
+        return self._run()[1][-1]
+
+    @property
+    def goal_error(self) -> float:
+        e = self.end() - self.q1
+        e[2:] = np.remainder(e[2:] + np.pi, 2 * np.pi) - np.pi
+        return float(np.max(np.abs(e)))
+
+    @property
+    def duration(self) -> float:
+        return self.chained.duration
+
+    def reintegrate(self, rtol: float = 1e-10):
+        t, Q, U = self._run()
+        return t, Q
+
+
 class SinusoidSteering:
     """Sinusoidal steering of a chained-form vehicle (same spirit as the Reeds-Shepp interface).
 
@@ -216,6 +263,13 @@ class SinusoidSteering:
             return SinusoidPath(q0, q1, cp, self.chain, np.zeros(3), self.name)
         frame = q0[:3].copy()
         c, s = math.cos(frame[2]), math.sin(frame[2])
+        if getattr(self.chain, "integrated", False):
+            def local_t(q):
+                dx, dy = q[0] - frame[0], q[1] - frame[1]
+                rel = np.remainder(np.asarray(q[2:]) - frame[2] + np.pi, 2 * np.pi) - np.pi
+                return np.r_[c * dx + s * dy, -s * dx + c * dy, rel]
+            cp = steer_chained(self.chain.to_chained(local_t(q0)), self.chain.to_chained(local_t(q1)), self.method)
+            return IntegratedSinusoidPath(q0, q1, cp, self.chain, frame, self.name)
 
         def local(q):
             dx, dy = q[0] - frame[0], q[1] - frame[1]
@@ -233,6 +287,14 @@ def chain_for(system_name: str):
         if arg not in ("", "rear", "front"):
             raise NhplanError(f"car-steer takes ':front' or ':rear', got {arg!r}", entry="--system")
         return CarSteerChain(2.7, front=(arg == "front"))
+    if base == "trailers":
+        try:
+            N = int(arg or 1)
+        except ValueError:
+            raise NhplanError(f"trailers needs an integer after ':', got {arg!r}", entry="--system") from None
+        if N < 1:
+            raise NhplanError(f"needs at least one trailer, got {N}", entry="--system")
+        return _trailer_chain(N)
     if base == "chained":
         try:
             n = int(arg or 4)
@@ -242,4 +304,100 @@ def chain_for(system_name: str):
             raise NhplanError(f"chained:n needs n >= 2, got {n}", entry="--system")
         return IdentityChain(n)
     raise NhplanError(f"sinusoidal steering of {system_name!r} is not available yet; systems with a chained "
-                      f"form here: car-steer, car-steer:front, chained:n", entry="--system")
+                      f"form here: car-steer, car-steer:front, trailers:N, chained:n", entry="--system")
+
+
+class TrailerChain:
+    """Chained coordinates of a car towing ``N`` trailers (state x, y, yaw, trailer1_yaw ...,
+    inputs v, turn rate), from the flat output: the last trailer's axle centre (x_N, y_N).
+
+    ``z1 = x_N``, ``z_n = y_N`` and ``z_(k-1) = L_g1 z_k / L_g1 z1`` (DESIGN.md), computed with
+    sympy and lambdified. The chained inputs map back by ``u1 = v1 / L_g1 z1`` and
+    ``u2 = (v2 - L_g1 z2 u1) / L_g2 z2``; trajectories come from integrating the *true* kinematics
+    with these inputs (so they are feasible by construction), and reaching z1 = goal means
+    reaching the goal state, the map being a diffeomorphism on its domain (every hitch angle and
+    the last trailer's heading in the local frame within 90 degrees).
+    """
+
+    planar = True
+    integrated = True
+
+    def __init__(self, N: int = 1, hitch=1.0):
+        import sympy as sp
+        from nhplan.analysis.systems import trailers
+        self.N = int(N)
+        d = list(hitch) if isinstance(hitch, (list, tuple)) else [float(hitch)] * self.N
+        s = trailers(self.N, d=d)
+        self.system = s
+        X = sp.Matrix(s.x)
+        g1, g2 = s.fields
+        th = s.x[2:]
+        xN = s.x[0] - sum(di * sp.cos(t) for di, t in zip(d, th[1:]))
+        yN = s.x[1] - sum(di * sp.sin(t) for di, t in zip(d, th[1:]))
+        n = self.n = s.n
+
+        def L(f, g):
+            return (sp.Matrix([f]).jacobian(X) * g)[0]
+        z = [None] * n
+        z[0], z[n - 1] = xN, yN
+        Lz1 = L(xN, g1)
+        for k in range(n - 1, 1, -1):
+            z[k - 1] = L(z[k], g1) / Lz1
+        self._Z = sp.lambdify([s.x], z, "numpy", cse=True)
+        self._aux = sp.lambdify([s.x], [Lz1, L(z[1], g1), L(z[1], g2)], "numpy", cse=True)
+        self._g = sp.lambdify([s.x], [g1, g2], "numpy", cse=True)
+        self.hitch = d
+
+    def _check(self, q):
+        q = np.asarray(q, dtype=float)
+        rel = q[2:-1] - q[3:]
+        if np.any(np.abs(np.remainder(rel + np.pi, 2 * np.pi) - np.pi) >= math.pi / 2) or abs(q[-1]) >= math.pi / 2:
+            raise NhplanError("outside the chained form's domain: every hitch angle and the last trailer's "
+                              "heading relative to the start must stay within 90 deg", entry="--to")
+
+    def to_chained(self, q) -> np.ndarray:
+        self._check(q)
+        return np.array([float(v) for v in self._Z(np.asarray(q, dtype=float))])
+
+    def inputs_from(self, q, v) -> np.ndarray:
+        a, b, c = (float(x) for x in self._aux(np.asarray(q, dtype=float)))
+        u1 = v[0] / a
+        return np.array([u1, (v[1] - b * u1) / c])
+
+    def rhs(self, q, u) -> np.ndarray:
+        g1, g2 = self._g(np.asarray(q, dtype=float))
+        return np.asarray(g1, dtype=float).ravel() * u[0] + np.asarray(g2, dtype=float).ravel() * u[1]
+
+
+def integrate_trailers(chain: TrailerChain, cp: ChainedPath, q0_local, rtol: float = 1e-11, per_stage: int = 200):
+    """States and inputs along ``cp``, integrating the true kinematics (local frame)."""
+    from scipy.integrate import solve_ivp
+    ts, qs, us = [], [], []
+    q = np.asarray(q0_local, dtype=float)
+    start = 0.0
+    for i, st in enumerate(cp.stages):
+        tt = np.linspace(0.0, st.T, per_stage + 1)
+
+        def f(t, qq, st=st):
+            return chain.rhs(qq, chain.inputs_from(qq, st.inputs(np.array([t]))[0]))
+        sol = solve_ivp(f, (0.0, st.T), q, method="DOP853", rtol=rtol, atol=rtol, t_eval=tt)
+        Y = sol.y.T
+        U = np.array([chain.inputs_from(y, st.inputs(np.array([t]))[0]) for t, y in zip(tt, Y)])
+        if i:
+            tt, Y, U = tt[1:], Y[1:], U[1:]
+        ts.append(tt + start)
+        qs.append(Y)
+        us.append(U)
+        q = sol.y[:, -1]
+        start += st.T
+    return np.concatenate(ts), np.concatenate(qs), np.concatenate(us)
+
+
+_TRAILER_CHAINS: dict = {}
+
+
+def _trailer_chain(N: int) -> TrailerChain:
+    """Built once per process (sympy: ~0.4 s for one trailer, ~1.3 s for two, much more for three)."""
+    if N not in _TRAILER_CHAINS:
+        _TRAILER_CHAINS[N] = TrailerChain(N, 1.0)
+    return _TRAILER_CHAINS[N]
