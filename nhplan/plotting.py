@@ -281,3 +281,33 @@ def plot_sinusoid(p, names, input_names, angle_idx=(), vehicle=None):
     fig.suptitle(f"{p.steer}: duration {p.duration:.3g}, goal error {p.goal_error:.1e}", fontsize=10)
     fig.tight_layout()
     return fig
+
+
+def plot_open_loop(p, names, input_names, angle_idx=(), title=""):
+    """States and inputs against time and the inputs' phase portrait, for an
+    :class:`~nhplan.steering.examples.OpenLoopPath` (the thesis' figure layout)."""
+    plt = _plt()
+    t, Q, U = p.simulate()
+    fig, axs = plt.subplots(1, 3, figsize=(13, 4), dpi=110)
+    for k, nm in enumerate(names):
+        v = np.degrees(Q[:, k]) if k in angle_idx else Q[:, k]
+        axs[0].plot(t, v, label=nm + (" [deg]" if k in angle_idx else ""))
+    axs[0].set_title("states (true system, integrated)")
+    axs[0].set_xlabel("t")
+    axs[0].legend(fontsize=7)
+    for k, nm in enumerate(input_names):
+        axs[1].plot(t, U[:, k], label=nm)
+    start = 0.0
+    for st in p.stages[:-1]:
+        start += st.T
+        axs[1].axvline(start, color="0.85", lw=0.8)
+    axs[1].set_title("inputs")
+    axs[1].set_xlabel("t")
+    axs[1].legend(fontsize=7)
+    axs[2].plot(U[:, 0], U[:, 1], color="k", lw=1)
+    axs[2].set_xlabel(input_names[0])
+    axs[2].set_ylabel(input_names[1])
+    axs[2].set_title("phase portrait of the inputs")
+    fig.suptitle(title or f"duration {p.duration:.3g}, goal error {p.goal_error:.1e}", fontsize=10)
+    fig.tight_layout()
+    return fig

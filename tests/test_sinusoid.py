@@ -128,3 +128,50 @@ def test_trailer_domain_is_enforced():
     ch = chain_for("trailers:1")
     with pytest.raises(NhplanError, match="hitch"):
         SinusoidSteering(ch).path(np.zeros(4), np.array([1.0, 0, 1.2, -0.5]))
+
+
+def test_front_wheel_car_figure_6_4():
+    # thesis Figure 6.4: (x, y, theta, phi) = (-5, 1, 0.05, 1) to (0, 0.5, 0, 0) in three stages after z1, z2
+    p = SinusoidSteering(chain_for("car-steer:front"), "sinusoid").path(np.array([-5, 1, 0.05, 1.0]),
+                                                                         np.array([0, 0.5, 0, 0.0]))
+    assert len(p.chained.stages) == 3 and p.goal_error < 1e-9
+    t, Q, u, z = p.sample()
+    tr, Qr = p.reintegrate()
+    assert np.abs(Qr - Q).max() < 1e-7
+
+
+def test_hopper_turns_the_body_and_returns_the_leg():
+    from nhplan.steering.examples import steer_hopper
+    for dth in (math.radians(5), math.radians(-12), math.radians(20)):
+        p = steer_hopper([0.1, 0.2, 0.0], [0.1, 0.2, dth])
+        assert p.goal_error < 1e-10
+        t, Q, U = p.simulate()
+        assert Q[:, 1].min() > -1          # the leg never shrinks to nothing
+
+
+@pytest.mark.parametrize("m", [2, 3, 4])
+def test_brockett_two_step(m):
+    from nhplan.steering.examples import steer_brockett
+    n = m + m * (m - 1) // 2
+    rng = np.random.default_rng(m)
+    q0, q1 = rng.normal(0, 1, n), rng.normal(0, 1, n)
+    p = steer_brockett(m, q0, q1)
+    assert len(p.stages) == 2 and p.goal_error < 1e-9
+
+
+def test_rolling_sphere_correction_closes_the_error():
+    from nhplan.steering.examples import steer_rolling_sphere
+    p = steer_rolling_sphere(np.zeros(5), np.array([0.0, 0.0, 0.0, 0.1, 0.0]))
+    assert p.errors[0] > 1e-3            # the approximate design alone misses on the true system
+    assert p.goal_error < 1e-6 and p.errors[-1] == pytest.approx(p.goal_error)
+
+
+def test_parallel_parking_alternatives_reach_the_same_place():
+    from nhplan.steering.examples import parallel_parking
+    paths = parallel_parking(0.5, variants=[(6.0, 0.0, 1), (8.0, 0.0, 1), (6.0, 0.0, 2)])
+    ends = [p.end() for _, p in paths]
+    for e in ends:
+        assert np.allclose(e, [0, 0.5, 0, 0], atol=1e-9)
+    # and they are different manoeuvres
+    peaks = [np.abs(p.simulate()[1][:, 3]).max() for _, p in paths]
+    assert len({round(v, 3) for v in peaks}) == 3

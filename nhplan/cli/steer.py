@@ -17,8 +17,9 @@ from nhplan.cli.options import dump_json, echo, figure_options, fmt_pose, parse_
 @click.option("--radius", type=float, default=None,
               help="Turning radius in metres. Default: the vehicle's minimum turning radius.")
 @click.option("--system", "system_name", default=None, metavar="NAME",
-              help="Steer a chained-form system with sinusoids instead: car-steer, car-steer:front, "
-                   "chained:n. STATEs then follow the system's state names (angles in degrees).")
+              help="Steer a system with sinusoids instead: car-steer, car-steer:front, trailers:N, "
+                   "chained:n, hopper, rolling-sphere, brockett:m. STATEs then follow the system's state "
+                   "names (angles in degrees).")
 @click.option("--method", type=click.Choice(["sinusoid", "sinusoid-onestep", "reeds-shepp", "dubins"]),
               default=None, help="With --system: sinusoid (the thesis' stage-by-stage algorithm, default) or "
                                  "sinusoid-onestep (one linear solve; locally controllable).")
@@ -91,6 +92,8 @@ def _steer_system(ctx, system_name, method, from_, to, json_out, png, svg):
     import numpy as np
     from nhplan.analysis.systems import get_system
     from nhplan.steering.chained import SinusoidSteering, chain_for
+    if system_name.partition(":")[0] in ("hopper", "rolling-sphere", "brockett"):
+        return _steer_example(ctx, system_name, from_, to, json_out, png, svg)
     chain = chain_for(system_name)
     sysm = get_system(system_name)
     names, ang = sysm.state_names, sysm.angle_states
@@ -128,5 +131,45 @@ def _steer_system(ctx, system_name, method, from_, to, json_out, png, svg):
                 from nhplan.vehicles import Vehicle
                 veh = Vehicle.preset("car")
             save_figure(plot_sinusoid(p, names, sysm.input_names, ang, veh), path)
+            if json_out != "-":
+                echo(ctx, f"wrote    {path}")
+
+
+def _steer_example(ctx, system_name, from_, to, json_out, png, svg):
+    """The thesis' free-space examples: hopper, rolling sphere (with correction), Brockett's system."""
+    import numpy as np
+    from nhplan.analysis.systems import get_system
+    from nhplan.steering.examples import steer_example
+    sysm = get_system(system_name)
+    names, ang = sysm.state_names, sysm.angle_states
+    q0 = parse_state(from_, "--from", sysm.n, ang)
+    q1 = parse_state(to, "--to", sysm.n, ang)
+    p = steer_example(system_name, q0, q1)
+    t, Q, U = p.simulate()
+    if json_out:
+        from nhplan.export import path_json
+        s = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(Q, axis=0), axis=1))])
+        segs = [{"steer": "sinusoid", "T": st.T, "terms": [
+            {"input": sysm.input_names[i], "kind": k, "amplitude": a, "frequency": kk * 2 * np.pi / st.T,
+             "phase": ph} for i, k, a, kk, ph in st.terms]} for st in p.stages]
+        doc = path_json(Q, np.ones(len(Q), dtype=int), s, segs, names, status="solved",
+                        metrics={"duration": p.duration, "goal_error": p.goal_error},
+                        extra={"system": sysm.name, "method": "sinusoid", "t": t.tolist(), "inputs": U.tolist(),
+                               "input_names": list(sysm.input_names), "goal_error": p.goal_error,
+                               "notes": p.notes})
+        dump_json(doc, json_out)
+    if json_out != "-":
+        echo(ctx, f"{sysm.name}, sinusoid: {fmt_pose(q0, ang)} -> {fmt_pose(q1, ang)}")
+        for i, st in enumerate(p.stages):
+            echo(ctx, f"stage {i + 1}  {st.describe(sysm.input_names)}")
+        for n in p.notes:
+            echo(ctx, f"note     {n}")
+        echo(ctx, f"duration {p.duration:.4g}, final error {p.goal_error:.2e} (max over the state)")
+    for path in (png, svg):
+        if path:
+            from nhplan.plotting import plot_open_loop, save_figure
+            save_figure(plot_open_loop(p, names, sysm.input_names, ang,
+                                       f"{sysm.name}: duration {p.duration:.3g}, goal error {p.goal_error:.1e}"),
+                        path)
             if json_out != "-":
                 echo(ctx, f"wrote    {path}")
