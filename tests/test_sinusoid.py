@@ -175,3 +175,17 @@ def test_parallel_parking_alternatives_reach_the_same_place():
     # and they are different manoeuvres
     peaks = [np.abs(p.simulate()[1][:, 3]).max() for _, p in paths]
     assert len({round(v, 3) for v in peaks}) == 3
+
+
+@pytest.mark.parametrize("N", [1, 2])
+def test_trailer_chained_round_trip(N):
+    ch = chain_for(f"trailers:{N}")
+    rng = np.random.default_rng(N)
+    for _ in range(20):
+        rel = rng.uniform(-0.9, 0.9, N)                  # hitch angles within the domain
+        th0 = rng.uniform(-0.5, 0.5)
+        yaws = th0 - np.cumsum(rel)
+        if abs(yaws[-1]) >= 1.4:
+            continue
+        q = np.r_[rng.normal(0, 3, 2), th0, yaws]
+        assert np.abs(ch.from_chained(ch.to_chained(q)) - q).max() < 1e-10

@@ -344,6 +344,7 @@ class TrailerChain:
         for k in range(n - 1, 1, -1):
             z[k - 1] = L(z[k], g1) / Lz1
         self._Z = sp.lambdify([s.x], z, "numpy", cse=True)
+        self._J = sp.lambdify([s.x], sp.Matrix(z).jacobian(X), "numpy", cse=True)
         self._aux = sp.lambdify([s.x], [Lz1, L(z[1], g1), L(z[1], g2)], "numpy", cse=True)
         self._g = sp.lambdify([s.x], [g1, g2], "numpy", cse=True)
         self.hitch = d
@@ -358,6 +359,33 @@ class TrailerChain:
     def to_chained(self, q) -> np.ndarray:
         self._check(q)
         return np.array([float(v) for v in self._Z(np.asarray(q, dtype=float))])
+
+    def from_chained(self, z, tol: float = 1e-13) -> np.ndarray:
+        """The state with chained coordinates ``z`` (Newton's method from the flat output's
+        tangent: every trailer along the last one's heading)."""
+        z = np.asarray(z, dtype=float)
+        thN = math.atan(z[-2])
+        # continuation: from the straight configuration along the flat output's tangent (whose
+        # coordinates are known) to z, with Newton's method at each step
+        q = np.full(self.n, thN)
+        q[0] = z[0] + sum(self.hitch) * math.cos(thN)
+        q[1] = z[-1] + sum(self.hitch) * math.sin(thN)
+        zs = np.array([float(v) for v in self._Z(q)])
+        for lam in np.linspace(0.0, 1.0, 21)[1:]:
+            target = zs + lam * (z - zs)
+            for _ in range(30):
+                r = np.array([float(v) for v in self._Z(q)]) - target
+                if np.max(np.abs(r)) < (tol if lam == 1.0 else 1e-10):
+                    break
+                try:
+                    q = q - np.linalg.solve(np.asarray(self._J(q), dtype=float), r)
+                except np.linalg.LinAlgError:
+                    break
+        for i in range(self.n - 2, 1, -1):      # the branch in the domain
+            q[i] = q[i + 1] + (q[i] - q[i + 1] + math.pi / 2) % math.pi - math.pi / 2
+        if np.max(np.abs(np.array([float(v) for v in self._Z(q)]) - z)) < 1e-9:
+            return q
+        raise NhplanError("no state with these chained coordinates in the domain", entry="--to")
 
     def inputs_from(self, q, v) -> np.ndarray:
         a, b, c = (float(x) for x in self._aux(np.asarray(q, dtype=float)))
