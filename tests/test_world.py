@@ -298,3 +298,11 @@ def test_pose_length_for_trailers(write_map):
         spec.query("a").states(Vehicle.preset("truck-trailer"))
     s, g = spec.query("a").states(Vehicle.preset("car-2-trailers"))
     assert s.tolist() == [2, 7, 0, 0, 0] and g[3:].tolist() == [math.pi, math.pi]
+
+
+def test_unhashable_yaml_key_is_a_clear_error(write_map):
+    # found by the byte-mutation fuzzer: a sequence used as a mapping key
+    from nhplan.errors import NhplanError
+    m = write_map("nhplan: 1\nbounds: [0, 0, 10, 10]\n? [1, 1]\n")
+    with pytest.raises(NhplanError, match="plain value"):
+        load_map(m)

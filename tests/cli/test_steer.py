@@ -82,5 +82,5 @@ def test_steer_system_text_and_errors():
     assert r.exit_code == 2 and "--from: expected 4 numbers" in r.output
     r = run("steer", "--system", "car-steer", "--from", "0,0,0,0", "--to", "0,2,95,0")
     assert r.exit_code == 2 and "domain" in r.output
-    r = run("steer", "--system", "hopper", "--from", "0,0,0", "--to", "0,0,10")
+    r = run("steer", "--system", "unicycle", "--from", "0,0,0", "--to", "0,0,10")
     assert r.exit_code == 2 and "not available" in r.output
