@@ -189,3 +189,10 @@ def test_trailer_chained_round_trip(N):
             continue
         q = np.r_[rng.normal(0, 3, 2), th0, yaws]
         assert np.abs(ch.from_chained(ch.to_chained(q)) - q).max() < 1e-10
+
+
+@pytest.mark.parametrize("system", ["car-steer", "car-steer:front", "trailers:1", "trailers:2", "chained:5"])
+@pytest.mark.parametrize("method", ["sinusoid", "onestep"])
+def test_sinusoid_self_test(system, method):
+    from nhplan.steering.check import check_sinusoid
+    assert check_sinusoid(SinusoidSteering(chain_for(system), method), pairs=6, seed=7, spread=0.4) == []

@@ -201,25 +201,28 @@ class IntegratedSinusoidPath:
     frame: np.ndarray
     steer: str = "sinusoid"
 
+    def _world(self, Ql):
+        c, s = math.cos(self.frame[2]), math.sin(self.frame[2])
+        Q = Ql.copy()
+        Q[:, 0] = self.frame[0] + c * Ql[:, 0] - s * Ql[:, 1]
+        Q[:, 1] = self.frame[1] + s * Ql[:, 0] + c * Ql[:, 1]
+        Q[:, 2:] = Ql[:, 2:] + self.frame[2]
+        return Q
+
     def _run(self):
+        """The exact chained solution mapped back to states (inverse map), and the inputs."""
         if not hasattr(self, "_res"):
-            c, s = math.cos(self.frame[2]), math.sin(self.frame[2])
-            dx, dy = self.q0[0] - self.frame[0], self.q0[1] - self.frame[1]
-            ql = np.r_[c * dx + s * dy, -s * dx + c * dy, self.q0[2:] - self.frame[2]]
-            t, Ql, U = integrate_trailers(self.chain, self.chained, ql)
-            Q = Ql.copy()
-            Q[:, 0] = self.frame[0] + c * Ql[:, 0] - s * Ql[:, 1]
-            Q[:, 1] = self.frame[1] + s * Ql[:, 0] + c * Ql[:, 1]
-            Q[:, 2:] = Ql[:, 2:] + self.frame[2]
-            self._res = (t, Q, U)
+            t, z, v = self.chained.sample()
+            Ql = self.chain.from_chained_path(z)
+            U = np.array([self.chain.inputs_from(q, vv) for q, vv in zip(Ql, v)])
+            self._res = (t, self._world(Ql), U, z)
         return self._res
 
     def sample(self, per_stage: int = 200):
-        t, Q, U = self._run()
-        return t, Q, U, self.chained.z_at(t)
+        return self._run()
 
     def end(self) -> np.ndarray:
-        return self._run()[1][-1]
+        return self._world(self.chain.from_chained(self.chained.end())[None, :])[0]
 
     @property
     def goal_error(self) -> float:
@@ -231,9 +234,13 @@ class IntegratedSinusoidPath:
     def duration(self) -> float:
         return self.chained.duration
 
-    def reintegrate(self, rtol: float = 1e-10):
-        t, Q, U = self._run()
-        return t, Q
+    def reintegrate(self, rtol: float = 1e-12):
+        """The true kinematics integrated with the inputs (feasibility check), world frame."""
+        c, s = math.cos(self.frame[2]), math.sin(self.frame[2])
+        dx, dy = self.q0[0] - self.frame[0], self.q0[1] - self.frame[1]
+        ql = np.r_[c * dx + s * dy, -s * dx + c * dy, self.q0[2:] - self.frame[2]]
+        t, Ql, U = integrate_trailers(self.chain, self.chained, ql, rtol=rtol)
+        return t, self._world(Ql)
 
 
 class SinusoidSteering:
@@ -387,6 +394,29 @@ class TrailerChain:
             return q
         raise NhplanError("no state with these chained coordinates in the domain", entry="--to")
 
+    def from_chained_path(self, Z) -> np.ndarray:
+        """States along a path of chained coordinates ``(K, n)``: Newton from the previous sample."""
+        Z = np.asarray(Z, dtype=float)
+        out = np.empty_like(Z)
+        q = self.from_chained(Z[0])
+        out[0] = q
+        for k in range(1, len(Z)):
+            for _ in range(20):
+                r = np.array([float(v) for v in self._Z(q)]) - Z[k]
+                if np.max(np.abs(r)) < 1e-13:
+                    break
+                q = q - np.linalg.solve(np.asarray(self._J(q), dtype=float), r)
+            if np.max(np.abs(np.array([float(v) for v in self._Z(q)]) - Z[k])) > 1e-9 or \
+                    np.any(np.abs(q[2:-1] - q[3:]) >= math.pi / 2):
+                try:
+                    q = self.from_chained(Z[k])
+                except NhplanError:
+                    raise NhplanError("the sinusoidal path leaves the chained form's domain (a hitch angle "
+                                      "reaches 90 deg on the way); try a nearer goal or the one-step method",
+                                      entry="--to") from None
+            out[k] = q
+        return out
+
     def inputs_from(self, q, v) -> np.ndarray:
         a, b, c = (float(x) for x in self._aux(np.asarray(q, dtype=float)))
         u1 = v[0] / a
@@ -397,7 +427,7 @@ class TrailerChain:
         return np.asarray(g1, dtype=float).ravel() * u[0] + np.asarray(g2, dtype=float).ravel() * u[1]
 
 
-def integrate_trailers(chain: TrailerChain, cp: ChainedPath, q0_local, rtol: float = 1e-11, per_stage: int = 200):
+def integrate_trailers(chain: TrailerChain, cp: ChainedPath, q0_local, rtol: float = 1e-13, per_stage: int = 200):
     """States and inputs along ``cp``, integrating the true kinematics (local frame)."""
     from scipy.integrate import solve_ivp
     ts, qs, us = [], [], []

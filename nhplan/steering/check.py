@@ -87,3 +87,43 @@ def check_steering(steer, n: int = 200, seed: int = 0, step: float = 0.05, exten
             assert np.all(np.sign(along) == g[:-1][moving]), "the gear does not match the motion"
             assert np.all(np.abs(side) <= 1e-9 + 1e-6 * arc[moving]), "sideways motion in the samples"
     return worst
+
+
+def check_sinusoid(steering, pairs: int = 20, seed: int = 0, spread: float = 0.6) -> list[str]:
+    """The self-test of a sinusoidal steering method (the counterpart of :func:`check_steering`):
+    on random pairs inside the chained form's domain, the path starts at the start, the final
+    error is below 1e-8, and re-integrating the true vector fields with the returned inputs
+    reproduces the samples to 1e-7. Pairs whose path leaves the domain (a clear error) are
+    skipped, at most half of them. Returns the problems found (empty when all pass)."""
+    import numpy as np
+    rng = np.random.default_rng(seed)
+    chain = steering.chain
+    n = chain.n
+    problems = []
+    skipped = 0
+    for k in range(pairs):
+        if getattr(chain, "planar", False):
+            q0 = np.r_[rng.normal(0, 3, 2), rng.uniform(-np.pi, np.pi), rng.uniform(-spread, spread, n - 3)]
+            q1 = q0 + np.r_[rng.normal(0, 2, 2), rng.uniform(-spread, spread, n - 2)]
+            if n > 4 or getattr(chain, "hitch", None) is not None:     # trailers: absolute yaws
+                q0[3:] = q0[2] - np.cumsum(rng.uniform(-spread, spread, n - 3))
+                q1[3:] = q1[2] - np.cumsum(rng.uniform(-spread, spread, n - 3))
+        else:
+            q0, q1 = rng.normal(0, 1, n), rng.normal(0, 1, n)
+        from nhplan.errors import NhplanError
+        try:
+            p = steering.path(q0, q1)
+            t, Q, u, z = p.sample()
+        except NhplanError:
+            skipped += 1          # the pair (or the path between) leaves the chained form's domain
+            continue
+        if not np.allclose(Q[0], q0, atol=1e-9):
+            problems.append(f"pair {k}: the path does not start at the start")
+        if not p.goal_error < 1e-8:
+            problems.append(f"pair {k}: final error {p.goal_error:.2e}")
+        tr, Qr = p.reintegrate()
+        if not np.abs(Qr - Q).max() < 1e-7:
+            problems.append(f"pair {k}: re-integrating the inputs drifts by {np.abs(Qr - Q).max():.2e}")
+    if skipped > pairs // 2:
+        problems.append(f"{skipped} of {pairs} pairs left the domain")
+    return problems
