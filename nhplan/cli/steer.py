@@ -33,7 +33,7 @@ from nhplan.cli.options import dump_json, echo, figure_options, fmt_pose, parse_
 @figure_options
 @click.pass_context
 def steer(ctx, model, system_name, method, radius, from_, to, vehicle, step, json_out, png, svg):
-    """Steer from one pose to another with Reeds-Shepp or Dubins curves.
+    """Steer between two states: Reeds-Shepp/Dubins curves, or sinusoids (--system).
 
     Prints the word (L/S/R with + forward, - reverse), the signed segment lengths and
     the total length, and draws the curve with the car's footprint along it.
