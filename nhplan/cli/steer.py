@@ -35,8 +35,16 @@ from nhplan.cli.options import dump_json, echo, figure_options, fmt_pose, parse_
 def steer(ctx, model, system_name, method, radius, from_, to, vehicle, step, json_out, png, svg):
     """Steer between two states: Reeds-Shepp/Dubins curves, or sinusoids (--system).
 
-    Prints the word (L/S/R with + forward, - reverse), the signed segment lengths and
-    the total length, and draws the curve with the car's footprint along it.
+    Curves: prints the word (L/S/R with + forward, - reverse), the signed segment
+    lengths and the total length, and draws the curve with the car's footprint along it.
+
+    Sinusoids (thesis chapter 6): --system car-steer, car-steer:front, trailers:N or
+    chained:n is steered through its chained form (sinusoid: the thesis' stage-by-stage
+    algorithm; sinusoid-onestep: one linear solve, the amplitude shrinking with the
+    distance); hopper, rolling-sphere (designed on its approximate system, then
+    corrected) and brockett:m have their own algorithms. Prints each stage's amplitudes
+    and frequencies, the duration and the final error; the figure shows the path,
+    states and inputs against time and the inputs' phase portrait.
 
     \b
     Examples:
