@@ -102,6 +102,10 @@ def _steer_system(ctx, system_name, method, from_, to, json_out, png, svg):
     from nhplan.steering.chained import SinusoidSteering, chain_for
     if system_name.partition(":")[0] in ("hopper", "rolling-sphere", "brockett"):
         return _steer_example(ctx, system_name, from_, to, json_out, png, svg)
+    base, _, arg = system_name.partition(":")
+    if base == "trailers" and arg.isdigit() and int(arg) >= 3:
+        echo(ctx, f"building the chained coordinates of {arg} trailers symbolically (sympy; over a minute "
+                  f"for three trailers) ...")
     chain = chain_for(system_name)
     sysm = get_system(system_name)
     names, ang = sysm.state_names, sysm.angle_states
