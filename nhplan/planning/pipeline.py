@@ -35,8 +35,9 @@ def steering_for(vehicle):
         return ReedsShepp(vehicle.min_turning_radius)
     if vehicle.model == "dubins":
         return Dubins(vehicle.min_turning_radius)
-    raise NhplanError(f"planning for model {vehicle.model!r} needs sinusoidal steering on the chained form, "
-                      f"which nhplan does not have yet; plannable models: {', '.join(PLANNABLE)}",
+    raise NhplanError(f"planning among obstacles for model {vehicle.model!r} (sinusoidal steering through "
+                      f"the planner) is not available yet; plannable models: {', '.join(PLANNABLE)}; in free "
+                      f"space, `nhplan steer --system car-steer` or `--system trailers:N` steers it",
                       entry="--vehicle")
 
 
