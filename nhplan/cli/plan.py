@@ -85,6 +85,8 @@ def plan(ctx, map_file, queries, start, goal, vehicle, planner, time_limit, seed
 
     spec = load_map(map_file)
     veh = load_vehicle(vehicle) if vehicle else spec.default_vehicle()
+    from nhplan.planning import steering_for
+    steering_for(veh)          # refuses models the planner cannot plan yet, before any work
     if (start is None) != (goal is None):
         raise NhplanError("give both --start and --goal, or neither", entry="--start" if start is None else "--goal")
     if start is not None:
