@@ -101,18 +101,20 @@ class OpenLoopPath:
         return float(sum(st.T for st in self.stages))
 
 
-_FIELDS = {}
-
-
 def _fields(system):
-    key = id(system)
-    if key not in _FIELDS:
+    """The input fields as one numeric function ``x -> (n, m)``, cached on the system itself
+    (not by ``id()``: a collected system's id is reused by the next one)."""
+    f = getattr(system, "_numeric_fields", None)
+    if f is None:
         import sympy as sp
         G = sp.Matrix.hstack(*system.fields)
         g = sp.lambdify([system.x], G, "numpy")
         n, m = system.n, system.m
-        _FIELDS[key] = lambda x: np.asarray(g(x), dtype=float).reshape(n, m)
-    return _FIELDS[key]
+
+        def f(x):
+            return np.asarray(g(x), dtype=float).reshape(n, m)
+        system._numeric_fields = f
+    return f
 
 
 def _newton(F, p0, target, tol=1e-12, iters=30, h=1e-7):
