@@ -115,7 +115,7 @@ def certify(chain, checker, start, goal, *, radius: float, step: float = 0.05, t
         problems.append(f"sample {k} (s = {s[k]:.2f} m) collides: {checker.describe_collision(S[k])}")
         cert.min_clearance = 0.0
         return cert
-    clr = _clearances(checker, S)
+    clr = _Clearance(checker, S)
     cert.min_clearance = clr.min()
     if len(checker.vehicle.bodies) == 1 and len(S) > 1:
         cert.continuous, cert.refined = _swept_free(chain, checker, S, s, clr, body_reach(checker.vehicle))
@@ -155,10 +155,6 @@ class _Clearance:
     def best(self, idx):
         """Exact where known, else the lower bound."""
         return np.where(np.isnan(self.exact[idx]), self.lb[idx], self.exact[idx])
-
-
-def _clearances(checker, S):
-    return _Clearance(checker, S)
 
 
 def _swept_free(chain, checker, S, s, clr, reach, levels: int = 4, split: int = 8):

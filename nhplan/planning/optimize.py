@@ -118,12 +118,18 @@ def vertex_shortcut(chain: PathChain, steering, checker, *, step: float = 0.05, 
     info : dict
         ``rounds``, ``edges_checked``, ``edges_free``.
     """
+    return _improve(chain, lambda ch, info: _vertex_round(ch, steering, checker, step, vertices, cusp_cost,
+                                                            info, deadline), rounds, cusp_cost, deadline)
+
+
+def _improve(chain, one_round, rounds, cusp_cost, deadline):
+    """Repeat ``one_round(chain, info) -> chain`` while it lowers the cost (and time remains)."""
     info = {"rounds": 0, "edges_checked": 0, "edges_free": 0}
     c_old = cost(chain.length, chain.cusps, cusp_cost)
     for _ in range(rounds):
         if time.perf_counter() > deadline or chain.length <= 0:
             break
-        new = _vertex_round(chain, steering, checker, step, vertices, cusp_cost, info, deadline)
+        new = one_round(chain, info)
         info["rounds"] += 1
         c_new = cost(new.length, new.cusps, cusp_cost)
         if c_new < c_old - 1e-9:
@@ -134,14 +140,8 @@ def vertex_shortcut(chain: PathChain, steering, checker, *, step: float = 0.05, 
 
 
 def _vertex_round(chain, steering, checker, step, nv, cusp_cost, info, deadline):
-    L = chain.length
-    cusp_s = chain.cusp_positions()
-    if len(cusp_s) > nv // 2:
-        cusp_s = cusp_s[np.linspace(0, len(cusp_s) - 1, nv // 2).round().astype(int)]
-    s = np.unique(np.round(np.concatenate([[0.0, L], cusp_s, np.linspace(0.0, L, nv - len(cusp_s))]), 9))
+    s, Q = _path_vertices(chain, nv)
     n = len(s)
-    Q = np.array([chain.state(v) for v in s])
-    Q[0], Q[-1] = chain.pieces[0].q0, chain.pieces[-1].q1
     # the original path between consecutive vertices: cost, first and last gear
     subs, edges = [], {}
     for k in range(n - 1):
@@ -230,20 +230,9 @@ def roadmap_shortcut(chain: PathChain, steering, checker, *, seed: int = 0, step
     """
     rng = np.random.default_rng(seed + 7919)
     spread = float(spread or 2.0 * getattr(steering, "radius", 1.0))
-    info = {"rounds": 0, "edges_checked": 0, "edges_free": 0}
-    c_old = cost(chain.length, chain.cusps, cusp_cost)
-    for _ in range(rounds):
-        if time.perf_counter() > deadline or chain.length <= 0:
-            break
-        new = _roadmap_round(chain, steering, checker, rng, step, vertices, samples, neighbours, spread,
-                             cusp_cost, info, deadline)
-        info["rounds"] += 1
-        c_new = cost(new.length, new.cusps, cusp_cost)
-        if c_new < c_old - 1e-9:
-            chain, c_old = new, c_new
-        else:
-            break
-    return chain, info
+    return _improve(chain, lambda ch, info: _roadmap_round(ch, steering, checker, rng, step, vertices, samples,
+                                                             neighbours, spread, cusp_cost, info, deadline),
+                    rounds, cusp_cost, deadline)
 
 
 def _path_vertices(chain, nv):

@@ -294,19 +294,14 @@ def chain_for(system_name: str):
         if arg not in ("", "rear", "front"):
             raise NhplanError(f"car-steer takes ':front' or ':rear', got {arg!r}", entry="--system")
         return CarSteerChain(2.7, front=(arg == "front"))
+    from nhplan.analysis.systems import _int_arg
     if base == "trailers":
-        try:
-            N = int(arg or 1)
-        except ValueError:
-            raise NhplanError(f"trailers needs an integer after ':', got {arg!r}", entry="--system") from None
+        N = _int_arg("trailers", arg or "1")
         if N < 1:
             raise NhplanError(f"needs at least one trailer, got {N}", entry="--system")
         return _trailer_chain(N)
     if base == "chained":
-        try:
-            n = int(arg or 4)
-        except ValueError:
-            raise NhplanError(f"chained needs an integer after ':', got {arg!r}", entry="--system") from None
+        n = _int_arg("chained", arg or "4")
         if n < 2:
             raise NhplanError(f"chained:n needs n >= 2, got {n}", entry="--system")
         return IdentityChain(n)
