@@ -232,7 +232,8 @@ def plot_sinusoid(p, names, input_names, angle_idx=(), vehicle=None):
             px, py = Q[:, 0].copy(), Q[:, 1].copy()
             pts = [(px.copy(), py.copy())]
             for i, d in enumerate(hitch):
-                px, py = px - d * np.cos(Q[:, 3 + i]), py - d * np.sin(Q[:, 3 + i])
+                yaw = Q[:, p.chain.yaw_column + 1 + i]
+                px, py = px - d * np.cos(yaw), py - d * np.sin(yaw)
                 pts.append((px.copy(), py.copy()))
                 ax.plot(px, py, lw=1, color=f"C{i + 2}", label=f"trailer {i + 1} axle")
             for k in np.linspace(0, len(Q) - 1, 9).astype(int):

@@ -167,14 +167,19 @@ def test_rolling_sphere_correction_closes_the_error():
 
 
 def test_parallel_parking_alternatives_reach_the_same_place():
+    # thesis Fig. 6.6: amplitude, phase and number of cycles change the manoeuvre, not the end
     from nhplan.steering.examples import parallel_parking
-    paths = parallel_parking(0.5, variants=[(6.0, 0.0, 1), (8.0, 0.0, 1), (6.0, 0.0, 2)])
-    ends = [p.end() for _, p in paths]
-    for e in ends:
-        assert np.allclose(e, [0, 0.5, 0, 0], atol=1e-9)
-    # and they are different manoeuvres
-    peaks = [np.abs(p.simulate()[1][:, 3]).max() for _, p in paths]
-    assert len({round(v, 3) for v in peaks}) == 3
+    paths = parallel_parking(0.5, variants=[(6.0, 0.0, 1), (8.0, 0.0, 1), (6.0, math.pi / 2, 1),
+                                            (6.0, 1.0, 1), (6.0, 0.0, 2)])
+    for _, p in paths:
+        assert np.allclose(p.end(), [0, 0.5, 0, 0], atol=1e-9)
+        t, Q, u = p.simulate()
+        tr, Qr = p.reintegrate()           # the car's own kinematics, driven by the car's inputs
+        assert np.abs(Qr - Q).max() < 1e-9
+    # and they are different manoeuvres: the steering peaks and the reach in x differ
+    shapes = {(round(np.abs(p.simulate()[1][:, 3]).max(), 3), round(np.abs(p.simulate()[1][:, 0]).max(), 3))
+              for _, p in paths}
+    assert len(shapes) == len(paths)
 
 
 @pytest.mark.parametrize("N", [1, 2])
@@ -191,8 +196,130 @@ def test_trailer_chained_round_trip(N):
         assert np.abs(ch.from_chained(ch.to_chained(q)) - q).max() < 1e-10
 
 
-@pytest.mark.parametrize("system", ["car-steer", "car-steer:front", "trailers:1", "trailers:2", "chained:5"])
+@pytest.mark.parametrize("system", ["car-steer", "car-steer:front", "trailers:1", "trailers:2", "trailers:3",
+                                    "trailers-steer:1", "trailers-steer:2", "chained:5"])
 @pytest.mark.parametrize("method", ["sinusoid", "onestep"])
 def test_sinusoid_self_test(system, method):
     from nhplan.steering.check import check_sinusoid
     assert check_sinusoid(SinusoidSteering(chain_for(system), method), pairs=6, seed=7, spread=0.4) == []
+
+
+def _lie_derivative_coordinates(N, steer):
+    """The chained coordinates by the recursion z_(k-1) = L_g1 z_k / L_g1 z1, symbolically (sympy):
+    an independent oracle for the Taylor-series maps (fast enough for N <= 2)."""
+    import sympy as sp
+    from nhplan.analysis.systems import trailers
+    s = trailers(N, steer=steer, d=[1.0] * N)
+    X = sp.Matrix(s.x)
+    g1 = s.fields[0]
+    th = s.x[3:] if steer else s.x[2:]
+    xN = s.x[0] - sum(sp.cos(t) for t in th[1:])
+    yN = s.x[1] - sum(sp.sin(t) for t in th[1:])
+    z = [None] * s.n
+    z[0], z[-1] = xN, yN
+    Lz1 = (sp.Matrix([xN]).jacobian(X) * g1)[0]
+    for k in range(s.n - 1, 1, -1):
+        z[k - 1] = (sp.Matrix([z[k]]).jacobian(X) * g1)[0] / Lz1
+    return sp.lambdify([s.x], z, "numpy")
+
+
+@pytest.mark.parametrize("N,steer", [(1, False), (2, False), (1, True)])
+def test_trailer_chain_equals_the_lie_derivative_recursion(N, steer):
+    from nhplan.steering.chained import TrailerChain
+    ch = TrailerChain(N, steer=steer)
+    Z = _lie_derivative_coordinates(N, steer)
+    rng = np.random.default_rng(3)
+    for _ in range(10):
+        q = np.r_[rng.normal(0, 2, 2), rng.uniform(-0.7, 0.7, ch.n - 2)]
+        assert np.abs(ch.to_chained(q) - np.array(Z(q), dtype=float)).max() < 1e-11
+
+
+@settings(max_examples=40, deadline=None)
+@given(N=st.integers(1, 5), steer=st.booleans(), seed=st.integers(0, 10 ** 6))
+def test_trailer_chain_round_trip_for_any_number_of_trailers(N, steer, seed):
+    from nhplan.steering.chained import TrailerChain
+    ch = TrailerChain(N, steer=steer)
+    rng = np.random.default_rng(seed)
+    yc = ch.yaw_column
+    q = np.empty(ch.n)
+    q[:2] = rng.normal(0, 3, 2)
+    q[2:yc] = rng.uniform(-1.2, 1.2, yc - 2)
+    q[yc] = rng.uniform(-0.6, 0.6)
+    q[yc + 1:] = q[yc] - np.cumsum(rng.uniform(-1.2, 1.2, N))      # hitch angles up to ~69 deg
+    if abs(q[-1]) >= 1.4:
+        return
+    z = ch.to_chained(q)
+    assert np.abs(ch.from_chained(z)[0] - q).max() < 1e-9 * max(1.0, np.abs(z).max())
+
+
+def test_trailer_chain_velocities_are_the_kinematics():
+    # d state/dt from the complex step through the inverse map equals g1 u1 + g2 u2 with the inputs
+    from nhplan.steering.chained import TrailerChain
+    for steer in (False, True):
+        ch = TrailerChain(3, steer=steer)
+        rng = np.random.default_rng(5)
+        q = np.r_[0.3, -0.2, rng.uniform(-0.4, 0.4, ch.n - 2)]
+        z = ch.to_chained(q)
+        v = np.array([[0.7, -1.3]])
+        u = ch.inputs(q[None], z[None], v)[0]
+        h = 1e-6          # central difference of the forward map along the kinematics
+        dz = (ch.to_chained(q + h * ch.rhs(q, u)) - ch.to_chained(q - h * ch.rhs(q, u))) / (2 * h)
+        want = np.r_[v[0], z[1:-1] * v[0, 0]]
+        assert np.abs(dz - want).max() < 1e-6
+
+
+def test_trailer_chain_domain():
+    # states with a hitch angle at 90 deg or more are refused; every finite z, however large, is the
+    # image of a state inside the domain (hitch angles -> 90 deg only as z -> infinity), so a
+    # chained path never leaves the domain between its ends
+    from nhplan.steering.chained import TrailerChain
+    ch = TrailerChain(2)
+    with pytest.raises(NhplanError, match="domain"):
+        ch.to_chained(np.array([0, 0, 1.7, 0.0, 0.0]))
+    rng = np.random.default_rng(11)
+    Z = rng.normal(0, 1, (200, ch.n)) * np.logspace(-2, 3, 200)[:, None]
+    Q = ch.from_chained(Z)
+    rel = Q[:, 2:-1] - Q[:, 3:]
+    assert np.all(np.abs(rel) < math.pi / 2) and np.all(np.abs(Q[:, -1]) < math.pi / 2)
+    back = ch.to_chained(Q[:50])
+    assert np.abs(back - Z[:50]).max() < 1e-8 * np.abs(Z[:50]).max()
+
+
+def test_spectral_reintegration_agrees_with_dop853():
+    ch = chain_for("trailers:2")
+    p = SinusoidSteering(ch, "sinusoid").path(np.array([0, 0, 0.2, 0.1, 0.0]), np.array([3.0, 1.0, 0.1, 0.3, 0.2]))
+    t, Q, u, z = p.sample()
+    _, Qs = p.reintegrate("spectral")
+    _, Qd = p.reintegrate("dop853")
+    assert np.abs(Qs - Q).max() < 1e-9 and np.abs(Qd - Q).max() < 1e-7
+
+
+def test_jets_against_known_series():
+    from nhplan.steering import jets
+    s = np.zeros(8)
+    s[1] = 1.0                                         # the identity s
+    sn, cs = jets.sincos(s)
+    fact = [math.factorial(k) for k in range(8)]
+    assert np.allclose(sn, [0, 1, 0, -1 / 6, 0, 1 / 120, 0, -1 / 5040])
+    assert np.allclose(cs, [(-1) ** (k // 2) / fact[k] if k % 2 == 0 else 0 for k in range(8)])
+    assert np.allclose(jets.atan(s), [0, 1, 0, -1 / 3, 0, 1 / 5, 0, -1 / 7])
+    assert np.allclose(jets.tan(s)[:6], [0, 1, 0, 1 / 3, 0, 2 / 15])
+    one_minus = np.r_[1.0, -1.0, np.zeros(6)]
+    assert np.allclose(jets.div(np.r_[1.0, np.zeros(7)], one_minus), np.ones(8))   # 1/(1-s)
+
+
+@pytest.mark.parametrize("m,k", [(2, 3), (3, 2)])
+def test_chained_canonical_system_steered_chain_by_chain(m, k):
+    # thesis eq. 6.9 / Theorem 6.5: maximally nonholonomic, every chain steered through its input pair
+    from nhplan.analysis.lie import analyze
+    from nhplan.analysis.systems import chained_canonical
+    from nhplan.steering.examples import steer_chained_canonical
+    s = chained_canonical(m, k)
+    a = analyze(s, depth=k + 1)
+    assert a.growth_vector[-1] == s.n
+    rng = np.random.default_rng(m * 10 + k)
+    q0, q1 = rng.normal(0, 1, s.n), rng.normal(0, 1, s.n)
+    p = steer_chained_canonical(m, k, q0, q1)
+    assert p.goal_error < 1e-8
+    # each sinusoid stage drives exactly two inputs
+    assert all(len(stg.terms) == 2 for stg in p.stages[1:])

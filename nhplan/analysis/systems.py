@@ -173,6 +173,47 @@ def chained(n: int):
                   description=f"chained form with {n} states: z1' = v1, z2' = v2, z_k' = z_(k-1) v1")
 
 
+def chained_canonical(m: int = 3, k: int = 2):
+    """The chained canonical system of the thesis (eq. 6.9, Theorem 6.5) with ``m`` inputs and
+    every chain ``k`` levels deep.
+
+    States: ``h0_p`` (``h0_p' = u_p``); for each pair ``i < j`` the shared first level
+    ``h1_ij' = h0_i u_j`` (the direction of ``[X_i, X_j]``), then two chains,
+    ``hl_ij' = h(l-1)_ij u_i`` and ``hl_ji' = h(l-1)_ji u_j`` for ``l = 2 .. k`` (the directions of
+    ``ad_(X_i)^l X_j`` and ``ad_(X_j)^l X_i``), with ``h1_ji = h1_ij``. ``m = 2`` is eq. 6.8.
+    """
+    import sympy as sp
+    if m < 2 or k < 1:
+        raise NhplanError(f"chained-canonical:m,k needs m >= 2 inputs and k >= 1 levels, got {m},{k}",
+                          entry="--system")
+    h0 = [sp.Symbol(f"h0_{p + 1}") for p in range(m)]
+    names = list(h0)
+    rows = [[1 if q == p else 0 for q in range(m)] for p in range(m)]   # rows[state][input]
+    for i in range(m):
+        for j in range(i + 1, m):
+            h1 = sp.Symbol(f"h1_{i + 1}{j + 1}")
+            names.append(h1)
+            rows.append([h0[i] if q == j else 0 for q in range(m)])
+            for drive, tag in ((i, f"{i + 1}{j + 1}"), (j, f"{j + 1}{i + 1}")):
+                prev = h1
+                for lvl in range(2, k + 1):
+                    h = sp.Symbol(f"h{lvl}_{tag}")
+                    names.append(h)
+                    rows.append([prev if q == drive else 0 for q in range(m)])
+                    prev = h
+    fields = [_col(*[r[q] for r in rows]) for q in range(m)]
+    return System(f"chained-canonical:{m},{k}", tuple(names), fields,
+                  input_names=tuple(f"u{p + 1}" for p in range(m)),
+                  description=f"chained canonical system (thesis eq. 6.9): {m} inputs, chains {k} levels deep")
+
+
+def _two_ints(name, arg, default):
+    parts = (arg or default).split(",")
+    if len(parts) != 2:
+        raise NhplanError(f"{name} needs two integers 'm,k' after ':', got {arg!r}", entry="--system")
+    return [_int_arg(name, v) for v in parts]
+
+
 def brockett(m: int):
     import sympy as sp
     if m < 2:
@@ -219,6 +260,7 @@ SYSTEMS = {
     "rolling-sphere": lambda a: rolling_sphere(),
     "chained": lambda a: chained(_int_arg("chained", a or "4")),
     "brockett": lambda a: brockett(_int_arg("brockett", a or "2")),
+    "chained-canonical": lambda a: chained_canonical(*_two_ints("chained-canonical", a, "3,2")),
     "nilpotent": lambda a: nilpotent(_int_arg("nilpotent", a or "3")),
 }
 
@@ -246,7 +288,7 @@ def system_for_vehicle(vehicle) -> System:
 
 def system_names() -> list[str]:
     return ["unicycle", "car", "dubins", "car-steer", "car-steer:front", "trailers:N", "trailers-steer:N",
-            "hopper", "rolling-sphere", "chained:n", "brockett:m", "nilpotent:k"]
+            "hopper", "rolling-sphere", "chained:n", "chained-canonical:m,k", "brockett:m", "nilpotent:k"]
 
 
 def get_system(name: str) -> System:

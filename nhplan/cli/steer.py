@@ -18,7 +18,7 @@ from nhplan.cli.options import dump_json, echo, figure_options, fmt_pose, parse_
               help="Turning radius in metres. Default: the vehicle's minimum turning radius.")
 @click.option("--system", "system_name", default=None, metavar="NAME",
               help="Steer a system with sinusoids instead: car-steer, car-steer:front, trailers:N, "
-                   "chained:n, hopper, rolling-sphere, brockett:m. STATEs then follow the system's state "
+                   "trailers-steer:N, chained:n, chained-canonical:m,k, hopper, rolling-sphere, brockett:m. STATEs then follow the system's state "
                    "names (angles in degrees).")
 @click.option("--method", type=click.Choice(["sinusoid", "sinusoid-onestep", "reeds-shepp", "dubins"]),
               default=None, help="With --system: sinusoid (the thesis' stage-by-stage algorithm, default) or "
@@ -38,8 +38,8 @@ def steer(ctx, model, system_name, method, radius, from_, to, vehicle, step, jso
     Curves: prints the word (L/S/R with + forward, - reverse), the signed segment
     lengths and the total length, and draws the curve with the car's footprint along it.
 
-    Sinusoids (thesis chapter 6): --system car-steer, car-steer:front, trailers:N or
-    chained:n is steered through its chained form (sinusoid: the thesis' stage-by-stage
+    Sinusoids (thesis chapter 6): --system car-steer, car-steer:front, trailers:N,
+    trailers-steer:N or chained:n is steered through its chained form (sinusoid: the thesis' stage-by-stage
     algorithm; sinusoid-onestep: one linear solve, the amplitude shrinking with the
     distance); hopper, rolling-sphere (designed on its approximate system, then
     corrected) and brockett:m have their own algorithms. Prints each stage's amplitudes
@@ -100,12 +100,8 @@ def _steer_system(ctx, system_name, method, from_, to, json_out, png, svg):
     import numpy as np
     from nhplan.analysis.systems import get_system
     from nhplan.steering.chained import SinusoidSteering, chain_for
-    if system_name.partition(":")[0] in ("hopper", "rolling-sphere", "brockett"):
+    if system_name.partition(":")[0] in ("hopper", "rolling-sphere", "brockett", "chained-canonical"):
         return _steer_example(ctx, system_name, from_, to, json_out, png, svg)
-    base, _, arg = system_name.partition(":")
-    if base == "trailers" and arg.isdigit() and int(arg) >= 3:
-        echo(ctx, f"building the chained coordinates of {arg} trailers symbolically (sympy; over a minute "
-                  f"for three trailers) ...")
     chain = chain_for(system_name)
     sysm = get_system(system_name)
     names, ang = sysm.state_names, sysm.angle_states

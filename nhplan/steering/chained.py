@@ -29,6 +29,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from nhplan.errors import NhplanError
+from nhplan.steering import jets
 from nhplan.steering.sinusoid import ChainedPath, steer_chained
 
 
@@ -36,6 +37,8 @@ class CarSteerChain:
     """State <-> chained coordinates for the car with steering angle (rear or front drive)."""
 
     planar = True
+    yaw_column = 2
+    angle_columns = [2]
 
     def __init__(self, wheelbase: float = 2.7, front: bool = False):
         self.l = float(wheelbase)
@@ -52,7 +55,7 @@ class CarSteerChain:
         z = np.stack([x, np.tan(phi) / (self.l * np.cos(th) ** 3), np.tan(th), y], axis=-1)
         return z if np.ndim(q) > 1 and len(q) > 1 else z[0]
 
-    def from_chained(self, z) -> np.ndarray:
+    def from_chained(self, z, check: bool = True) -> np.ndarray:
         z = np.atleast_2d(np.asarray(z, dtype=float))
         th = np.arctan(z[:, 2])
         phi = np.arctan(z[:, 1] * self.l * np.cos(th) ** 3)
@@ -71,12 +74,12 @@ class CarSteerChain:
         return np.stack([u1, u2], axis=-1)
 
     def rhs(self, q, u) -> np.ndarray:
-        """The true kinematics x' = g1 u1 + g2 u2."""
-        x, y, th, phi = q
-        if self.front:
-            return np.array([math.cos(th) * math.cos(phi) * u[0], math.sin(th) * math.cos(phi) * u[0],
-                             math.sin(phi) / self.l * u[0], u[1]])
-        return np.array([math.cos(th) * u[0], math.sin(th) * u[0], math.tan(phi) / self.l * u[0], u[1]])
+        """The true kinematics x' = g1 u1 + g2 u2 (``(n,)`` or batched ``(B, n)``)."""
+        q, u = np.asarray(q, dtype=float), np.asarray(u, dtype=float)
+        th, phi, u1 = q[..., 2], q[..., 3], u[..., 0]
+        speed = u1 * np.cos(phi) if self.front else u1
+        turn = np.sin(phi) if self.front else np.tan(phi)
+        return np.stack([np.cos(th) * speed, np.sin(th) * speed, turn / self.l * u1, u[..., 1]], axis=-1)
 
 
 class IdentityChain:
@@ -90,16 +93,17 @@ class IdentityChain:
     def to_chained(self, q):
         return np.asarray(q, dtype=float)
 
-    def from_chained(self, z):
+    def from_chained(self, z, check: bool = True):
         return np.atleast_2d(np.asarray(z, dtype=float))
 
     def inputs(self, q, z, v):
         return np.atleast_2d(v)
 
     def rhs(self, q, u):
-        out = np.empty(self.n)
-        out[0], out[1] = u[0], u[1]
-        out[2:] = q[1:-1] * u[0]
+        q, u = np.asarray(q, dtype=float), np.asarray(u, dtype=float)
+        out = np.empty(q.shape)
+        out[..., 0], out[..., 1] = u[..., 0], u[..., 1]
+        out[..., 2:] = q[..., 1:-1] * u[..., :1]
         return out
 
 
@@ -132,7 +136,7 @@ class SinusoidPath:
         Q = Ql.copy()
         Q[:, 0] = x0 + c * Ql[:, 0] - s * Ql[:, 1]
         Q[:, 1] = y0 + s * Ql[:, 0] + c * Ql[:, 1]
-        Q[:, 2] = Ql[:, 2] + t0
+        Q[:, self.chain.angle_columns] = Ql[:, self.chain.angle_columns] + t0
         return Q
 
     def sample(self, per_stage: int = 200):
@@ -142,6 +146,10 @@ class SinusoidPath:
         u = self.chain.inputs(Ql, z, v)
         return t, self._to_world(Ql), u, z
 
+    def simulate(self, per_stage: int = 200):
+        """Times, states and vehicle inputs (the reading interface of the free-space examples)."""
+        return self.sample(per_stage)[:3]
+
     def end(self) -> np.ndarray:
         return self._to_world(self.chain.from_chained(self.chained.end()[None, :]))[0]
 
@@ -149,98 +157,123 @@ class SinusoidPath:
     def goal_error(self) -> float:
         e = self.end() - self.q1
         if self.chain.planar:
-            e[2] = math.remainder(e[2], 2 * math.pi)
+            cols = self.chain.angle_columns
+            e[cols] = np.remainder(e[cols] + np.pi, 2 * np.pi) - np.pi
         return float(np.max(np.abs(e)))
 
     @property
     def duration(self) -> float:
         return self.chained.duration
 
-    def reintegrate(self, rtol: float = 1e-10):
-        """Integrate the true kinematics with this path's inputs (as functions of time).
+    def input_pieces(self, tol: float = 1e-11, max_depth: int = 10):
+        """The vehicle's inputs as piecewise Chebyshev interpolants: a list of
+        ``(t_start, t_end, coef (M, 2))`` in absolute time. Each stage's inputs are exact at the
+        nodes (the chained state is an entire function of time, evaluated exactly); a piece
+        whose coefficients have not decayed to ``tol`` (the path passes near the domain's
+        edge, where the inputs grow sharply) is split in two."""
+        if not hasattr(self, "_upieces"):
+            from numpy.polynomial import chebyshev as C
+            from nhplan.steering.sinusoid import _ops
+            s01, Vinv, _ = _ops()
+            pieces = []
+            start = 0.0
+            for st, zc in zip(self.chained.stages, self.chained._coefs()):
+                todo = [(0.0, st.T, 0)]
+                while todo:
+                    a, b, depth = todo.pop()
+                    tl = a + (b - a) * s01
+                    Z = np.stack([C.chebval(2 * tl / st.T - 1, zc[:, k]) for k in range(self.chained.n)], -1)
+                    U = self.chain.inputs(self.chain.from_chained(Z, check=False), Z, st.inputs(tl))
+                    coef = Vinv @ U
+                    scale = max(1.0, float(np.abs(coef).max()))
+                    if depth < max_depth and np.abs(coef[-8:]).max() > tol * scale:
+                        m = 0.5 * (a + b)
+                        todo += [(m, b, depth + 1), (a, m, depth + 1)]
+                        continue
+                    pieces.append((start + a, start + b, coef))
+                start += st.T
+            self._upieces = pieces
+        return self._upieces
+
+    def inputs_at(self, t) -> np.ndarray:
+        """The vehicle's inputs at absolute times ``t`` ``(K, 2)`` (from :meth:`input_pieces`)."""
+        from numpy.polynomial import chebyshev as C
+        t = np.atleast_1d(np.asarray(t, dtype=float))
+        out = np.zeros((len(t), 2))
+        for a, b, coef in self.input_pieces():
+            m = (t >= a) & (t <= b)
+            x = 2 * (t[m] - a) / (b - a) - 1
+            out[m] = np.stack([C.chebval(x, coef[:, 0]), C.chebval(x, coef[:, 1])], -1)
+        return out
+
+    def reintegrate(self, method: str = "spectral", rtol: float = 1e-13):
+        """Integrate the true kinematics with this path's inputs as functions of time, piece by
+        piece of :meth:`input_pieces`: the feasibility check (the result must reproduce
+        :meth:`sample`).
+
+        ``method="spectral"`` (default): Picard iteration of ``q = q0 + int rhs(q, u) dt`` on each
+        piece's Chebyshev nodes, to a fixed point (unique, so independent of the starting
+        iterate), pieces halved where it does not contract: exact to rounding for these smooth
+        inputs and vectorised (milliseconds per path). ``"dop853"``: scipy's adaptive
+        Runge-Kutta with tolerance ``rtol`` (slow; an independent cross-check).
 
         Returns times and states ``(K, n)`` at the sample times, world frame.
         """
         from numpy.polynomial import chebyshev as C
-        from scipy.integrate import solve_ivp
         t, Q, u, z = self.sample()
-        ql0 = self.chain.from_chained(self.chained.z0[None, :])[0]
-        out = []
-        q = ql0
-        start = 0.0
-        # stage by stage: the inputs are smooth inside a stage
-        for st, coef in zip(self.chained.stages, self.chained._coefs()):
-            w, T = st.omega, st.T
+        q = self.chain.from_chained(self.chained.z0[None, :])[0]
+        out = np.empty_like(Q)
+        out[0] = q
+        for a, b, coef in self.input_pieces():
+            m = (t > a) & (t <= b)
+            if method == "dop853":
+                from scipy.integrate import solve_ivp
 
-            def rhs(tt, qq, st=st, coef=coef, start=start, w=w, T=T):
-                s = tt - start
-                x = min(max(2 * s / T - 1, -1.0), 1.0)
-                zz = C.chebval(x, coef)[None, :]
-                v1 = st.a0 + st.a1 * math.sin(w * s)
-                v2 = st.b0 + sum(bk * math.cos((k + 1) * w * s) for k, bk in enumerate(st.b))
-                uu = self.chain.inputs(self.chain.from_chained(zz), zz, np.array([[v1, v2]]))[0]
-                return self.chain.rhs(qq, uu)
-            m = (t >= start - 1e-12) & (t <= start + T + 1e-12)
-            sol = solve_ivp(rhs, (start, start + T), q, method="DOP853", rtol=rtol, atol=rtol, t_eval=t[m])
-            ys = sol.y.T
-            out.append(ys if not out else ys[1:])
-            q = ys[-1]
-            start += T
-        return t, self._to_world(np.concatenate(out))
+                def rhs(tt, qq, coef=coef, a=a, b=b):
+                    x = min(max(2 * (tt - a) / (b - a) - 1, -1.0), 1.0)
+                    return self.chain.rhs(qq, C.chebval(x, coef))
+                te = np.r_[t[m], b] if not m.any() or t[m][-1] < b else t[m]
+                sol = solve_ivp(rhs, (a, b), q, method="DOP853", rtol=rtol, atol=rtol, t_eval=te)
+                out[m] = sol.y.T[:m.sum()]
+                q = sol.y[:, -1]
+            else:
+                qc, q = _picard(self.chain.rhs, q, a, b, coef)
+                for qa, qb, cc in qc:
+                    mm = m & (t > qa) & (t <= qb)
+                    out[mm] = np.stack([C.chebval(2 * (t[mm] - qa) / (qb - qa) - 1, cc[:, k])
+                                        for k in range(len(q))], -1)
+        return t, self._to_world(out)
 
 
-@dataclass
-class IntegratedSinusoidPath:
-    """A steered trajectory whose states come from integrating the true kinematics with the
-    chained inputs mapped back (trailers). Same reading interface as :class:`SinusoidPath`."""
-
-    q0: np.ndarray
-    q1: np.ndarray
-    chained: ChainedPath
-    chain: object
-    frame: np.ndarray
-    steer: str = "sinusoid"
-
-    def _world(self, Ql):
-        c, s = math.cos(self.frame[2]), math.sin(self.frame[2])
-        Q = Ql.copy()
-        Q[:, 0] = self.frame[0] + c * Ql[:, 0] - s * Ql[:, 1]
-        Q[:, 1] = self.frame[1] + s * Ql[:, 0] + c * Ql[:, 1]
-        Q[:, 2:] = Ql[:, 2:] + self.frame[2]
-        return Q
-
-    def _run(self):
-        """The exact chained solution mapped back to states (inverse map), and the inputs."""
-        if not hasattr(self, "_res"):
-            t, z, v = self.chained.sample()
-            Ql = self.chain.from_chained_path(z)
-            U = np.array([self.chain.inputs_from(q, vv) for q, vv in zip(Ql, v)])
-            self._res = (t, self._world(Ql), U, z)
-        return self._res
-
-    def sample(self, per_stage: int = 200):
-        return self._run()
-
-    def end(self) -> np.ndarray:
-        return self._world(self.chain.from_chained(self.chained.end())[None, :])[0]
-
-    @property
-    def goal_error(self) -> float:
-        e = self.end() - self.q1
-        e[2:] = np.remainder(e[2:] + np.pi, 2 * np.pi) - np.pi
-        return float(np.max(np.abs(e)))
-
-    @property
-    def duration(self) -> float:
-        return self.chained.duration
-
-    def reintegrate(self, rtol: float = 1e-12):
-        """The true kinematics integrated with the inputs (feasibility check), world frame."""
-        c, s = math.cos(self.frame[2]), math.sin(self.frame[2])
-        dx, dy = self.q0[0] - self.frame[0], self.q0[1] - self.frame[1]
-        ql = np.r_[c * dx + s * dy, -s * dx + c * dy, self.q0[2:] - self.frame[2]]
-        t, Ql, U = integrate_trailers(self.chain, self.chained, ql, rtol=rtol)
-        return t, self._world(Ql)
+def _picard(rhs, q0, a, b, coef, tol: float = 1e-14, iters: int = 40, depth: int = 0):
+    """Solve ``q' = rhs(q, u(t))``, ``q(a) = q0`` on ``[a, b]`` with ``u`` the Chebyshev series
+    ``coef`` on ``[a, b]``; Picard iteration on Chebyshev-Lobatto nodes. Returns the solution as
+    ``[(start, end, state coefficients (M, n))]`` and the end state."""
+    from numpy.polynomial import chebyshev as C
+    from nhplan.steering.sinusoid import _ops
+    s01, Vinv, Qint = _ops()
+    x = 2 * s01 - 1
+    U = np.stack([C.chebval(x, coef[:, 0]), C.chebval(x, coef[:, 1])], -1)
+    h = 0.5 * (b - a)
+    Qn = np.broadcast_to(q0, (len(x), len(q0))).copy()
+    for _ in range(iters):
+        new = q0 + h * (Qint @ rhs(Qn, U))
+        change = np.abs(new - Qn).max()
+        Qn = new
+        if change < tol * max(1.0, np.abs(Qn).max()):
+            return [(a, b, Vinv @ Qn)], Qn[-1]
+    if depth >= 12:
+        return [(a, b, Vinv @ Qn)], Qn[-1]
+    # does not contract on the whole piece: halve it (the inputs re-expanded on each half)
+    mid = 0.5 * (a + b)
+    out = []
+    q = q0
+    for lo, hi in ((a, mid), (mid, b)):
+        xs = -1 + (hi - lo) / (b - a) * (x + 1) + 2 * (lo - a) / (b - a)
+        sub = Vinv @ np.stack([C.chebval(xs, coef[:, 0]), C.chebval(xs, coef[:, 1])], -1)
+        part, q = _picard(rhs, q, lo, hi, sub, tol, iters, depth + 1)
+        out += part
+    return out, q
 
 
 class SinusoidSteering:
@@ -268,23 +301,18 @@ class SinusoidSteering:
         if not self.chain.planar:
             cp = steer_chained(q0, q1, self.method)
             return SinusoidPath(q0, q1, cp, self.chain, np.zeros(3), self.name)
-        frame = q0[:3].copy()
+        ch = self.chain
+        frame = np.r_[q0[:2], q0[ch.yaw_column]]
         c, s = math.cos(frame[2]), math.sin(frame[2])
-        if getattr(self.chain, "integrated", False):
-            def local_t(q):
-                dx, dy = q[0] - frame[0], q[1] - frame[1]
-                rel = np.remainder(np.asarray(q[2:]) - frame[2] + np.pi, 2 * np.pi) - np.pi
-                return np.r_[c * dx + s * dy, -s * dx + c * dy, rel]
-            cp = steer_chained(self.chain.to_chained(local_t(q0)), self.chain.to_chained(local_t(q1)), self.method)
-            return IntegratedSinusoidPath(q0, q1, cp, self.chain, frame, self.name)
 
         def local(q):
             dx, dy = q[0] - frame[0], q[1] - frame[1]
-            return np.array([c * dx + s * dy, -s * dx + c * dy, math.remainder(q[2] - frame[2], 2 * math.pi), q[3]])
-        z0 = self.chain.to_chained(local(q0))
-        z1 = self.chain.to_chained(local(q1))
-        cp = steer_chained(z0, z1, self.method)
-        return SinusoidPath(q0, q1, cp, self.chain, frame, self.name)
+            out = q.copy()
+            out[0], out[1] = c * dx + s * dy, -s * dx + c * dy
+            out[ch.angle_columns] = np.remainder(q[ch.angle_columns] - frame[2] + np.pi, 2 * np.pi) - np.pi
+            return out
+        cp = steer_chained(ch.to_chained(local(q0)), ch.to_chained(local(q1)), self.method)
+        return SinusoidPath(q0, q1, cp, ch, frame, self.name)
 
 
 def chain_for(system_name: str):
@@ -295,162 +323,184 @@ def chain_for(system_name: str):
             raise NhplanError(f"car-steer takes ':front' or ':rear', got {arg!r}", entry="--system")
         return CarSteerChain(2.7, front=(arg == "front"))
     from nhplan.analysis.systems import _int_arg
-    if base == "trailers":
-        N = _int_arg("trailers", arg or "1")
+    if base in ("trailers", "trailers-steer"):
+        N = _int_arg(base, arg or "1")
         if N < 1:
             raise NhplanError(f"needs at least one trailer, got {N}", entry="--system")
-        return _trailer_chain(N)
+        return trailer_chain(N, steer=base == "trailers-steer")
     if base == "chained":
         n = _int_arg("chained", arg or "4")
         if n < 2:
             raise NhplanError(f"chained:n needs n >= 2, got {n}", entry="--system")
         return IdentityChain(n)
     raise NhplanError(f"sinusoidal steering of {system_name!r} is not available yet; systems with a chained "
-                      f"form here: car-steer, car-steer:front, trailers:N, chained:n", entry="--system")
+                      f"form here: car-steer, car-steer:front, trailers:N, trailers-steer:N, chained:n", entry="--system")
 
 
 class TrailerChain:
-    """Chained coordinates of a car towing ``N`` trailers (state x, y, yaw, trailer1_yaw ...,
-    inputs v, turn rate), from the flat output: the last trailer's axle centre (x_N, y_N).
+    """Chained coordinates of a car towing ``N`` trailers, from the flat output: the last
+    trailer's axle centre ``(x_N, y_N)`` (Sordalen 1993; Rouchon et al. 1993).
 
-    ``z1 = x_N``, ``z_n = y_N`` and ``z_(k-1) = L_g1 z_k / L_g1 z1`` (DESIGN.md), computed with
-    sympy and lambdified. The chained inputs map back by ``u1 = v1 / L_g1 z1`` and
-    ``u2 = (v2 - L_g1 z2 u1) / L_g2 z2``; trajectories come from integrating the *true* kinematics
-    with these inputs (so they are feasible by construction), and reaching z1 = goal means
-    reaching the goal state, the map being a diffeomorphism on its domain (every hitch angle and
-    the last trailer's heading in the local frame within 90 degrees).
+    ``steer=False``: state (x, y, yaw, trailer1_yaw ... trailerN_yaw), inputs (v, turn rate);
+    ``steer=True`` (thesis eq. 5.10): state (x, y, steer, yaw, trailer yaws ...), inputs
+    (v, steering rate), wheelbase ``l``. Hitches at the axle centres, lengths ``hitch``.
+
+    ``z1 = x_N``, ``z_n = y_N`` and ``z_(k-1) = L_g1 z_k / L_g1 z1`` (DESIGN.md), which along
+    the motion is ``z_(n-j) = d^j y_N / d x_N^j``: the chained coordinates are the jet of the
+    last trailer's path as a graph over ``x_N``. nhplan computes both maps numerically with
+    Taylor series (:mod:`nhplan.steering.jets`), for any ``N`` in microseconds, instead of
+    symbolically (sympy's expressions grow to 10^5 operations at three trailers):
+
+    * state -> z: the flow of g1 as a Taylor series in time, then ``d/dx_N = (d/dt) / x_N'``;
+    * z -> state, in closed form: the jet of ``y_N(x_N)`` gives the last trailer's heading
+      ``atan y_N'``; each hitch point ``P_(i-1) = P_i + d_i (cos th_i, sin th_i)`` moves, relative
+      to trailer i, at ``(a, b)``, and ``th_(i-1) = th_i + atan(b / a)``; for ``steer`` the car's
+      curvature gives ``tan(steer) = l dth_0/ds / |dP_0/ds|``. ``a > 0`` on the domain (every
+      hitch angle below 90 degrees); reaching ``a = 0`` is leaving it.
+
+    Velocities come from a complex step through the inverse map (exact), so the vehicle's
+    inputs along a chained path are exact too.
     """
 
     planar = True
-    integrated = True
 
-    def __init__(self, N: int = 1, hitch=1.0):
-        import sympy as sp
-        from nhplan.analysis.systems import trailers
+    def __init__(self, N: int = 1, hitch=1.0, steer: bool = False, wheelbase: float = 1.0):
         self.N = int(N)
-        d = list(hitch) if isinstance(hitch, (list, tuple)) else [float(hitch)] * self.N
-        s = trailers(self.N, d=d)
-        self.system = s
-        X = sp.Matrix(s.x)
-        g1, g2 = s.fields
-        th = s.x[2:]
-        xN = s.x[0] - sum(di * sp.cos(t) for di, t in zip(d, th[1:]))
-        yN = s.x[1] - sum(di * sp.sin(t) for di, t in zip(d, th[1:]))
-        n = self.n = s.n
+        if self.N < 1:
+            raise NhplanError(f"needs at least one trailer, got {self.N}", entry="--system")
+        self.hitch = [float(v) for v in hitch] if isinstance(hitch, (list, tuple)) else [float(hitch)] * self.N
+        self.steer = bool(steer)
+        self.l = float(wheelbase)
+        self.n = self.N + (4 if self.steer else 3)
+        self.yaw_column = 3 if self.steer else 2
+        self.angle_columns = list(range(self.yaw_column, self.n))
 
-        def L(f, g):
-            return (sp.Matrix([f]).jacobian(X) * g)[0]
-        z = [None] * n
-        z[0], z[n - 1] = xN, yN
-        Lz1 = L(xN, g1)
-        for k in range(n - 1, 1, -1):
-            z[k - 1] = L(z[k], g1) / Lz1
-        self._Z = sp.lambdify([s.x], z, "numpy", cse=True)
-        self._J = sp.lambdify([s.x], sp.Matrix(z).jacobian(X), "numpy", cse=True)
-        self._aux = sp.lambdify([s.x], [Lz1, L(z[1], g1), L(z[1], g2)], "numpy", cse=True)
-        self._g = sp.lambdify([s.x], [g1, g2], "numpy", cse=True)
-        self.hitch = d
+    # -- helpers -------------------------------------------------------------------------
+    def _yaws(self, q):
+        return q[..., self.yaw_column:]
 
-    def _check(self, q):
-        q = np.asarray(q, dtype=float)
-        rel = q[2:-1] - q[3:]
-        if np.any(np.abs(np.remainder(rel + np.pi, 2 * np.pi) - np.pi) >= math.pi / 2) or abs(q[-1]) >= math.pi / 2:
+    def g1(self, q):
+        """The drift-free field of the speed input, batched ``(..., n)``."""
+        q = np.asarray(q)
+        out = np.zeros_like(q)
+        th = self._yaws(q)
+        out[..., 0], out[..., 1] = np.cos(th[..., 0]), np.sin(th[..., 0])
+        if self.steer:
+            out[..., 3] = np.tan(q[..., 2]) / self.l
+        v = 1.0
+        for i in range(1, self.N + 1):
+            rel = th[..., i - 1] - th[..., i]
+            out[..., self.yaw_column + i] = np.sin(rel) * v / self.hitch[i - 1]
+            v = v * np.cos(rel)
+        return out
+
+    def _g1_jet(self, Q):
+        """g1 along a jet of states ``Q`` ``(K, ..., n)`` (time series)."""
+        out = np.zeros_like(Q)
+        yc = self.yaw_column
+        s0, c0 = jets.sincos(Q[..., yc])
+        out[..., 0], out[..., 1] = c0, s0
+        if self.steer:
+            out[..., 3] = jets.tan(Q[..., 2]) / self.l
+        v = None
+        for i in range(1, self.N + 1):
+            sr, cr = jets.sincos(Q[..., yc + i - 1] - Q[..., yc + i])
+            out[..., yc + i] = (sr if v is None else jets.mul(sr, v)) / self.hitch[i - 1]
+            v = cr if v is None else jets.mul(cr, v)
+        return out
+
+    def check_domain(self, q):
+        q = np.atleast_2d(np.asarray(q, dtype=float))
+        th = self._yaws(q)
+        rel = np.remainder(th[:, :-1] - th[:, 1:] + np.pi, 2 * np.pi) - np.pi
+        bad = np.any(np.abs(rel) >= math.pi / 2, axis=1) | (np.abs(th[:, -1]) >= math.pi / 2)
+        if self.steer:
+            bad |= np.abs(q[:, 2]) >= math.pi / 2
+        if np.any(bad):
             raise NhplanError("outside the chained form's domain: every hitch angle and the last trailer's "
                               "heading relative to the start must stay within 90 deg", entry="--to")
 
+    # -- the maps --------------------------------------------------------------------------
     def to_chained(self, q) -> np.ndarray:
-        self._check(q)
-        return np.array([float(v) for v in self._Z(np.asarray(q, dtype=float))])
+        """Chained coordinates of states ``q`` (``(n,)`` or ``(B, n)``, local frame)."""
+        q = np.asarray(q, dtype=float)
+        single = q.ndim == 1
+        q = np.atleast_2d(q)
+        self.check_domain(q)
+        n, P = self.n, self.n - 2
+        Q = np.zeros((P + 1,) + q.shape)
+        Q[0] = q
+        for k in range(P):                       # Taylor coefficients of the flow of g1
+            Q[k + 1] = self._g1_jet(Q[:k + 1])[k] / (k + 1)
+        th = self._yaws(Q)
+        xN = Q[..., 0] - sum(d * jets.sincos(th[..., i + 1])[1] for i, d in enumerate(self.hitch))
+        yN = Q[..., 1] - sum(d * jets.sincos(th[..., i + 1])[0] for i, d in enumerate(self.hitch))
+        z = np.empty(q.shape)
+        z[:, 0], z[:, -1] = xN[0], yN[0]
+        dx = jets.deriv(xN)
+        f = yN
+        for j in range(1, n - 1):                # z_(n-j) = d^j y_N / d x_N^j
+            f = jets.div(jets.deriv(f), dx)
+            z[:, n - 1 - j] = f[0]
+        return z[0] if single else z
 
-    def from_chained(self, z, tol: float = 1e-13) -> np.ndarray:
-        """The state with chained coordinates ``z`` (Newton's method from the flat output's
-        tangent: every trailer along the last one's heading)."""
-        z = np.asarray(z, dtype=float)
-        thN = math.atan(z[-2])
-        # continuation: from the straight configuration along the flat output's tangent (whose
-        # coordinates are known) to z, with Newton's method at each step
-        q = np.full(self.n, thN)
-        q[0] = z[0] + sum(self.hitch) * math.cos(thN)
-        q[1] = z[-1] + sum(self.hitch) * math.sin(thN)
-        zs = np.array([float(v) for v in self._Z(q)])
-        for lam in np.linspace(0.0, 1.0, 21)[1:]:
-            target = zs + lam * (z - zs)
-            for _ in range(30):
-                r = np.array([float(v) for v in self._Z(q)]) - target
-                if np.max(np.abs(r)) < (tol if lam == 1.0 else 1e-10):
-                    break
-                try:
-                    q = q - np.linalg.solve(np.asarray(self._J(q), dtype=float), r)
-                except np.linalg.LinAlgError:
-                    break
-        for i in range(self.n - 2, 1, -1):      # the branch in the domain
-            q[i] = q[i + 1] + (q[i] - q[i + 1] + math.pi / 2) % math.pi - math.pi / 2
-        if np.max(np.abs(np.array([float(v) for v in self._Z(q)]) - z)) < 1e-9:
-            return q
-        raise NhplanError("no state with these chained coordinates in the domain", entry="--to")
+    def from_chained(self, z, check: bool = True) -> np.ndarray:
+        """States ``(B, n)`` with chained coordinates ``z`` ``(n,)`` or ``(B, n)`` (closed form)."""
+        z = np.atleast_2d(np.asarray(z))
+        n, P = self.n, self.n - 2
+        B = len(z)
+        Y = np.zeros((P + 1, B), dtype=z.dtype)
+        X = np.zeros((P + 1, B), dtype=z.dtype)
+        Y[0], X[0], X[1] = z[:, n - 1], z[:, 0], 1.0
+        for j in range(1, P + 1):
+            Y[j] = z[:, n - 1 - j] / math.factorial(j)
+        th = [None] * (self.N + 1)
+        th[self.N] = jets.atan(jets.deriv(Y))
+        for i in range(self.N, 0, -1):
+            s, c = jets.sincos(th[i])
+            K = len(th[i])
+            X, Y = X[:K] + self.hitch[i - 1] * c, Y[:K] + self.hitch[i - 1] * s
+            DX, DY = jets.deriv(X), jets.deriv(Y)
+            a = jets.mul(DX, c) + jets.mul(DY, s)
+            b = jets.mul(DY, c) - jets.mul(DX, s)
+            if check and np.any(a[0].real <= 0):
+                raise NhplanError(f"outside the chained form's domain: hitch {i} reaches 90 deg", entry="--to")
+            th[i - 1] = th[i][:-1] + jets.atan(jets.div(b, a))
+        q = np.empty((B, n), dtype=z.dtype)
+        q[:, 0], q[:, 1] = X[0], Y[0]
+        for i in range(self.N + 1):
+            q[:, self.yaw_column + i] = th[i][0]
+        if self.steer:
+            s0, c0 = jets.sincos(th[0])
+            w = jets.mul(jets.deriv(X), c0) + jets.mul(jets.deriv(Y), s0)
+            q[:, 2] = np.arctan(self.l * th[0][1] / w[0])
+        return q
 
-    def from_chained_path(self, Z) -> np.ndarray:
-        """States along a path of chained coordinates ``(K, n)``: Newton from the previous sample."""
-        Z = np.asarray(Z, dtype=float)
-        out = np.empty_like(Z)
-        q = self.from_chained(Z[0])
-        out[0] = q
-        for k in range(1, len(Z)):
-            for _ in range(20):
-                r = np.array([float(v) for v in self._Z(q)]) - Z[k]
-                if np.max(np.abs(r)) < 1e-13:
-                    break
-                q = q - np.linalg.solve(np.asarray(self._J(q), dtype=float), r)
-            if np.max(np.abs(np.array([float(v) for v in self._Z(q)]) - Z[k])) > 1e-9 or \
-                    np.any(np.abs(q[2:-1] - q[3:]) >= math.pi / 2):
-                try:
-                    q = self.from_chained(Z[k])
-                except NhplanError:
-                    raise NhplanError("the sinusoidal path leaves the chained form's domain (a hitch angle "
-                                      "reaches 90 deg on the way); try a nearer goal or the one-step method",
-                                      entry="--to") from None
-            out[k] = q
-        return out
+    def velocities(self, z, zdot) -> np.ndarray:
+        """``d state / dt`` for chained velocities ``zdot`` at ``z`` (complex step, exact)."""
+        h = 1e-30
+        return self.from_chained(np.asarray(z) + 1j * h * np.asarray(zdot), check=False).imag / h
 
-    def inputs_from(self, q, v) -> np.ndarray:
-        a, b, c = (float(x) for x in self._aux(np.asarray(q, dtype=float)))
-        u1 = v[0] / a
-        return np.array([u1, (v[1] - b * u1) / c])
+    def inputs(self, q, z, v) -> np.ndarray:
+        """Vehicle inputs (speed, turn or steering rate) ``(B, 2)`` from chained inputs ``v``."""
+        z = np.atleast_2d(z)
+        v = np.atleast_2d(v)
+        q = np.atleast_2d(q)
+        zdot = np.empty_like(z)
+        zdot[:, 0], zdot[:, 1] = v[:, 0], v[:, 1]
+        zdot[:, 2:] = z[:, 1:-1] * v[:, :1]
+        qd = self.velocities(z, zdot)
+        th0 = q[:, self.yaw_column]
+        return np.stack([qd[:, 0] * np.cos(th0) + qd[:, 1] * np.sin(th0), qd[:, 2]], axis=-1)
 
     def rhs(self, q, u) -> np.ndarray:
-        g1, g2 = self._g(np.asarray(q, dtype=float))
-        return np.asarray(g1, dtype=float).ravel() * u[0] + np.asarray(g2, dtype=float).ravel() * u[1]
+        """The true kinematics ``g1 u1 + g2 u2``."""
+        u = np.asarray(u, dtype=float)
+        out = self.g1(np.asarray(q, dtype=float)) * u[..., :1]
+        out[..., 2] += u[..., 1]
+        return out
 
 
-def integrate_trailers(chain: TrailerChain, cp: ChainedPath, q0_local, rtol: float = 1e-13, per_stage: int = 200):
-    """States and inputs along ``cp``, integrating the true kinematics (local frame)."""
-    from scipy.integrate import solve_ivp
-    ts, qs, us = [], [], []
-    q = np.asarray(q0_local, dtype=float)
-    start = 0.0
-    for i, st in enumerate(cp.stages):
-        tt = np.linspace(0.0, st.T, per_stage + 1)
-
-        def f(t, qq, st=st):
-            return chain.rhs(qq, chain.inputs_from(qq, st.inputs(np.array([t]))[0]))
-        sol = solve_ivp(f, (0.0, st.T), q, method="DOP853", rtol=rtol, atol=rtol, t_eval=tt)
-        Y = sol.y.T
-        U = np.array([chain.inputs_from(y, st.inputs(np.array([t]))[0]) for t, y in zip(tt, Y)])
-        if i:
-            tt, Y, U = tt[1:], Y[1:], U[1:]
-        ts.append(tt + start)
-        qs.append(Y)
-        us.append(U)
-        q = sol.y[:, -1]
-        start += st.T
-    return np.concatenate(ts), np.concatenate(qs), np.concatenate(us)
-
-
-_TRAILER_CHAINS: dict = {}
-
-
-def _trailer_chain(N: int) -> TrailerChain:
-    """Built once per process (sympy: ~0.4 s for one trailer, ~1.3 s for two, much more for three)."""
-    if N not in _TRAILER_CHAINS:
-        _TRAILER_CHAINS[N] = TrailerChain(N, 1.0)
-    return _TRAILER_CHAINS[N]
+def trailer_chain(N: int, steer: bool = False, hitch=1.0, wheelbase: float = 1.0) -> TrailerChain:
+    """The chained form of ``trailers:N`` (or ``trailers-steer:N``) with the analysis' dimensions."""
+    return TrailerChain(N, hitch, steer=steer, wheelbase=wheelbase)

@@ -93,7 +93,8 @@ def check_sinusoid(steering, pairs: int = 20, seed: int = 0, spread: float = 0.6
     """The self-test of a sinusoidal steering method (the counterpart of :func:`check_steering`):
     on random pairs inside the chained form's domain, the path starts at the start, the final
     error is below 1e-8, and re-integrating the true vector fields with the returned inputs
-    reproduces the samples to 1e-7. Pairs whose path leaves the domain (a clear error) are
+    reproduces the samples to 1e-6 (open-loop integration of a
+    reversing trailer amplifies the integrator's own error; a wrong input is off by far more). Pairs whose path leaves the domain (a clear error) are
     skipped, at most half of them. Returns the problems found (empty when all pass)."""
     import numpy as np
     rng = np.random.default_rng(seed)
@@ -103,11 +104,10 @@ def check_sinusoid(steering, pairs: int = 20, seed: int = 0, spread: float = 0.6
     skipped = 0
     for k in range(pairs):
         if getattr(chain, "planar", False):
-            q0 = np.r_[rng.normal(0, 3, 2), rng.uniform(-np.pi, np.pi), rng.uniform(-spread, spread, n - 3)]
-            q1 = q0 + np.r_[rng.normal(0, 2, 2), rng.uniform(-spread, spread, n - 2)]
-            if n > 4 or getattr(chain, "hitch", None) is not None:     # trailers: absolute yaws
-                q0[3:] = q0[2] - np.cumsum(rng.uniform(-spread, spread, n - 3))
-                q1[3:] = q1[2] - np.cumsum(rng.uniform(-spread, spread, n - 3))
+            q0 = _random_planar(chain, rng, spread)
+            q1 = _random_planar(chain, rng, spread)
+            q1[:2] = q0[:2] + rng.normal(0, 2, 2)
+            q1[chain.yaw_column:] += q0[chain.yaw_column] - q1[chain.yaw_column] + rng.uniform(-spread, spread)
         else:
             q0, q1 = rng.normal(0, 1, n), rng.normal(0, 1, n)
         from nhplan.errors import NhplanError
@@ -122,8 +122,25 @@ def check_sinusoid(steering, pairs: int = 20, seed: int = 0, spread: float = 0.6
         if not p.goal_error < 1e-8:
             problems.append(f"pair {k}: final error {p.goal_error:.2e}")
         tr, Qr = p.reintegrate()
-        if not np.abs(Qr - Q).max() < 1e-7:
+        if not np.abs(Qr - Q).max() < 1e-6:
             problems.append(f"pair {k}: re-integrating the inputs drifts by {np.abs(Qr - Q).max():.2e}")
     if skipped > pairs // 2:
         problems.append(f"{skipped} of {pairs} pairs left the domain")
     return problems
+
+
+def _random_planar(chain, rng, spread):
+    """A random state of a planar chained vehicle: position, yaw, then within +-spread the steering
+    angle and every hitch angle."""
+    import numpy as np
+    q = np.empty(chain.n)
+    q[:2] = rng.normal(0, 3, 2)
+    yc = chain.yaw_column
+    q[2:yc] = rng.uniform(-spread, spread, yc - 2)           # trailers-steer: the steering angle
+    q[yc] = rng.uniform(-np.pi, np.pi)
+    rest = chain.n - yc - 1
+    if getattr(chain, "N", None):                              # trailers: yaws from hitch angles
+        q[yc + 1:] = q[yc] - np.cumsum(rng.uniform(-spread, spread, rest))
+    else:                                                      # car-steer: the steering angle
+        q[yc + 1:] = rng.uniform(-spread, spread, rest)
+    return q

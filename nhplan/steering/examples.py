@@ -194,6 +194,40 @@ def steer_brockett(m: int, q0, q1) -> OpenLoopPath:
     return p
 
 
+def steer_chained_canonical(m: int, k: int, q0, q1) -> OpenLoopPath:
+    """The chained canonical system (6.9) steered chain by chain (Theorem 6.5; Algorithm of
+    §6.3 for each input pair): constants steer the ``h0``; then for each pair ``i < j``, level by
+    level, one period of ``u_i = a sin(w t)``, ``u_j = b cos(l w t)`` moves ``hl_ij`` (and, with
+    the roles of the inputs swapped, ``hl_ji``) while every lower level and every other chain
+    returns. The motion is affine in ``b``, so ``b`` is solved exactly from two integrations of
+    the true system."""
+    from nhplan.analysis.systems import chained_canonical
+    s = chained_canonical(m, k)
+    q0, q1 = np.asarray(q0, dtype=float), np.asarray(q1, dtype=float)
+    p = OpenLoopPath(s, q0, q1, [InputStage(1.0, [(i, "const", q1[i] - q0[i], 0, 0.0) for i in range(m)])])
+    idx = {str(x): n for n, x in enumerate(s.x)}
+    a = 2 * math.pi
+    here = p.end()
+    for i in range(m):
+        for j in range(i + 1, m):
+            plan = [(f"h1_{i + 1}{j + 1}", i, j, 1)]
+            plan += [(f"h{lv}_{i + 1}{j + 1}", i, j, lv) for lv in range(2, k + 1)]
+            plan += [(f"h{lv}_{j + 1}{i + 1}", j, i, lv) for lv in range(2, k + 1)]
+            for name, sin_in, cos_in, lv in plan:
+                r = idx[name]
+
+                def stage(b, sin_in=sin_in, cos_in=cos_in, lv=lv):
+                    return InputStage(1.0, [(sin_in, "sin", a, 1, 0.0), (cos_in, "cos", b, lv, 0.0)])
+                e0 = OpenLoopPath(s, here, q1, [stage(0.0)]).end()[r]
+                e1 = OpenLoopPath(s, here, q1, [stage(1.0)]).end()[r]
+                if abs(e1 - e0) < 1e-300:
+                    continue
+                st = stage((q1[r] - e0) / (e1 - e0))
+                p.stages.append(st)
+                here = OpenLoopPath(s, here, q1, [st]).end()
+    return p
+
+
 # ---------------------------------------------------------------- rolling sphere
 def sphere_to_approx(eta, rho: float = 1.0) -> np.ndarray:
     """Eq. 6.12's coordinates: x = (u_f, v_f, -psi, u_o - rho u_f, v_o + rho v_f)."""
@@ -259,34 +293,40 @@ def steer_rolling_sphere(q0, q1, rho: float = 1.0, tol: float = 1e-8, rounds: in
 
 
 # ---------------------------------------------------------------- parallel parking
-def parallel_parking(dy: float = 0.5, wheelbase: float = 2.7, variants=None):
-    """The same sideways motion of the car (x, y, yaw, steer) by several sinusoidal manoeuvres
-    (thesis Figure 6.6): each variant is (amplitude a of the speed, phase of the steering
-    sinusoid, number of cycles); its steering amplitude is solved on the true system so the car
-    ends ``dy`` to the side with x, yaw, steer back at their start values.
+def parallel_parking(dy: float = 0.5, wheelbase: float = 2.7, variants=None, front: bool = False):
+    """The same sideways motion of the car with steering angle, (x, y, yaw, steer) from 0 to
+    (0, dy, 0, 0), by several sinusoidal manoeuvres (thesis Figure 6.6).
 
-    Returns a list of (label, OpenLoopPath).
+    Each variant is ``(a, phase, cycles)``: ``cycles`` periods of the chained inputs
+    ``v1 = a sin(w t + phase)``, ``v2 = b cos(2 (w t + phase))``. In the car's chained
+    coordinates (``CarSteerChain``) x, yaw and steer return over every period whatever the
+    phase, and y moves by an amount linear in ``b``, which is therefore solved exactly
+    (two evaluations); the amplitude, the phase and the number of cycles change the
+    manoeuvre, not where it ends.
+
+    Returns a list of ``(label, SinusoidPath)``; ``path.simulate()`` gives times, states and
+    the car's inputs (speed, steering rate).
     """
-    from nhplan.analysis.systems import car_steer
-    s = car_steer(l=wheelbase)
+    from nhplan.steering.chained import CarSteerChain, SinusoidPath
+    from nhplan.steering.sinusoid import ChainedPath, Stage
+    chain = CarSteerChain(wheelbase, front=front)
     q0 = np.zeros(4)
     q1 = np.array([0.0, dy, 0.0, 0.0])
-    variants = variants or [(6.0, 0.0, 1), (8.0, 0.0, 1), (6.0, 0.0, 2), (4.0, 0.0, 3)]
+    z0, z1 = chain.to_chained(q0), chain.to_chained(q1)
+    variants = variants or [(6.0, 0.0, 1), (8.0, 0.0, 1), (6.0, math.pi / 2, 1), (6.0, 0.0, 2)]
     out = []
     for a, ph, cycles in variants:
-        def stages(b, a=a, ph=ph, cycles=cycles):
-            return [InputStage(1.0, [(0, "sin", a, 1, 0.0), (1, "cos", b, 2, ph)]) for _ in range(cycles)]
-
-        def F(p, stages=stages):
-            return np.array([OpenLoopPath(s, q0, q1, stages(p[0])).end()[1]])
-        b = _newton(F, np.array([dy / max(1e-9, F(np.array([1.0]))[0])]), np.array([dy]))[0]
-        path = OpenLoopPath(s, q0, q1, stages(b))
-        out.append((f"a = {a:g}, phase {ph:g}, {cycles} cycle{'s' if cycles > 1 else ''}", path))
+        def path(b, a=a, ph=ph, cycles=cycles):
+            stages = [Stage(1.0, a1=a, b=np.array([0.0, b]), phase=ph) for _ in range(cycles)]
+            return SinusoidPath(q0, q1, ChainedPath(z0, z1, stages, "sinusoid"), chain, np.zeros(3))
+        y0, y1 = path(0.0).chained.end()[3], path(1.0).chained.end()[3]
+        p = path((dy - y0) / (y1 - y0))
+        out.append((f"a = {a:g}, phase {math.degrees(ph):g} deg, {cycles} cycle{'s' if cycles > 1 else ''}", p))
     return out
 
 
 def steer_example(name: str, q0, q1) -> OpenLoopPath:
-    """Dispatch by system name: ``hopper``, ``rolling-sphere``, ``brockett:m``."""
+    """Dispatch by system name: ``hopper``, ``rolling-sphere``, ``brockett:m``, ``chained-canonical:m,k``."""
     from nhplan.errors import NhplanError
     base, _, arg = name.partition(":")
     if base == "hopper":
@@ -295,4 +335,7 @@ def steer_example(name: str, q0, q1) -> OpenLoopPath:
         return steer_rolling_sphere(q0, q1)
     if base == "brockett":
         return steer_brockett(int(arg or 2), q0, q1)
+    if base == "chained-canonical":
+        from nhplan.analysis.systems import _two_ints
+        return steer_chained_canonical(*_two_ints(base, arg, "3,2"), q0, q1)
     raise NhplanError(f"no sinusoidal steering for {name!r}", entry="--system")

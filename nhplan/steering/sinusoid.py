@@ -63,13 +63,17 @@ def _ops():
 
 @dataclass
 class Stage:
-    """One stage of inputs on ``[0, T]``: ``v1 = a0 + a1 sin(w t)``, ``v2 = b0 + sum_k b[k-1] cos(k w t)``."""
+    """One stage of inputs on ``[0, T]``: ``v1 = a0 + a1 sin(w t + p)``, ``v2 = b0 + sum_k b[k-1] cos(k (w t + p))``.
+
+    The phase ``p`` shifts the harmonics in time together (thesis Fig. 6.6: another manoeuvre
+    with the same net motion); 0 by default."""
 
     T: float
     a0: float = 0.0
     a1: float = 0.0
     b0: float = 0.0
     b: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    phase: float = 0.0
 
     @property
     def omega(self) -> float:
@@ -79,18 +83,20 @@ class Stage:
         """``(len(t), 2)``: v1, v2 at times ``t`` in ``[0, T]``."""
         t = np.asarray(t, dtype=float)
         w = self.omega
-        v1 = self.a0 + self.a1 * np.sin(w * t)
-        v2 = self.b0 + sum(bk * np.cos((k + 1) * w * t) for k, bk in enumerate(self.b)) if len(self.b) \
+        wt = w * t + self.phase
+        v1 = self.a0 + self.a1 * np.sin(wt)
+        v2 = self.b0 + sum(bk * np.cos((k + 1) * wt) for k, bk in enumerate(self.b)) if len(self.b) \
             else self.b0 + 0 * t
         return np.stack([v1, np.broadcast_to(v2, t.shape)], axis=-1)
 
     def describe(self) -> str:
         parts = []
+        ph = f" + {self.phase:.3g}" if self.phase else ""
         if self.a0 or self.a1:
-            parts.append(f"v1 = {self.a0:.4g} + {self.a1:.4g} sin({self.omega:.4g} t)")
+            parts.append(f"v1 = {self.a0:.4g} + {self.a1:.4g} sin({self.omega:.4g} t{ph})")
         else:
             parts.append("v1 = 0")
-        terms = [f"{bk:.4g} cos({k + 1}*{self.omega:.4g} t)" for k, bk in enumerate(self.b) if bk]
+        terms = [f"{bk:.4g} cos({k + 1}*({self.omega:.4g} t{ph}))" for k, bk in enumerate(self.b) if bk]
         parts.append("v2 = " + " + ".join([f"{self.b0:.4g}"] + terms))
         return f"T = {self.T:.4g}: " + "; ".join(parts)
 

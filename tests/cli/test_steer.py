@@ -84,3 +84,16 @@ def test_steer_system_text_and_errors():
     assert r.exit_code == 2 and "domain" in r.output
     r = run("steer", "--system", "unicycle", "--from", "0,0,0", "--to", "0,0,10")
     assert r.exit_code == 2 and "not available" in r.output
+
+
+def test_steer_system_trailers_steer_and_canonical():
+    r = CliRunner().invoke(main, ["steer", "--system", "trailers-steer:1", "--from", "0,0,0,0,0",
+                                  "--to", "3,1,0,10,5", "--json", "-"])
+    assert r.exit_code == 0, r.output
+    d = json.loads(r.stdout)
+    assert d["state_names"] == ["x", "y", "steer", "yaw", "trailer1_yaw"] and d["goal_error"] < 1e-8
+    assert d["samples"][-1][3] == pytest.approx(math.radians(10), abs=1e-8)
+    r = run("steer", "--system", "chained-canonical:2,2", "--from", "0,0,0,0,0", "--to", "1,1,0,0.5,-0.5")
+    assert r.exit_code == 0 and "final error" in r.output
+    r = run("steer", "--system", "chained-canonical:2", "--from", "0,0,0,0,0", "--to", "1,1,0,0.5,-0.5")
+    assert r.exit_code == 2 and "m,k" in r.output
