@@ -34,7 +34,7 @@ class PlanResult:
         Why it failed, or notes (e.g. "Dubins: completeness not guaranteed").
     start, goal : ndarray (n,)
     samples : ndarray (M, n) or None
-        Dense certified states (None unless solved).
+        Dense certified states (None unless solved); columns :attr:`names`.
     gear : ndarray (M,)
         +1 forward, -1 reverse, per sample (the motion leaving it).
     s : ndarray (M,)
@@ -49,6 +49,11 @@ class PlanResult:
     stats : dict
         Method details: planner, seed, steering, subdivision depth, steering calls,
         cusps before/after optimisation, margin, certificate.
+    state_names : tuple, optional
+        Column names when they differ from the vehicle's states (trailers add ``steer``).
+    times, inputs : ndarray, optional
+        Sinusoidal planning: the time of every sample and the inputs (speed, steering rate)
+        that the certificate integrated.
     """
 
     status: PlanStatus
@@ -65,6 +70,14 @@ class PlanResult:
     holonomic: np.ndarray | None = None
     metrics: dict = field(default_factory=dict)
     stats: dict = field(default_factory=dict)
+    state_names: tuple | None = None
+    times: np.ndarray | None = None
+    inputs: np.ndarray | None = None
+
+    @property
+    def names(self) -> tuple:
+        """Names of the sample columns (the vehicle's states, + ``steer`` for trailers)."""
+        return tuple(self.state_names or self.vehicle.state_names)
 
     @property
     def solved(self) -> bool:
@@ -80,11 +93,15 @@ class PlanResult:
                  "stats": _plain(self.stats)}
         if self.world.offset is not None and any(self.world.offset):
             extra["frame_offset"] = list(self.world.offset)
-        S = self.samples if self.samples is not None else np.zeros((0, self.vehicle.n))
+        if self.times is not None and self.solved:
+            extra["t"] = np.asarray(self.times).tolist()
+            extra["inputs"] = np.asarray(self.inputs).tolist()
+            extra["input_names"] = ["v", "steer_rate"]
+        S = self.samples if self.samples is not None else np.zeros((0, len(self.names)))
         g = self.gear if self.gear is not None else np.zeros(0, dtype=int)
         s = self.s if self.s is not None else np.zeros(0)
         segs = self.chain.segments() if self.chain is not None and self.solved else []
-        return path_json(S, g, s, segs, self.vehicle.state_names, status=str(self.status),
+        return path_json(S, g, s, segs, self.names, status=str(self.status),
                          metrics=_plain(self.metrics), extra=extra)
 
     def summary(self) -> str:

@@ -213,3 +213,94 @@ def _MotionValidator(si, check):
     if _MV is None:
         _MV = _motion_validator_class()
     return _MV(si, check)
+
+
+def solve_real(low, high, start, goal, is_valid, *, motion_check=None, planner: str = "rrtconnect",
+               time_limit: float = 5.0, iterations: int | None = None, seed: int = 0,
+               resolution: float = 0.05) -> OmplOutcome:
+    """Plan once in a ``RealVectorStateSpace`` with per-dimension bounds ``low``, ``high``.
+
+    ``is_valid`` takes a tuple of floats; ``motion_check(a, b)`` tuples too. Used for the
+    holonomic path of articulated vehicles, whose coordinates (position, heading, hitch and
+    steering angles, each scaled to metres) are all bounded intervals.
+    """
+    from ompl import base as ob, geometric as og
+
+    key = check_planner(planner, "real")
+    seed_rng(seed)
+    n = len(low)
+    space = ob.RealVectorStateSpace(n)
+    b = ob.RealVectorBounds(n)
+    for i in range(n):
+        b.setLow(i, float(low[i]))
+        b.setHigh(i, float(high[i]))
+    space.setBounds(b)
+    ss = og.SimpleSetup(space)
+    rng_n = range(n)
+
+    def valid(s):
+        return bool(is_valid(tuple(s[i] for i in rng_n)))
+
+    ss.setStateValidityChecker(valid)
+    si = ss.getSpaceInformation()
+    si.setStateValidityCheckingResolution(min(0.5, max(1e-5, resolution / space.getMaximumExtent())))
+    if motion_check is not None:
+        si.setMotionValidator(_RealMotionValidator(si, motion_check, n))
+    a, g = space.allocState(), space.allocState()
+    for i in range(n):
+        a[i] = float(start[i])
+        g[i] = float(goal[i])
+    ss.setStartAndGoalStates(a, g)
+    ss.setOptimizationObjective(ob.PathLengthOptimizationObjective(si))
+    pl = getattr(og, PLANNERS[key][0])(si)
+    if key == "aorrtc":
+        pl.setup()
+    ss.setPlanner(pl)
+    anytime = PLANNERS[key][1]
+    cap = float(iterations if iterations is not None else 4000) if anytime else math.inf
+    count = [0]
+    t0 = time.perf_counter()
+    deadline = t0 + float(time_limit)
+
+    def stop():
+        count[0] += 1
+        return count[0] > cap or time.perf_counter() > deadline
+
+    if key in _THREADED:
+        ptc = ob.plannerOrTerminationCondition(ob.timedPlannerTerminationCondition(float(time_limit)),
+                                               ob.exactSolnPlannerTerminationCondition(ss.getProblemDefinition()))
+        status = ss.solve(ptc)
+    else:
+        status = ss.solve(ob.PlannerTerminationCondition(stop))
+    elapsed = time.perf_counter() - t0
+    if bool(status) and ss.haveExactSolutionPath():
+        path = og.PathGeometric(ss.getSolutionPath())
+        states = np.array([[p[i] for i in rng_n] for p in path.getStates()], dtype=float)
+        out = OmplOutcome(states, "solved", elapsed, count[0])
+    else:
+        timed_out = time.perf_counter() > deadline
+        out = OmplOutcome(None, "timeout" if timed_out else "no-path", elapsed, count[0],
+                          f"{PLANNERS[key][0]} found no path in {elapsed:.2f} s"
+                          + ("" if timed_out else f" ({count[0]} iterations)"))
+    del ss, si, pl
+    return out
+
+
+_RMV = None
+
+
+def _RealMotionValidator(si, check, n):
+    global _RMV
+    if _RMV is None:
+        from ompl import base as ob
+
+        class RMV(ob.MotionValidator):
+            def __init__(self, si, check, n):
+                super().__init__(si)
+                self._check = check
+                self._r = range(n)
+
+            def checkMotion(self, s1, s2):
+                return bool(self._check(tuple(s1[i] for i in self._r), tuple(s2[i] for i in self._r)))
+        _RMV = RMV
+    return _RMV(si, check, n)

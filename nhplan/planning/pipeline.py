@@ -21,8 +21,8 @@ from nhplan.planning.subdivide import approximate
 from nhplan.result import PlanResult, PlanStatus
 from nhplan.steering import Dubins, ReedsShepp
 
-#: models the planner handles today; car-steer and trailers need sinusoidal steering
-PLANNABLE = ("car", "dubins")
+#: models the planner handles: Reeds-Shepp or Dubins steering, or sinusoids on the chained form
+PLANNABLE = ("car", "dubins", "car-steer", "trailers")
 
 DUBINS_NOTE = ("forward only: Dubins steering is not locally controllable, so subdivision would lose "
                "its completeness guarantee; planned directly in OMPL's DubinsStateSpace instead "
@@ -35,9 +35,10 @@ def steering_for(vehicle):
         return ReedsShepp(vehicle.min_turning_radius)
     if vehicle.model == "dubins":
         return Dubins(vehicle.min_turning_radius)
-    raise NhplanError(f"planning among obstacles for model {vehicle.model!r} (sinusoidal steering through "
-                      f"the planner) is not available yet; plannable models: {', '.join(PLANNABLE)}; in free "
-                      f"space, `nhplan steer --system car-steer` or `--system trailers:N` steers it",
+    if vehicle.model in ("car-steer", "trailers"):
+        from nhplan.planning.sinusoidal import ChainedSteering, ChainedVehicle
+        return ChainedSteering(ChainedVehicle(vehicle))
+    raise NhplanError(f"no planner for model {vehicle.model!r}; plannable models: {', '.join(PLANNABLE)}",
                       entry="--vehicle")
 
 
@@ -93,6 +94,11 @@ def plan(world, vehicle, start, goal, *, planner: str = "auto", time_limit: floa
     >>> r.status, r.metrics["cusps"]                                      # doctest: +SKIP
     (<PlanStatus.SOLVED: 'solved'>, 2)
     """
+    if vehicle.model in ("car-steer", "trailers"):
+        from nhplan.planning.sinusoidal import plan_chained
+        return plan_chained(world, vehicle, start, goal, planner=planner, time_limit=time_limit, seed=seed,
+                            resolution=resolution, margin=margin, optimize=optimize, cusp_cost=cusp_cost,
+                            optimize_time=optimize_time, restarts=restarts, checker=checker, query=query)
     from nhplan.collision import warm_up
     warm = warm_up()      # numba compiles on a fresh install: not part of any time budget
     t_start = time.perf_counter()

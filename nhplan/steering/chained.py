@@ -285,14 +285,15 @@ class SinusoidSteering:
     method : {"sinusoid", "onestep"}
     """
 
-    locally_controllable_methods = {"onestep": True, "sinusoid": False}
+    locally_controllable_methods = {"onestep": True, "sinusoid": False, "straight": False}
 
-    def __init__(self, chain: CarSteerChain, method: str = "sinusoid"):
-        if method not in ("sinusoid", "onestep"):
+    def __init__(self, chain: CarSteerChain, method: str = "sinusoid", onestep_scale: float | None = None):
+        if method not in ("sinusoid", "onestep", "straight"):
             raise NhplanError(f"unknown method {method!r}", entry="--method")
         self.chain = chain
         self.method = method
-        self.name = "sinusoid" if method == "sinusoid" else "sinusoid-onestep"
+        self.onestep_scale = onestep_scale
+        self.name = {"sinusoid": "sinusoid", "onestep": "sinusoid-onestep", "straight": "sinusoid-straight"}[method]
         self.locally_controllable = self.locally_controllable_methods[method]
 
     def path(self, q0, q1) -> SinusoidPath:
@@ -302,7 +303,7 @@ class SinusoidSteering:
             cp = steer_chained(q0, q1, self.method)
             return SinusoidPath(q0, q1, cp, self.chain, np.zeros(3), self.name)
         ch = self.chain
-        frame = np.r_[q0[:2], q0[ch.yaw_column]]
+        frame = np.r_[q0[:2], q0[getattr(ch, "frame_column", ch.yaw_column)]]
         c, s = math.cos(frame[2]), math.sin(frame[2])
 
         def local(q):
@@ -311,7 +312,8 @@ class SinusoidSteering:
             out[0], out[1] = c * dx + s * dy, -s * dx + c * dy
             out[ch.angle_columns] = np.remainder(q[ch.angle_columns] - frame[2] + np.pi, 2 * np.pi) - np.pi
             return out
-        cp = steer_chained(ch.to_chained(local(q0)), ch.to_chained(local(q1)), self.method)
+        cp = steer_chained(ch.to_chained(local(q0)), ch.to_chained(local(q1)), self.method,
+                           onestep_scale=self.onestep_scale)
         return SinusoidPath(q0, q1, cp, ch, frame, self.name)
 
 
@@ -374,6 +376,9 @@ class TrailerChain:
         self.n = self.N + (4 if self.steer else 3)
         self.yaw_column = 3 if self.steer else 2
         self.angle_columns = list(range(self.yaw_column, self.n))
+        # the local frame is the last trailer's heading (the flat output's direction): the
+        # chained form needs that heading within 90 deg of the frame's, whatever the hitch angles
+        self.frame_column = self.n - 1
 
     # -- helpers -------------------------------------------------------------------------
     def _yaws(self, q):

@@ -74,6 +74,7 @@ class Stage:
     b0: float = 0.0
     b: np.ndarray = field(default_factory=lambda: np.zeros(0))
     phase: float = 0.0
+    bp: np.ndarray = field(default_factory=lambda: np.zeros(0))     # (t / T)^k terms of v2, k = 1 ..
 
     @property
     def omega(self) -> float:
@@ -87,6 +88,8 @@ class Stage:
         v1 = self.a0 + self.a1 * np.sin(wt)
         v2 = self.b0 + sum(bk * np.cos((k + 1) * wt) for k, bk in enumerate(self.b)) if len(self.b) \
             else self.b0 + 0 * t
+        if len(self.bp):
+            v2 = v2 + sum(bk * (t / self.T) ** (k + 1) for k, bk in enumerate(self.bp))
         return np.stack([v1, np.broadcast_to(v2, t.shape)], axis=-1)
 
     def describe(self) -> str:
@@ -97,6 +100,7 @@ class Stage:
         else:
             parts.append("v1 = 0")
         terms = [f"{bk:.4g} cos({k + 1}*({self.omega:.4g} t{ph}))" for k, bk in enumerate(self.b) if bk]
+        terms += [f"{bk:.4g} (t/{self.T:.4g})^{k + 1}" for k, bk in enumerate(self.bp) if bk]
         parts.append("v2 = " + " + ".join([f"{self.b0:.4g}"] + terms))
         return f"T = {self.T:.4g}: " + "; ".join(parts)
 
@@ -228,8 +232,10 @@ def steer_chained(z0, z1, method: str = "sinusoid", a: float | None = None, T: f
 
     Parameters
     ----------
-    method : {"sinusoid", "onestep"}
-        The thesis' stage-by-stage algorithm, or the one-step variant.
+    method : {"sinusoid", "onestep", "straight"}
+        The thesis' stage-by-stage algorithm, the one-step variant, or ``straight``: ``v1``
+        constant and ``v2 = b0 + sum_k bp_k (t/T)^k`` (polynomial inputs; no sign change of ``v1``, so no cusp;
+        not locally controllable — ``z1`` must move — and singular when it does not).
     a : float, optional
         ``sinusoid``: the amplitude of ``v1`` in each stage (``b`` is solved for); default
         ``w = 2 pi / T``, which keeps ``(a / 2w)^k`` from making ``b`` huge for long chains.
@@ -266,6 +272,25 @@ def steer_chained(z0, z1, method: str = "sinusoid", a: float | None = None, T: f
             stages.append(st)
             z = _stage_end(st, z)
         return ChainedPath(z0, z1, stages, "sinusoid")
+    if method == "straight":
+        # v1 = a0 constant (the speed keeps its sign: no cusp), v2 = b0 + sum_k bp_k (t/T)^k
+        # (Murray & Sastry's polynomial inputs): with v1 constant the chain is linear in
+        # (b0, bp): one solve for z2 .. zn (singular when z1 does not move)
+        a0 = (z1[0] - z0[0]) / T
+        m = n - 2
+
+        def stage(c):
+            return Stage(T, a0, 0.0, c[0], bp=np.asarray(c[1:], dtype=float))
+        base = _stage_end(stage(np.zeros(m + 1)), z0)[1:]
+        A = np.empty((m + 1, m + 1))
+        for j in range(m + 1):
+            e = np.zeros(m + 1)
+            e[j] = 1.0
+            A[:, j] = _stage_end(stage(e), z0)[1:] - base
+        c = np.linalg.solve(A, z1[1:] - base)
+        for _ in range(2):
+            c = c + np.linalg.solve(A, z1[1:] - _stage_end(stage(c), z0)[1:])
+        return ChainedPath(z0, z1, [stage(c)], "straight")
     if method == "onestep":
         a0 = (z1[0] - z0[0]) / T
         b0 = (z1[1] - z0[1]) / T
