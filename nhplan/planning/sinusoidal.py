@@ -379,27 +379,34 @@ def _approaches(H, hs, motion, cv):
                 a[0] += sgn * L * math.cos(yaw)
                 a[1] += sgn * L * math.sin(yaw)
                 a[3:] = 0.0
-                if not (motion(q, a) and motion(a, nxt)):
+                if not motion(q, a):
                     continue
-                d = math.hypot(nxt[0] - a[0], nxt[1] - a[1])
+                pts = [a]
+                if sgn > 0 and end == -1:
+                    # arriving backwards: first drive forwards, straight, to a cusp a further
+                    # length ahead, so that the vehicle reverses all the way in
+                    c = a.copy()
+                    c[0] += L * math.cos(yaw)
+                    c[1] += L * math.sin(yaw)
+                    if motion(c, a) and motion(nxt, c):
+                        pts = [c, a]
+                if not motion(nxt, pts[0]):
+                    continue
+                d = math.hypot(nxt[0] - pts[0][0], nxt[1] - pts[0][1])
                 if best is None or d < best[0]:
-                    best = (d, a)
+                    best = (d, pts)
             if best is not None:
                 break
-        if best is not None and math.hypot(best[1][0] - nxt[0], best[1][1] - nxt[1]) > 0.5:
-            a = best[1]
-            reach = math.hypot(a[0] - q[0], a[1] - q[1])
-            if end == 0:
-                out.insert(1, a)
-                # vertices the approach has passed are dropped when the path can skip them
-                while len(out) > 3 and math.hypot(out[2][0] - q[0], out[2][1] - q[1]) < 1.2 * reach \
-                        and motion(a, out[3]):
-                    del out[2]
-            else:
-                out.insert(len(out) - 1, a)
-                while len(out) > 3 and math.hypot(out[-3][0] - q[0], out[-3][1] - q[1]) < 1.2 * reach \
-                        and motion(out[-4], a):
-                    del out[-3]
+        if best is not None and math.hypot(best[1][0][0] - nxt[0], best[1][0][1] - nxt[1]) > 0.5:
+            pts = best[1]
+            reach = max(math.hypot(p[0] - q[0], p[1] - q[1]) for p in pts)
+            out = out[:-1] + pts + out[-1:]
+            k = len(out) - 1 - len(pts)          # the last original vertex before the stubs
+            # vertices the stubs have passed are dropped when the path can skip them
+            while k > 1 and math.hypot(out[k][0] - q[0], out[k][1] - q[1]) < 1.2 * reach \
+                    and motion(out[k - 1], pts[0]):
+                del out[k]
+                k -= 1
     return np.array(out)
 
 
@@ -580,6 +587,41 @@ def _chaikin(run, hs, gear, radius, rounds):
     return Hn
 
 
+def reeds_shepp_runs(world, cv, start, goal, *, seed, time_limit, resolution, slack: float = 1.1):
+    """For ``car-steer``: the holonomic path is the certified Reeds-Shepp path of the same car
+    with ``slack`` x its turning radius (nhplan's own car planner), split at its cusps into runs
+    whose steering angle follows the curvature; only the steering's jumps between arcs remain
+    for the chained steering to smooth. Returns (HolonomicPath, runs) or (None, None)."""
+    from dataclasses import replace
+    from nhplan.planning.holonomic import HolonomicPath
+    from nhplan.planning.pipeline import plan as plan_car
+    v = cv.vehicle
+    car = replace(v, model="car", min_turning_radius=slack * v.min_turning_radius)
+    r = plan_car(world, car, start[:3], goal[:3], time_limit=time_limit, seed=seed,
+                 resolution=max(resolution, 0.1), restarts=0, optimize_time=0.5)
+    if not r.solved:
+        return None, None
+    S, gear = r.samples, r.gear
+    P = np.zeros((len(S), cv.n))
+    P[:, :3] = S
+    ds = np.hypot(*np.diff(S[:, :2], axis=0).T)
+    kappa = np.where(ds > 1e-9, np.diff(S[:, 2]) / np.maximum(ds, 1e-12), 0.0) * gear[:-1]
+    steer = np.arctan(v.wheelbase * np.clip(kappa, -1 / car.min_turning_radius, 1 / car.min_turning_radius))
+    runs = []
+    k = 0
+    while k < len(S) - 1:
+        j = k
+        while j < len(S) - 1 and gear[j] == gear[k]:
+            j += 1
+        R = P[k:j + 1].copy()
+        R[:-1, 3] = steer[k:j]
+        R[-1, 3] = steer[j - 1]
+        runs.append(R)
+        k = j
+    hp = HolonomicPath(np.concatenate(runs), "solved", r.metrics["time_s"]["total"], len(S), 0)
+    return hp, runs
+
+
 def _flat_point(cv, P):
     """The flat output (the last axle's centre, the car's rear axle without trailers) and its
     heading, for planner states ``(K, n)``."""
@@ -590,12 +632,26 @@ def _flat_point(cv, P):
 def flat_lift(H, hs, cv, checker, start, goal, spacing: float = 0.25):
     """:func:`_flat_lift` with a few smoothing widths and two placements of the flat output's
     polyline (behind the vertices, or on them); the first whose runs are all free."""
+    best = None
     for on_vertices in (False, True):
-        for f in (1.0, 0.5, 2.0):
+        for f in (1.0, 2.0, 0.5, 3.0):
             runs = _flat_lift(H, hs, cv, checker, start, goal, spacing, f, on_vertices)
-            if runs is not None:
-                return runs
-    return None
+            if runs is None:
+                continue
+            if best is None:
+                best = runs
+            else:          # run by run, the first variant that is free
+                best = [b if b[1] is not None else r for b, r in zip(best, runs)]
+            if all(r[1] is not None for r in best):
+                break
+        if best is not None and all(r[1] is not None for r in best):
+            break
+    if best is None:
+        return None
+    # a run no variant could lift keeps its holonomic vertices (subdivision copes, less neatly)
+    return [R if R is not None else np.concatenate([hs.segment(hs.to_h(x)[0], hs.to_h(y)[0], 4 * spacing)[:-1]
+                                                   for x, y in zip(Vr[:-1], Vr[1:])] + [Vr[-1:]])
+            for Vr, R in best]
 
 
 def _flat_lift(H, hs, cv, checker, start, goal, spacing, sigma_factor, on_vertices):
@@ -628,12 +684,10 @@ def _flat_lift(H, hs, cv, checker, start, goal, spacing, sigma_factor, on_vertic
         t0 = gear * np.array([math.cos(th[a]), math.sin(th[a])])
         t1 = gear * np.array([math.cos(th[b]), math.sin(th[b])])
         D = _smooth_curve(F[a:b + 1], t0, t1, sigma, spacing, n - 2)
-        if D is None:
-            return None
+        if D is None or np.any(np.hypot(D[1, :, 0], D[1, :, 1]) < 1e-6):
+            runs.append((V[a:b + 1], None))
+            continue
         m = D.shape[1]
-        speed = np.hypot(D[1, :, 0], D[1, :, 1])
-        if np.any(speed < 1e-6):
-            return None
         heading = np.unwrap(np.arctan2(D[1, :, 1], D[1, :, 0])) + (0.0 if gear > 0 else math.pi)
         c, s_ = np.cos(heading), np.sin(heading)
         # Taylor coefficients of the curve in each point's own frame (heading along +x)
@@ -652,9 +706,10 @@ def _flat_lift(H, hs, cv, checker, start, goal, spacing, sigma_factor, on_vertic
             try:
                 Ql = cv.chain.from_chained(z)
             except NhplanError:
-                return None
-        if not np.all(np.isfinite(Ql)):
-            return None
+                Ql = None
+        if Ql is None or not np.all(np.isfinite(Ql)):
+            runs.append((V[a:b + 1], None))
+            continue
         # back to the world: the local frame is each point's flat heading
         ch = cv.chain
         Q = Ql.copy()
@@ -666,9 +721,7 @@ def _flat_lift(H, hs, cv, checker, start, goal, spacing, sigma_factor, on_vertic
         yc = 2
         off = 2 * np.pi * np.round((V[a, yc] - R[0, yc]) / (2 * np.pi))
         R[:, 2:2 + 1 + len(cv.vehicle.trailers)] += off
-        if not cv.valid(checker, R).all():
-            return None
-        runs.append(R)
+        runs.append((V[a:b + 1], R if cv.valid(checker, R).all() else None))
     return runs
 
 
@@ -988,8 +1041,9 @@ class PieceChain:
 
     @property
     def cusps(self) -> int:
-        c = sum(p.cusps for p in self.pieces)
-        c += sum(1 for a, b in zip(self.pieces[:-1], self.pieces[1:]) if a.last_gear() != b.first_gear())
+        moving = [p for p in self.pieces if p.length > 1e-9]      # in-place pieces have no gear
+        c = sum(p.cusps for p in moving)
+        c += sum(1 for a, b in zip(moving[:-1], moving[1:]) if a.last_gear() != b.first_gear())
         return int(c)
 
     def cost(self, cusp_cost: float) -> float:
@@ -1118,6 +1172,10 @@ def certify_chained(chain: PieceChain, cv: ChainedVehicle, checker, start, goal,
     segs, T, P = integrate_chain(chain, cv, start, step)
     U = _inputs_at(segs, 0.5 * (T[1:] + T[:-1]))
     gear_i = np.where(U[:, 0] >= 0, 1, -1)
+    # standing still (wheels turning in place) keeps the gear it had: no cusp there
+    still = np.abs(U[:, 0]) < 1e-12
+    for k in np.nonzero(still)[0]:
+        gear_i[k] = gear_i[k - 1] if k else gear_i[min(k + 1, len(gear_i) - 1)]
     gear = np.r_[gear_i, gear_i[-1]]
     cert = ChainedCertificate(False, problems)
     # ends
@@ -1203,7 +1261,9 @@ def _continuous(segs, cv, checker, T, P, levels):
                 break
         if not ok:
             return False, refined, float(c.min())
-    cmin = min([float(c.min())] + [v for v in exact.values()])
+    # the smallest clearance, exactly, among the samples the lower bound puts lowest
+    low = np.argsort(c)[:20]
+    cmin = min([exact_c(("s", int(k)), P[k]) for k in low] + list(exact.values()))
     return True, refined, cmin
 
 
@@ -1282,8 +1342,14 @@ def plan_chained(world, vehicle, start, goal, *, planner="auto", time_limit=5.0,
             stats["restarts_skipped"] = restarts - k + 1
             break
         t0 = time.perf_counter()
-        hp, H = holonomic_path(cv, hs, cc, start, goal, margin=m, planner=planner, time_limit=max(left, 0.1),
-                               seed=seed + k, step=cc.field.h)
+        hp, H = None, None
+        if vehicle.model == "car-steer":
+            hp, H = reeds_shepp_runs(world, cv, start, goal, seed=seed + k, time_limit=max(left, 0.1),
+                                     resolution=resolution)
+        if hp is None or hp.states is None:
+            hp, H = holonomic_path(cv, hs, cc, start, goal, margin=m, planner=planner,
+                                   time_limit=max(deadline - time.perf_counter(), 0.1), seed=seed + k,
+                                   step=cc.field.h)
         times["global"] += time.perf_counter() - t0
         if hp.states is None:
             if k == 0:
