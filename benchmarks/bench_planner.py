@@ -41,6 +41,8 @@ def queries():
     out = []
     for f in sorted(glob.glob(os.path.join(ROOT, "maps", "*.yaml"))):
         spec = nhplan.load_map(f)
+        if spec.default_vehicle().model != "car":
+            continue          # the car-steer and trailer scenarios: bench_trailers.py
         for q in spec.queries:
             out.append((f, q.name))
     return out

@@ -43,10 +43,13 @@ PLANNER_NAMES = ("rrtconnect", "rrt", "rrtstar", "informedrrtstar", "sorrtstar",
                    "FILE gets -QUERY before its suffix, '-' prints a JSON list.")
 @click.option("--csv", "csv_out", metavar="FILE", default=None,
               help="Write the samples (state, gear, s) as CSV (several queries: -QUERY suffix).")
+@click.option("--animate", "animate", metavar="FILE", default=None,
+              help="Write an animation of the vehicle driving the path: FILE.gif (Pillow) or FILE.mp4 "
+                   "(needs ffmpeg); several queries: -QUERY suffix.")
 @figure_options
 @click.pass_context
 def plan(ctx, map_file, queries, start, goal, vehicle, planner, time_limit, seed, resolution, margin,
-         optimize, cusp_cost, restarts, json_out, csv_out, png, svg):
+         optimize, cusp_cost, restarts, json_out, csv_out, animate, png, svg):
     """Plan a path the vehicle can really drive, certify it, and show it.
 
     \b
@@ -66,6 +69,14 @@ def plan(ctx, map_file, queries, start, goal, vehicle, planner, time_limit, seed
     Dubins space: Dubins steering is not locally controllable, so the
     subdivision's completeness guarantee does not hold for them.
 
+    The car with steering angle (`car-steer`) and trailers (`truck-trailer`,
+    `car-2-trailers`, or a YAML vehicle) are planned in their full
+    configuration space (hitch and steering angles in their limits) and
+    steered by polynomial and sinusoidal inputs on their chained form; the
+    certificate integrates their true kinematics with those inputs. Their
+    JSON lists the trailer yaws and the steering angle in `state_names`, with
+    the times `t` and the inputs (speed, steering rate).
+
     Exit status: 0 every query solved, 1 some query not solved (the JSON is
     still written), 2 bad input.
 
@@ -76,6 +87,7 @@ def plan(ctx, map_file, queries, start, goal, vehicle, planner, time_limit, seed
       nhplan plan --map maps/slalom.yaml --start 3,8,0 --goal 40,8,0 --seed 7
       nhplan plan --map maps/warehouse.yaml --vehicle dubins
       nhplan plan --map maps/cluttered.yaml --planner bitstar --seed 3
+      nhplan plan --map maps/loading-dock.yaml --animate dock.gif
     """
     from nhplan.errors import NhplanError
     from nhplan.planning import plan as run_plan
@@ -107,6 +119,9 @@ def plan(ctx, map_file, queries, start, goal, vehicle, planner, time_limit, seed
         raise NhplanError(f"must be >= 0, got {restarts}", entry="--restarts")
     if margin is not None and not margin >= 0:
         raise NhplanError(f"must be >= 0, got {margin:g}", entry="--margin")
+    if animate is not None:
+        from nhplan.animation import check_target
+        check_target(animate)
 
     to_stdout = json_out == "-"
     say = (lambda text: click.echo(text, err=True) if not ctx.obj.get("quiet") else None) if to_stdout \
@@ -129,13 +144,17 @@ def plan(ctx, map_file, queries, start, goal, vehicle, planner, time_limit, seed
         doc = r.to_json()
         doc["map_file"] = map_file
         if json_out:
-            doc["analysis"] = _analysis(veh, s0)
+            doc["analysis"] = _analysis(veh, s0[:veh.n])
         docs.append(doc)
         if json_out and not to_stdout:
             dump_json(doc, _name(json_out, q.name, several))
         if csv_out and r.solved:
             from nhplan.export import write_csv
-            write_csv(_name(csv_out, q.name, several), r.samples, r.gear, r.s, veh.state_names)
+            write_csv(_name(csv_out, q.name, several), r.samples, r.gear, r.s, r.names)
+        if animate and r.solved:
+            from nhplan.animation import animate_plan
+            out = animate_plan(r, _name(animate, q.name, several))
+            say(f"  wrote {out}")
         for fig in (png, svg):
             if fig:
                 from nhplan.plotting import save_figure

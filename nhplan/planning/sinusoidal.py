@@ -1001,6 +1001,7 @@ def approximate_runs(runs, start, goal, hs, steering, checker, *, step, max_dept
             k = max(1, cut(R))
             seq.append(np.array([prev, R[k]]))
             R = R[k:]
+            prev = R[0]
         R[0] = prev
         if r == len(runs) - 1 and np.abs(R[-1] - g).max() > 1e-9:
             k = min(len(R) - 2, cut(R, from_end=True))
@@ -1148,7 +1149,8 @@ def _eval(cc, a, b, t):
 
 
 def _inputs_at(segs, t):
-    """Vehicle inputs ``(K, 2)`` at times ``t`` (from the input interpolants)."""
+    """Vehicle inputs ``(K, 2)`` at times ``t`` (from the input interpolants; at a joint of two
+    segments, the later one's)."""
     from numpy.polynomial import chebyshev as C
     out = np.zeros((len(t), 2))
     for qa, qb, _, (a, b, coef) in segs:
@@ -1227,7 +1229,8 @@ def certify_chained(chain: PieceChain, cv: ChainedVehicle, checker, start, goal,
             problems.append("the motion between two samples could not be shown free (clearance below the "
                             "motion bound after refinement)")
     cert.ok = not problems
-    cert.samples, cert.gear, cert.t, cert.inputs = P, gear, T, np.r_[U, U[-1:]]
+    cert.samples, cert.gear, cert.t = P, gear, T
+    cert.inputs = _inputs_at(segs, T)          # at the samples (at a joint: the input leaving it)
     cert.s = np.r_[0.0, np.cumsum(np.hypot(*np.diff(P[:, :2], axis=0).T))]
     return cert
 
@@ -1334,12 +1337,15 @@ def plan_chained(world, vehicle, start, goal, *, planner="auto", time_limit=5.0,
                           f"the {which}'s hitch or steering angle is beyond 80 % of its limit, where the "
                           f"planner keeps its holonomic path")
     deadline = t_start + time_limit
-    best = first = None
+    best = first = failure = None
     tries = []
-    for k in range(restarts + 1):
+    extra = 4                  # holonomic paths tried beyond --restarts while none has succeeded
+    for k in range(restarts + 1 + extra):
         left = deadline - time.perf_counter()
+        if k > restarts and best is not None:
+            break
         if k and left < 0.3:
-            stats["restarts_skipped"] = restarts - k + 1
+            stats["restarts_skipped"] = max(0, restarts - k + 1)
             break
         t0 = time.perf_counter()
         hp, H = None, None
@@ -1352,27 +1358,28 @@ def plan_chained(world, vehicle, start, goal, *, planner="auto", time_limit=5.0,
                                    step=cc.field.h)
         times["global"] += time.perf_counter() - t0
         if hp.states is None:
-            if k == 0:
-                return finish(PlanStatus.TIMEOUT if hp.status == "timeout" else PlanStatus.NO_PATH,
-                              f"no holonomic path: {hp.message}")
+            failure = failure or (PlanStatus.TIMEOUT if hp.status == "timeout" else PlanStatus.NO_PATH,
+                                  f"no holonomic path: {hp.message}", None)
             continue
         t0 = time.perf_counter()
+        # an attempt whose subdivision gets stuck leaves time for another holonomic path
+        share = 0.5 if best is None and k < restarts + extra else 1.0
         ap = approximate_runs(H, start, goal, hs, steer, cc, step=resolution, max_depth=max_depth,
-                              deadline=max(deadline, t0 + 2.0) if k == 0 else deadline)
+                              deadline=t0 + max(share * (deadline - t0), 1.0))
         times["approximate"] += time.perf_counter() - t0
-        if k == 0:
+        if first is None:
             stats["holonomic_vertices"] = [hp.raw_vertices, len(hp.states)]
             stats["ompl_iterations"] = hp.iterations
             stats["depth"] = ap.depth
             stats["steering_calls"] = ap.steers
         if not ap.ok:
-            if k == 0:
+            if failure is None:
                 stats["stuck"] = None if ap.stuck is None else [float(v) for v in ap.stuck]
-                return finish(PlanStatus.TIMEOUT if ap.timeout else PlanStatus.NO_PATH, ap.message,
-                              holonomic=hp.states)
+                failure = (PlanStatus.TIMEOUT if ap.timeout else PlanStatus.NO_PATH, ap.message, hp.states)
             continue
         ch = PieceChain(ap.pieces)
-        if k == 0:
+        is_first = first is None
+        if is_first:
             stats["cusps_before"] = ch.cusps
             stats["length_before"] = ch.length
             stats["pieces_before"] = len(ch)
@@ -1384,11 +1391,11 @@ def plan_chained(world, vehicle, start, goal, *, planner="auto", time_limit=5.0,
                 best = (ch, first, hp.states)
         if optimize:
             t0 = time.perf_counter()
-            budget = optimize_time if k == 0 else min(optimize_time, max(0.1, deadline - time.perf_counter()))
+            budget = optimize_time if is_first else min(optimize_time, max(0.1, deadline - time.perf_counter()))
             ch, info = shortcut_vertices(ch, steer, cc, step=resolution, cusp_cost=cusp_cost, seed=seed + k,
                                          deadline=t0 + budget)
             times["optimize"] += time.perf_counter() - t0
-            if k == 0:
+            if is_first:
                 stats["optimization"] = info
         c = ch.cost(cusp_cost)
         tries.append(round(c, 3))
@@ -1398,10 +1405,14 @@ def plan_chained(world, vehicle, start, goal, *, planner="auto", time_limit=5.0,
             times["certify"] += time.perf_counter() - t0
             if ck.ok:
                 best = (ch, ck, hp.states)
-            elif k == 0 and best is None:
+            elif is_first and best is None:
                 stats["first_rejected"] = list(ck.problems)
     stats["restart_costs"] = tries
+    stats["attempts"] = k + 1
     if best is None:
+        if first is None and failure is not None:
+            status, message, holo = failure
+            return finish(status, message, holonomic=holo)
         why = stats.get("first_rejected", first.problems if first is not None else [])
         return finish(PlanStatus.NO_PATH, "the path failed certification: " + "; ".join(why))
     ch, cert, holo = best

@@ -20,7 +20,9 @@ from nhplan.world import World
 
 from tests.conftest import BUNDLED_MAPS, MAPS
 
-CASES = [(m, q.name) for m in BUNDLED_MAPS for q in nhplan.load_map(MAPS / m).queries]
+# the Reeds-Shepp car's maps (car-steer and trailers: tests/planning/test_sinusoidal.py)
+CASES = [(m, q.name) for m in BUNDLED_MAPS for q in nhplan.load_map(MAPS / m).queries
+         if nhplan.load_map(MAPS / m).default_vehicle().model in ("car", "dubins")]
 
 
 def ompl_rs_distance(r, a, b):
@@ -86,11 +88,6 @@ def test_dubins_is_planned_directly_and_says_so():
     assert r.holonomic is None
     from nhplan.steering import Dubins
     assert r.metrics["length"] >= Dubins(veh.min_turning_radius).distance([5, 15, 0], [35, 15, 0]) - 1e-9
-
-
-def test_unplannable_models_are_refused_clearly():
-    with pytest.raises(nhplan.NhplanError, match="sinusoidal"):
-        plan(World((0, 0, 30, 30)), Vehicle.preset("truck-trailer"), [5, 5, 0, 0], [20, 20, 0, 0])
 
 
 def test_holonomic_path_keeps_the_margin():

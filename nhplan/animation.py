@@ -1,0 +1,88 @@
+"""Animations of a planned path: the vehicle (every body, hitch bars) driving it.
+
+matplotlib only, imported lazily: GIF through Pillow (a matplotlib dependency), MP4 through
+ffmpeg when it is installed (a clear error otherwise).
+"""
+
+from __future__ import annotations
+
+import os
+import shutil
+
+import numpy as np
+
+from nhplan.errors import NhplanError
+
+
+def check_target(path) -> str:
+    """The writer for ``path`` ("pillow" or "ffmpeg"); a clear error for other suffixes or a
+    missing ffmpeg, before any planning."""
+    ext = os.path.splitext(os.fspath(path))[1].lower()
+    if ext == ".gif":
+        return "pillow"
+    if ext == ".mp4":
+        if shutil.which("ffmpeg") is None:
+            raise NhplanError("MP4 needs ffmpeg on the PATH (not found); write a .gif instead", entry="--animate")
+        return "ffmpeg"
+    raise NhplanError(f"animation must be .gif or .mp4, got {ext or 'no suffix'!r}", entry="--animate")
+
+
+def frame_indices(result, frames: int) -> np.ndarray:
+    """Sample indices for ``frames`` frames, evenly in time when the result has times (the
+    vehicle then moves at its own pace, slowing into cusps), else evenly in arc length."""
+    n = len(result.samples)
+    if result.times is not None and len(result.times) == n and result.times[-1] > 0:
+        t = np.asarray(result.times)
+        return np.unique(np.searchsorted(t, np.linspace(0, t[-1], frames)).clip(0, n - 1))
+    s = np.asarray(result.s)
+    return np.unique(np.searchsorted(s, np.linspace(0, s[-1], frames)).clip(0, n - 1))
+
+
+def animate_plan(result, path, *, frames: int = 120, fps: int = 20, dpi: int = 90) -> str:
+    """Write an animation of ``result`` (a solved :class:`~nhplan.result.PlanResult`) to ``path``.
+
+    Returns the path written.
+    """
+    if not result.solved or result.samples is None:
+        raise NhplanError("only a solved path can be animated", entry="--animate")
+    writer = check_target(path)
+    from matplotlib import animation
+    from matplotlib.patches import Polygon as MplPolygon
+    from nhplan.plotting import FORWARD, REVERSE, _draw_gear_path, _plt, plot_world
+    plt = _plt()
+    S, g = result.samples, result.gear
+    veh = result.vehicle
+    ax = plot_world(result.world, title=f"{result.world.name}" + (f" / {result.query}" if result.query else "")
+                    + f" - {veh.name}")
+    fig = ax.figure
+    _draw_gear_path(ax, S, g, lw=1.2)
+    idx = frame_indices(result, frames)
+    patches = []
+    for body in veh.bodies:
+        p = MplPolygon(np.zeros((4, 2)), closed=True, fc=FORWARD, ec="k", alpha=0.6, lw=0.8, zorder=6)
+        ax.add_patch(p)
+        patches.append(p)
+    bars, = ax.plot([], [], color="k", lw=1.2, zorder=7)
+    label = ax.text(0.01, 0.99, "", transform=ax.transAxes, va="top", fontsize=8, zorder=8)
+
+    def draw(k):
+        i = idx[k]
+        poses = veh.body_poses(S[i][:veh.n])
+        col = FORWARD if g[i] > 0 else REVERSE
+        for body, pose, patch in zip(veh.bodies, poses, patches):
+            if body.radius is not None:
+                th = np.linspace(0, 2 * np.pi, 24)
+                xy = np.c_[pose[0] + body.radius * np.cos(th), pose[1] + body.radius * np.sin(th)]
+            else:
+                xy = body.corners(pose)
+            patch.set_xy(xy)
+            patch.set_facecolor(col)
+        bars.set_data(poses[:, 0], poses[:, 1])
+        label.set_text(f"s = {result.s[i]:.1f} m" + (f", t = {result.times[i]:.1f}" if result.times is not None else ""))
+        return patches + [bars, label]
+    anim = animation.FuncAnimation(fig, draw, frames=len(idx), interval=1000 / fps, blit=False)
+    out = os.fspath(path)
+    anim.save(out, writer=animation.PillowWriter(fps=fps) if writer == "pillow" else animation.FFMpegWriter(fps=fps),
+              dpi=dpi)
+    plt.close(fig)
+    return out
