@@ -45,12 +45,10 @@ SCENARIOS = [("loading-dock.yaml", "dock"), ("l-corridor.yaml", "corner"), ("par
 def control_plan(spec, q, planner, limit, seed):
     """One OMPL control planning run; returns a row."""
     import numpy as np
-    from ompl import base as ob, control as oc, util as ou
+    from ompl import base as ob, control as oc
     from nhplan.collision import CollisionChecker
-    from nhplan.planning.sinusoidal import ChainedVehicle
     veh = spec.default_vehicle()
     cc = CollisionChecker(spec.world, veh)
-    cv = ChainedVehicle(veh)
     s0, g0 = q.states(veh)
     N = len(veh.trailers)
     steer_state = veh.model == "car-steer"
@@ -213,20 +211,31 @@ def main():
     ap.add_argument("--seeds", type=int, default=3)
     ap.add_argument("--limit", type=float, default=30.0)
     ap.add_argument("--out", default=os.path.join(HERE, "results"))
+    ap.add_argument("--table-only", action="store_true", help="Rewrite trailers.md from trailers.csv.")
     args = ap.parse_args()
     methods = ["nhplan", "oc.RRT", "oc.KPIECE1"]
-    rows = []
-    for seed in range(args.seeds):
-        for m in methods:
-            rows += run(m, seed, args.limit)
-    os.makedirs(args.out, exist_ok=True)
     keys = ["map", "query", "method", "seed", "status", "solved", "time_first", "time_total", "length",
             "goal_distance"]
-    with open(os.path.join(args.out, "trailers.csv"), "w", newline="") as fh:
-        w = csv.DictWriter(fh, keys)
-        w.writeheader()
+    if args.table_only:
+        with open(os.path.join(args.out, "trailers.csv")) as fh:
+            rows = list(csv.DictReader(fh))
         for r in rows:
-            w.writerow({k: r[k] for k in keys})
+            r["solved"] = r["solved"] == "True"
+            r["seed"] = int(r["seed"])
+            for k in ("time_first", "time_total", "length", "goal_distance"):
+                r[k] = float(r[k])
+        args.seeds = len({r["seed"] for r in rows})
+    else:
+        rows = []
+        for seed in range(args.seeds):
+            for m in methods:
+                rows += run(m, seed, args.limit)
+        os.makedirs(args.out, exist_ok=True)
+        with open(os.path.join(args.out, "trailers.csv"), "w", newline="") as fh:
+            w = csv.DictWriter(fh, keys)
+            w.writeheader()
+            for r in rows:
+                w.writerow({k: r[k] for k in keys})
     lines = [f"Machine: {platform.machine()}, {os.cpu_count()} cores, Python {platform.python_version()}, "
              f"{time.strftime('%Y-%m-%d')}; {args.seeds} seeds; OMPL control planners {args.limit:g} s, "
              f"goal ball 0.5; nhplan default budget 5 s.", "",
@@ -244,6 +253,19 @@ def main():
         ok = [r for r in allm[m] if r["solved"]]
         lines.append(f"- {m}: {len(ok)}/{len(allm[m])} solved, median time to a certified path "
                      f"{median([r['time_first'] for r in ok]):.2f} s (over the solved runs)")
+    # the speed-up: where the peer solved, its time / nhplan's; where it did not within the limit,
+    # at least limit / nhplan's time
+    lower = []
+    for r in rows:
+        if r["method"] == "nhplan" or r["solved"]:
+            continue
+        nh = [x for x in rows if x["map"] == r["map"] and x["seed"] == r["seed"] and x["method"] == "nhplan"]
+        if nh and nh[0]["solved"]:
+            lower.append(r["time_total"] / nh[0]["time_first"])
+    if lower:
+        lines.append(f"- where an OMPL control planner found no certified path within its limit: at least "
+                     f"{median(lower):.0f}x slower than nhplan's first certified path (median over "
+                     f"{len(lower)} runs; minimum {min(lower):.0f}x)")
     both = []
     for mname, qname in SCENARIOS:
         for seed in range(args.seeds):

@@ -38,7 +38,7 @@ def frame_indices(result, frames: int) -> np.ndarray:
     return np.unique(np.searchsorted(s, np.linspace(0, s[-1], frames)).clip(0, n - 1))
 
 
-def animate_plan(result, path, *, frames: int = 120, fps: int = 20, dpi: int = 90) -> str:
+def animate_plan(result, path, *, frames: int = 100, fps: int = 20, dpi: int = 72) -> str:
     """Write an animation of ``result`` (a solved :class:`~nhplan.result.PlanResult`) to ``path``.
 
     Returns the path written.

@@ -1,19 +1,28 @@
 """Planning for the car with steering angle and for trailers: the decomposition with
-sinusoidal steering on the chained form (Laumond et al. 1994; Sekhavat & Laumond 1998).
+chained-form steering (Laumond et al. 1994; Sekhavat & Laumond 1998).
 
-1. **Holonomic path** in the full configuration space — position, heading, every hitch angle
-   (``car-steer``: the steering angle) — with the articulated footprint at a clearance margin,
-   hitch and steering angles kept inside 80 % of their limits (the open set subdivision needs).
-   OMPL plans in a ``RealVectorStateSpace`` of (x, y, rho yaw, rho hitch_i ...), every angle scaled
-   to metres by ``rho`` (half the vehicle's reach), so distances approximate body motion.
-2. **Subdivision** with local paths from :class:`~nhplan.steering.chained.SinusoidSteering` in a
-   frame rotated to each piece's start: first the sinusoid-free variant (``a1 = 0``: the speed
-   keeps its sign, no cusp inside the piece), then the one-step variant whose amplitude shrinks
-   with the distance (locally controllable: the recursion ends). A piece is kept when its
-   samples are free by the fast check and inside the hitch and steering limits.
-3. **Shortcuts** between path vertices with the same steering, kept when they lower
-   length + cusp_cost x cusps.
-4. **Certification** from the true kinematics: the pieces' inputs (speed, steering rate), as
+1. **Holonomic path** in the full configuration space — position, heading, every hitch angle,
+   the steering angle — with the articulated footprint at a clearance margin, hitch and steering
+   angles kept inside 80 % of their limits (the open set subdivision needs). OMPL plans in a
+   ``RealVectorStateSpace`` of (x, y, rho yaw, rho hitch_i ..., l steer), every angle scaled to
+   metres (``rho``: half the vehicle's reach), so distances approximate body motion.
+2. **Lift** (:func:`_orient`, :func:`flat_lift`): vertex headings by dynamic programming over free
+   motions (least turning, a price per cusp, straight stubs at cusps and a straight reversing
+   approach to a goal that is backed into); then every run between cusps is made kinematically
+   exact through the flat output — the last trailer's axle, or the car's rear axle — whose
+   polyline is smoothed and whose jet gives every state by the chained form's closed-form
+   inverse. For ``car-steer`` the lift is nhplan's own Reeds-Shepp path of the same car
+   (:func:`reeds_shepp_runs`). Where neither applies, Reeds-Shepp/Dubins curves with the trailers
+   integrated (:func:`lift`), or rounded corners.
+3. **Subdivision** with local paths from :class:`~nhplan.steering.chained.SinusoidSteering` in a
+   frame rotated to each piece's start: first polynomial inputs (``v1`` constant: no cusp inside the
+   piece), then the one-step sinusoids whose amplitude shrinks with the distance (locally
+   controllable: the recursion ends), and turning the wheels in place where only the steering
+   angle changes. A piece is kept when its samples are free by the fast check and inside the
+   hitch and steering limits.
+4. **Shortcuts** between path vertices with the same steering, kept when they lower
+   length + cusp_cost x cusps; further holonomic paths while none has succeeded, and ``restarts``.
+5. **Certification** from the true kinematics: the pieces' inputs (speed, steering rate), as
    functions of time, are integrated from the start through the whole path (Picard iteration on
    Chebyshev nodes, exact to rounding); every sample is checked exactly (shapely), the hitch and
    steering limits, the rolling constraint of every axle, the gear, the end at the goal to 1e-6,
@@ -327,7 +336,7 @@ class HolonomicSpace:
 
 
 def holonomic_path(cv, hs, checker, start, goal, *, margin, planner, time_limit, seed, step,
-                   shortcut_rounds: int = 200):
+                   shortcut_rounds: int = 200, variant: int = 0):
     """OMPL in :class:`HolonomicSpace`, then deterministic shortcuts, headings along the travel,
     and :func:`lift` (or, where that fails, corner rounding). Returns the
     :class:`~nhplan.planning.holonomic.HolonomicPath` and the runs (planner-state arrays) to
@@ -350,8 +359,10 @@ def holonomic_path(cv, hs, checker, start, goal, *, margin, planner, time_limit,
     raw = len(H)
     if shortcut_rounds:
         H = shortcut_polyline(H, motion, np.random.default_rng(seed), shortcut_rounds)
-        H = _approaches(H, hs, motion, cv)
-        H = _orient(H, hs, motion)
+        # attempts after a failed one vary the lift: without the goal's approach stubs, cheaper cusps
+        if variant % 2 == 0:
+            H = _approaches(H, hs, motion, cv)
+        H = _orient(H, hs, motion, cusp_cost=math.pi / 2 if variant % 4 < 2 else math.pi / 4)
         runs = flat_lift(H, hs, cv, checker, start, goal)
         if runs is None:
             runs = lift(H, hs, cv, checker, start, goal, step)
@@ -1355,7 +1366,7 @@ def plan_chained(world, vehicle, start, goal, *, planner="auto", time_limit=5.0,
         if hp is None or hp.states is None:
             hp, H = holonomic_path(cv, hs, cc, start, goal, margin=m, planner=planner,
                                    time_limit=max(deadline - time.perf_counter(), 0.1), seed=seed + k,
-                                   step=cc.field.h)
+                                   step=cc.field.h, variant=k if best is None else 0)
         times["global"] += time.perf_counter() - t0
         if hp.states is None:
             failure = failure or (PlanStatus.TIMEOUT if hp.status == "timeout" else PlanStatus.NO_PATH,
@@ -1363,7 +1374,7 @@ def plan_chained(world, vehicle, start, goal, *, planner="auto", time_limit=5.0,
             continue
         t0 = time.perf_counter()
         # an attempt whose subdivision gets stuck leaves time for another holonomic path
-        share = 0.5 if best is None and k < restarts + extra else 1.0
+        share = 0.35 if best is None and k < restarts + extra else 1.0
         ap = approximate_runs(H, start, goal, hs, steer, cc, step=resolution, max_depth=max_depth,
                               deadline=t0 + max(share * (deadline - t0), 1.0))
         times["approximate"] += time.perf_counter() - t0

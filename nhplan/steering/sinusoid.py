@@ -176,7 +176,7 @@ class ChainedPath:
                 tt = tt[1:]
             x = 2 * tt / st.T - 1
             ts.append(tt + off)
-            zs.append(np.stack([C.chebval(x, coef[:, k]) for k in range(self.n)], axis=-1))
+            zs.append(C.chebval(x, coef).T)          # all states at once: (K, n)
             vs.append(st.inputs(tt))
             z = Z[-1]
             off += st.T
@@ -203,7 +203,7 @@ class ChainedPath:
             last = i == len(self.stages) - 1
             m = (t >= start) & ((t < start + st.T) | last)
             x = np.clip(2 * (t[m] - start) / st.T - 1, -1, 1)
-            out[m] = np.stack([C.chebval(x, coef[:, k]) for k in range(self.n)], axis=-1)
+            out[m] = C.chebval(x, coef).T
             start += st.T
         return out
 

@@ -122,3 +122,17 @@ def test_help_teaches():
     assert r.exit_code == 0
     for word in ("subdivision", "Dubins", "not locally controllable", "Exit status", "Examples"):
         assert word in r.output
+
+
+def test_plan_trailers_json_lists_the_trailer_and_steering_angles(tmp_path):
+    out = tmp_path / "p.json"
+    gif = tmp_path / "p.gif"
+    r = run("plan", "--map", str(MAPS / "l-corridor.yaml"), "--time", "15", "--restarts", "0",
+            "--json", str(out), "--csv", str(tmp_path / "p.csv"), "--animate", str(gif))
+    assert r.exit_code == 0, r.output
+    d = json.loads(out.read_text())
+    assert d["state_names"] == ["x", "y", "yaw", "trailer1_yaw", "trailer2_yaw", "steer"]
+    assert len(d["samples"][0]) == 6 and len(d["t"]) == len(d["samples"]) == len(d["inputs"])
+    assert d["stats"]["certificate"]["end_error"] < 1e-6
+    assert (tmp_path / "p.csv").read_text().splitlines()[0] == "x,y,yaw,trailer1_yaw,trailer2_yaw,steer,gear,s"
+    assert gif.read_bytes()[:3] == b"GIF"

@@ -130,8 +130,10 @@ def test_subdivision_terminates_on_a_sideways_step():
 
 
 def test_same_seed_same_path_across_processes():
+    # no time cap binds here (restarts off, a long optimisation budget): the seed alone decides
     code = ("import nhplan, json; from nhplan.planning import plan; s = nhplan.load_map('maps/parking.yaml'); "
-            "q = s.query('park'); r = plan(s.world, s.default_vehicle(), q.start, q.goal, seed=5); "
+            "q = s.query('park'); r = plan(s.world, s.default_vehicle(), q.start, q.goal, seed=5, restarts=0, "
+            "time_limit=30, optimize_time=30); "
             "print(json.dumps([r.metrics['length'], r.samples[::50].round(12).tolist()]))")
     from tests.conftest import ROOT
     outs = [subprocess.run([sys.executable, "-c", code], cwd=ROOT, capture_output=True, text=True, check=True).stdout

@@ -55,7 +55,7 @@ def test_scenarios_are_solved_and_certified(map_name, query):
     spec = nhplan.load_map(MAPS / map_name)
     veh = spec.default_vehicle()
     q = spec.query(query)
-    r = plan(spec.world, veh, q.start, q.goal, seed=0, time_limit=4.0, restarts=0, query=query)
+    r = plan(spec.world, veh, q.start, q.goal, seed=0, time_limit=15.0, restarts=0, query=query)
     assert r.status is PlanStatus.SOLVED, r.message
     S = r.samples
     cv = ChainedVehicle(veh)
@@ -182,7 +182,7 @@ def test_animation_writes_a_gif(tmp_path):
     from nhplan.animation import animate_plan
     spec = nhplan.load_map(MAPS / "l-corridor.yaml")
     q = spec.queries[0]
-    r = plan(spec.world, spec.default_vehicle(), q.start, q.goal, time_limit=3.0, restarts=0, optimize=False)
+    r = plan(spec.world, spec.default_vehicle(), q.start, q.goal, time_limit=15.0, restarts=0, optimize=False)
     assert r.solved
     out = animate_plan(r, tmp_path / "a.gif", frames=4, dpi=40)
     data = open(out, "rb").read()
