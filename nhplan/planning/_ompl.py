@@ -152,12 +152,30 @@ def solve(kind: str, bounds, start, goal, is_valid, *, radius: float = 1.0, moti
     g.setXY(float(goal[0]), float(goal[1]))
     g.setYaw((float(goal[2]) + math.pi) % (2 * math.pi) - math.pi)
     ss.setStartAndGoalStates(a, g)
+    pl, ok, elapsed, count, timed_out = _run(ss, si, key, time_limit, iterations)
+    if ok:
+        if simplify:
+            ss.simplifySolution(min(1.0, max(0.05, 0.1 * time_limit)))
+        path = og.PathGeometric(ss.getSolutionPath())
+        states = np.array([(p.getX(), p.getY(), p.getYaw()) for p in path.getStates()])
+        out = OmplOutcome(states, "solved", elapsed, count)
+    else:
+        out = _failure(key, elapsed, count, timed_out)
+    del ss, si, pl
+    return out
+
+
+def _run(ss, si, key, time_limit, iterations):
+    """Set up planner ``key`` on ``ss`` and solve: anytime planners stop after ``iterations``
+    (default 4000) so that a seed decides, every planner at ``time_limit``. Returns the planner
+    (keep it alive until ``ss`` goes), whether an exact path came back, the time, the iterations
+    and whether the time ran out."""
+    from ompl import base as ob, geometric as og
     ss.setOptimizationObjective(ob.PathLengthOptimizationObjective(si))
     pl = getattr(og, PLANNERS[key][0])(si)
     if key == "aorrtc":
         pl.setup()   # destroying an AORRTC that was never set up segfaults (gotcha 6)
     ss.setPlanner(pl)
-
     anytime = PLANNERS[key][1]
     cap = float(iterations if iterations is not None else 4000) if anytime else math.inf
     count = [0]
@@ -177,19 +195,14 @@ def solve(kind: str, bounds, start, goal, is_valid, *, radius: float = 1.0, moti
     else:
         status = ss.solve(ob.PlannerTerminationCondition(stop))
     elapsed = time.perf_counter() - t0
-    if bool(status) and ss.haveExactSolutionPath():
-        if simplify:
-            ss.simplifySolution(min(1.0, max(0.05, 0.1 * time_limit)))
-        path = og.PathGeometric(ss.getSolutionPath())
-        states = np.array([(p.getX(), p.getY(), p.getYaw()) for p in path.getStates()])
-        out = OmplOutcome(states, "solved", elapsed, count[0])
-    else:
-        timed_out = time.perf_counter() > deadline
-        out = OmplOutcome(None, "timeout" if timed_out else "no-path", elapsed, count[0],
-                          f"{PLANNERS[key][0]} found no path in {elapsed:.2f} s"
-                          + ("" if timed_out else f" ({count[0]} iterations)"))
-    del ss, si, pl
-    return out
+    ok = bool(status) and ss.haveExactSolutionPath()
+    return pl, ok, elapsed, count[0], time.perf_counter() > deadline
+
+
+def _failure(key, elapsed, count, timed_out) -> OmplOutcome:
+    return OmplOutcome(None, "timeout" if timed_out else "no-path", elapsed, count,
+                       f"{PLANNERS[key][0]} found no path in {elapsed:.2f} s"
+                       + ("" if timed_out else f" ({count} iterations)"))
 
 
 def _motion_validator_class():
@@ -251,37 +264,13 @@ def solve_real(low, high, start, goal, is_valid, *, motion_check=None, planner: 
         a[i] = float(start[i])
         g[i] = float(goal[i])
     ss.setStartAndGoalStates(a, g)
-    ss.setOptimizationObjective(ob.PathLengthOptimizationObjective(si))
-    pl = getattr(og, PLANNERS[key][0])(si)
-    if key == "aorrtc":
-        pl.setup()
-    ss.setPlanner(pl)
-    anytime = PLANNERS[key][1]
-    cap = float(iterations if iterations is not None else 4000) if anytime else math.inf
-    count = [0]
-    t0 = time.perf_counter()
-    deadline = t0 + float(time_limit)
-
-    def stop():
-        count[0] += 1
-        return count[0] > cap or time.perf_counter() > deadline
-
-    if key in _THREADED:
-        ptc = ob.plannerOrTerminationCondition(ob.timedPlannerTerminationCondition(float(time_limit)),
-                                               ob.exactSolnPlannerTerminationCondition(ss.getProblemDefinition()))
-        status = ss.solve(ptc)
-    else:
-        status = ss.solve(ob.PlannerTerminationCondition(stop))
-    elapsed = time.perf_counter() - t0
-    if bool(status) and ss.haveExactSolutionPath():
+    pl, ok, elapsed, count, timed_out = _run(ss, si, key, time_limit, iterations)
+    if ok:
         path = og.PathGeometric(ss.getSolutionPath())
         states = np.array([[p[i] for i in rng_n] for p in path.getStates()], dtype=float)
-        out = OmplOutcome(states, "solved", elapsed, count[0])
+        out = OmplOutcome(states, "solved", elapsed, count)
     else:
-        timed_out = time.perf_counter() > deadline
-        out = OmplOutcome(None, "timeout" if timed_out else "no-path", elapsed, count[0],
-                          f"{PLANNERS[key][0]} found no path in {elapsed:.2f} s"
-                          + ("" if timed_out else f" ({count[0]} iterations)"))
+        out = _failure(key, elapsed, count, timed_out)
     del ss, si, pl
     return out
 

@@ -938,44 +938,14 @@ def _interpolator(H):
 
 
 def approximate(H, hs, steering, checker, *, step, max_depth=14, max_steers=6000, deadline=math.inf):
-    """Subdivision (see :func:`nhplan.planning.subdivide.approximate`) of the holonomic polyline
-    ``H`` (h coordinates) with chained local paths."""
-    from nhplan.planning.subdivide import Approximation
+    """Subdivision (:func:`nhplan.planning.subdivide.subdivide`) of the holonomic polyline ``H``
+    (h coordinates) with chained local paths."""
+    from nhplan.planning.subdivide import subdivide
     at = _interpolator(H)
-    ends = {0.0: hs.from_h(H[0])[0], 1.0: hs.from_h(H[-1])[0]}
-
-    def q(u):
-        if u not in ends:
-            ends[u] = hs.from_h(at(u))[0]
-        return ends[u]
-    stack = [(0.0, 1.0, 0)]
-    out = Approximation()
-    while stack:
-        u0, u1, depth = stack.pop()
-        out.depth = max(out.depth, depth)
-        a, b = q(u0), q(u1)
-        out.steers += 1
-        p = steering.first_valid(a, b, checker, step)
-        if p is not None:
-            out.pieces.append(p)
-            continue
-        if depth >= max_depth or out.steers >= max_steers or time.perf_counter() > deadline:
-            where = q(0.5 * (u0 + u1))
-            why = ("the recursion reached depth %d" % depth if depth >= max_depth else
-                   "the time budget ran out" if time.perf_counter() > deadline else
-                   f"{out.steers} steering calls were made")
-            out.message = (f"subdivision stuck near x={where[0]:.2f}, y={where[1]:.2f}, "
-                           f"yaw={math.degrees(where[2]):.0f} deg: {why}; the holonomic path passes "
-                           f"too close to obstacles or limits there for the steering to follow it")
-            out.stuck = where
-            out.pieces = []
-            out.timeout = time.perf_counter() > deadline
-            return out
-        um = 0.5 * (u0 + u1)
-        stack.append((um, u1, depth + 1))
-        stack.append((u0, um, depth + 1))
-    out.ok = True
-    return out
+    return subdivide(lambda u: hs.from_h(at(u))[0],
+                     lambda a, b: steering.first_valid(a, b, checker, step),
+                     hs.from_h(H[0])[0], hs.from_h(H[-1])[0], max_depth=max_depth, max_steers=max_steers,
+                     deadline=deadline, limits="obstacles or limits")
 
 
 def approximate_runs(runs, start, goal, hs, steering, checker, *, step, max_depth=14, deadline=math.inf):

@@ -54,36 +54,47 @@ def approximate(H: np.ndarray, steering, checker, *, reach: float, step: float =
     apart. The recursion is depth first, left to right, so pieces come out in
     order.
     """
+    def at(u):
+        return interpolate_polyline(H, [u], reach)[0]
+
+    def local(a, b):
+        p = steering.path(a, b)
+        S = p.sample(step)[0] if p.length > 0 else a[None, :]
+        return p if checker.valid(S, 0.0).all() else None
+    return subdivide(at, local, np.asarray(H[0], dtype=float), np.asarray(H[-1], dtype=float),
+                     max_depth=max_depth, max_steers=max_steers, deadline=deadline)
+
+
+def subdivide(at, local, first, last, *, max_depth: int = 18, max_steers: int = 20000,
+              deadline: float = math.inf, limits: str = "obstacles") -> Approximation:
+    """The recursion itself, for any steering: ``at(u)`` is the holonomic path's state at the
+    fraction ``u`` (``first`` at 0, ``last`` at 1), ``local(a, b)`` a free local path from ``a``
+    to ``b`` or None. Midpoint splits, depth first, left to right; a failure says where."""
     import time
     stack = [(0.0, 1.0, 0)]
-    ends = {}
+    ends = {0.0: first, 1.0: last}
 
     def q(u):
         if u not in ends:
-            ends[u] = interpolate_polyline(H, [u], reach)[0]
+            ends[u] = at(u)
         return ends[u]
-    ends[0.0] = np.asarray(H[0], dtype=float)
-    ends[1.0] = np.asarray(H[-1], dtype=float)
     out = Approximation()
     while stack:
         u0, u1, depth = stack.pop()
         out.depth = max(out.depth, depth)
-        a, b = q(u0), q(u1)
-        p = steering.path(a, b)
         out.steers += 1
-        S = p.sample(step)[0] if p.length > 0 else a[None, :]
-        ok = checker.valid(S, 0.0)
-        if ok.all():
+        p = local(q(u0), q(u1))
+        if p is not None:
             out.pieces.append(p)
             continue
-        where = S[int(np.argmin(ok))]
         if depth >= max_depth or out.steers >= max_steers or time.perf_counter() > deadline:
+            where = q(0.5 * (u0 + u1))
             why = ("the recursion reached depth %d" % depth if depth >= max_depth else
                    "the time budget ran out" if time.perf_counter() > deadline else
                    f"{out.steers} steering calls were made")
             out.message = (f"subdivision stuck near x={where[0]:.2f}, y={where[1]:.2f}, "
                            f"yaw={math.degrees(where[2]):.0f} deg: {why}; the holonomic path passes "
-                           f"too close to obstacles there for the steering to follow it")
+                           f"too close to {limits} there for the steering to follow it")
             out.stuck = where
             out.pieces = []
             out.timeout = time.perf_counter() > deadline
