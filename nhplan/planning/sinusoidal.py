@@ -598,7 +598,7 @@ def _chaikin(run, hs, gear, radius, rounds):
     return Hn
 
 
-def reeds_shepp_runs(world, cv, start, goal, *, seed, time_limit, resolution, slack: float = 1.1):
+def reeds_shepp_runs(world, cv, start, goal, *, seed, time_limit, resolution, slack: float = 1.3):
     """For ``car-steer``: the holonomic path is the certified Reeds-Shepp path of the same car
     with ``slack`` x its turning radius (nhplan's own car planner), split at its cusps into runs
     whose steering angle follows the curvature; only the steering's jumps between arcs remain
