@@ -1038,8 +1038,8 @@ class PieceChain:
         return " ".join(p.variant for p in self.pieces)
 
 
-def shortcut_vertices(chain: PieceChain, steering, checker, *, step, cusp_cost, seed, rounds=400,
-                      patience=80, deadline=math.inf):
+def shortcut_vertices(chain: PieceChain, steering, checker, *, step, cusp_cost, seed, rounds=60,
+                      patience=20, deadline=math.inf):
     """Random shortcuts between the path's vertices (piece ends), kept when they are valid and
     lower length + cusp_cost x cusps. Deterministic for a seed (numpy's generator)."""
     rng = np.random.default_rng(seed)
@@ -1372,7 +1372,8 @@ def plan_chained(world, vehicle, start, goal, *, planner="auto", time_limit=5.0,
                 best = (ch, first, hp.states)
         if optimize:
             t0 = time.perf_counter()
-            budget = optimize_time if is_first else min(optimize_time, max(0.1, deadline - time.perf_counter()))
+            # counted rounds decide (so that a seed gives one path); the time cap is a safety net
+            budget = 4 * optimize_time if is_first else min(optimize_time, max(0.1, deadline - time.perf_counter()))
             ch, info = shortcut_vertices(ch, steer, cc, step=resolution, cusp_cost=cusp_cost, seed=seed + k,
                                          deadline=t0 + budget)
             times["optimize"] += time.perf_counter() - t0

@@ -189,3 +189,15 @@ def test_animation_writes_a_gif(tmp_path):
     assert data[:6] in (b"GIF89a", b"GIF87a") and len(data) > 1000
     with pytest.raises(nhplan.NhplanError, match="gif or .mp4"):
         animate_plan(r, tmp_path / "a.png")
+
+
+def test_same_seed_same_path_across_processes():
+    import subprocess
+    import sys
+    from tests.conftest import ROOT
+    code = ("import nhplan, json; from nhplan.planning import plan; s = nhplan.load_map('maps/l-corridor.yaml'); "
+            "q = s.queries[0]; r = plan(s.world, s.default_vehicle(), q.start, q.goal, seed=2, restarts=0, "
+            "time_limit=30); print(json.dumps([r.metrics['length'], r.samples[::40].round(12).tolist()]))")
+    outs = [subprocess.run([sys.executable, "-c", code], cwd=ROOT, capture_output=True, text=True, check=True).stdout
+            for _ in range(2)]
+    assert outs[0] == outs[1] and len(outs[0]) > 100
