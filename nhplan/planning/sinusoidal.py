@@ -682,7 +682,6 @@ def _flat_lift(H, hs, cv, checker, start, goal, spacing, sigma_factor, on_vertic
     F, th = _flat_point(cv, A)
     if on_vertices:                  # the flat output passes where the car's vertices are
         F[1:-1] = A[1:-1, :2]
-    n = cv.chain.n
     # cusps: where the flat output's motion reverses relative to its heading
     seg = np.diff(F, axis=0)
     g = np.where(seg[:, 0] * np.cos(th[:-1]) + seg[:, 1] * np.sin(th[:-1]) >= 0, 1, -1)
@@ -694,46 +693,55 @@ def _flat_lift(H, hs, cv, checker, start, goal, spacing, sigma_factor, on_vertic
         gear = g[a]
         t0 = gear * np.array([math.cos(th[a]), math.sin(th[a])])
         t1 = gear * np.array([math.cos(th[b]), math.sin(th[b])])
-        D = _smooth_curve(F[a:b + 1], t0, t1, sigma, spacing, n - 2)
-        if D is None or np.any(np.hypot(D[1, :, 0], D[1, :, 1]) < 1e-6):
+        R = run_from_flat(cv, F[a:b + 1], gear, t0, t1, sigma, spacing, V[a, 2])
+        if R is None:
             runs.append((V[a:b + 1], None))
             continue
-        m = D.shape[1]
-        heading = np.unwrap(np.arctan2(D[1, :, 1], D[1, :, 0])) + (0.0 if gear > 0 else math.pi)
-        c, s_ = np.cos(heading), np.sin(heading)
-        # Taylor coefficients of the curve in each point's own frame (heading along +x)
-        fact = np.array([math.factorial(j) for j in range(n - 1)])[:, None]
-        D = D[:n - 1]
-        Xl = (D[..., 0] * c + D[..., 1] * s_) / fact
-        Yl = (-D[..., 0] * s_ + D[..., 1] * c) / fact
-        Xl[0], Yl[0] = 0.0, 0.0
-        z = np.zeros((m, n))
-        dx = jets.deriv(Xl)
-        f = Yl
-        for j in range(1, n - 1):
-            f = jets.div(jets.deriv(f), dx)
-            z[:, n - 1 - j] = f[0]
-        with np.errstate(all="ignore"):
-            try:
-                Ql = cv.chain.from_chained(z)
-            except NhplanError:
-                Ql = None
-        if Ql is None or not np.all(np.isfinite(Ql)):
-            runs.append((V[a:b + 1], None))
-            continue
-        # back to the world: the local frame is each point's flat heading
-        ch = cv.chain
-        Q = Ql.copy()
-        Q[:, 0] = D[0, :, 0] + c * Ql[:, 0] - s_ * Ql[:, 1]
-        Q[:, 1] = D[0, :, 1] + s_ * Ql[:, 0] + c * Ql[:, 1]
-        Q[:, ch.angle_columns] = Ql[:, ch.angle_columns] + heading[:, None]
-        R = cv.from_chain(Q)
-        # turn count: continuous with the run's first vertex
-        yc = 2
-        off = 2 * np.pi * np.round((V[a, yc] - R[0, yc]) / (2 * np.pi))
-        R[:, 2:2 + 1 + len(cv.vehicle.trailers)] += off
         runs.append((V[a:b + 1], R if cv.valid(checker, R).all() else None))
     return runs
+
+
+def run_from_flat(cv, F, gear, t0, t1, sigma, spacing, yaw0):
+    """The states ``(m, n)`` of a run in one gear whose flat output follows the polyline ``F``
+    smoothed by :func:`_smooth_curve` (end tangents ``t0``, ``t1``; the car's first yaw near
+    ``yaw0``, for the turn count), from the curve's jet by the closed-form inverse; None when
+    the curve stalls or the inverse fails."""
+    n = cv.chain.n
+    D = _smooth_curve(F, t0, t1, sigma, spacing, n - 2)
+    if D is None or np.any(np.hypot(D[1, :, 0], D[1, :, 1]) < 1e-6):
+        return None
+    m = D.shape[1]
+    heading = np.unwrap(np.arctan2(D[1, :, 1], D[1, :, 0])) + (0.0 if gear > 0 else math.pi)
+    c, s_ = np.cos(heading), np.sin(heading)
+    # Taylor coefficients of the curve in each point's own frame (heading along +x)
+    fact = np.array([math.factorial(j) for j in range(n - 1)])[:, None]
+    D = D[:n - 1]
+    Xl = (D[..., 0] * c + D[..., 1] * s_) / fact
+    Yl = (-D[..., 0] * s_ + D[..., 1] * c) / fact
+    Xl[0], Yl[0] = 0.0, 0.0
+    z = np.zeros((m, n))
+    dx = jets.deriv(Xl)
+    f = Yl
+    for j in range(1, n - 1):
+        f = jets.div(jets.deriv(f), dx)
+        z[:, n - 1 - j] = f[0]
+    with np.errstate(all="ignore"):
+        try:
+            Ql = cv.chain.from_chained(z)
+        except NhplanError:
+            return None
+    if not np.all(np.isfinite(Ql)):
+        return None
+    # back to the world: the local frame is each point's flat heading
+    ch = cv.chain
+    Q = Ql.copy()
+    Q[:, 0] = D[0, :, 0] + c * Ql[:, 0] - s_ * Ql[:, 1]
+    Q[:, 1] = D[0, :, 1] + s_ * Ql[:, 0] + c * Ql[:, 1]
+    Q[:, ch.angle_columns] = Ql[:, ch.angle_columns] + heading[:, None]
+    R = cv.from_chain(Q)
+    off = 2 * np.pi * np.round((yaw0 - R[0, 2]) / (2 * np.pi))
+    R[:, 2:2 + 1 + len(cv.vehicle.trailers)] += off
+    return R
 
 
 def _smooth_curve(F, t0, t1, sigma, spacing, orders: int):

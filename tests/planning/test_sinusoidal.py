@@ -12,7 +12,6 @@ from nhplan.collision import CollisionChecker
 from nhplan.planning import plan
 from nhplan.planning.sinusoidal import (ChainedSteering, ChainedVehicle, HolonomicSpace, PieceChain,
                                         certify_chained)
-from nhplan.result import PlanStatus
 from nhplan.vehicles import Vehicle
 from nhplan.world import World
 from tests.conftest import BUNDLED_MAPS, MAPS
@@ -51,16 +50,24 @@ def _kinematic_residual(veh, S, t, u):
 
 
 @pytest.mark.parametrize("map_name,query", CHAINED_CASES)
-def test_scenarios_are_solved_and_certified(map_name, query):
+def test_scenarios_are_solved_and_certified(map_name, query, tmp_path):
+    # from the command line in a fresh process (OMPL's generator is seeded once per process, so
+    # this is what a user gets for the seed), the JSON re-checked independently of the certificate
+    import json
+    import subprocess
+    import sys
+    from tests.conftest import ROOT
+    out = tmp_path / "p.json"
+    subprocess.run([sys.executable, "-m", "nhplan", "-q", "plan", "--map", str(MAPS / map_name), "--query", query,
+                    "--seed", "0", "--time", "15", "--restarts", "0", "--json", str(out)], cwd=ROOT, check=True)
+    d = json.loads(out.read_text())
+    assert d["status"] == "solved", d["message"]
     spec = nhplan.load_map(MAPS / map_name)
     veh = spec.default_vehicle()
     q = spec.query(query)
-    r = plan(spec.world, veh, q.start, q.goal, seed=0, time_limit=15.0, restarts=0, query=query)
-    assert r.status is PlanStatus.SOLVED, r.message
-    S = r.samples
+    S, t, u, gear = (np.array(d[k], dtype=float) for k in ("samples", "t", "inputs", "direction"))
     cv = ChainedVehicle(veh)
-    assert r.names == cv.names and S.shape[1] == len(cv.names)
-    # independent re-checks
+    assert tuple(d["state_names"]) == cv.names and S.shape[1] == len(cv.names)
     cc = CollisionChecker(spec.world, veh)
     assert cc.exact_valid(cv.vehicle_states(S)).all()
     if veh.trailers:
@@ -72,12 +79,11 @@ def test_scenarios_are_solved_and_certified(map_name, query):
     assert np.abs(err).max() < 1e-6                       # the exact goal, not a tolerance ball
     assert np.abs(S[0] - cv.complete(q.start)).max() < 1e-9
     # every interval obeys the kinematics with the reported inputs (vehicles.py's fields)
-    res = _kinematic_residual(veh, S, r.times, r.inputs)
+    res = _kinematic_residual(veh, S, t, u)
     assert len(res) > 0.6 * (len(S) - 1) and np.median(res) < 1e-3 and res.max() < 0.05
-    assert r.metrics["cusps"] == int(np.sum(r.gear[1:-1] != r.gear[:-2]))
-    assert r.stats["certificate"]["continuous"] is True and r.metrics["min_clearance"] > 0
-    d = r.to_json()
-    assert d["state_names"] == list(cv.names) and len(d["t"]) == len(d["samples"]) == len(d["inputs"])
+    assert d["metrics"]["cusps"] == int(np.sum(gear[1:-1] != gear[:-2]))
+    assert d["stats"]["certificate"]["continuous"] is True and d["metrics"]["min_clearance"] > 0
+    assert len(t) == len(S) == len(u)
 
 
 def _car_steer_setup():
