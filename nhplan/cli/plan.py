@@ -17,8 +17,10 @@ PLANNER_NAMES = ("rrtconnect", "rrt", "rrtstar", "informedrrtstar", "sorrtstar",
               help="The map: nhplan YAML, ROS map_server YAML, MovingAI .map or TPCAP .csv.")
 @click.option("--query", "queries", multiple=True, metavar="NAME",
               help="A query of the map (repeatable). Default: every query in the map.")
-@click.option("--start", metavar="X,Y,YAW", default=None, help="Start pose instead of a query (yaw in degrees).")
-@click.option("--goal", metavar="X,Y,YAW", default=None, help="Goal pose instead of a query (yaw in degrees).")
+@click.option("--start", metavar="X,Y,YAW", default=None,
+              help="Start pose instead of a query (yaw in degrees); trailers: their yaws may follow (else "
+                   "straight behind), car-steer: the steering angle (else 0).")
+@click.option("--goal", metavar="X,Y,YAW", default=None, help="Goal pose instead of a query (as --start).")
 @vehicle_option
 @click.option("--planner", type=click.Choice(("auto",) + PLANNER_NAMES), default="auto", show_default=True,
               help="OMPL planner for the holonomic path (Dubins vehicles: in the Dubins space). "
