@@ -42,6 +42,35 @@ def steering_for(vehicle):
                       entry="--vehicle")
 
 
+def check_ends(world, vehicle, start, goal, checker=None, limits=None):
+    """The collision checker to plan with, the fast check's clearance bound at the ends, and why
+    the start or goal is refused (``(status, message, reason)``) or None.
+
+    ``start``, ``goal`` are vehicle states; ``limits(which)`` (``"start"`` or ``"goal"``) may name a
+    further limit that end breaks.
+    The fast check is conservative by up to ~2 cells, so its field is refined (twice at most)
+    when it refuses an end the exact check accepts."""
+    cc = checker or CollisionChecker(world, vehicle)
+    for which, q, st in (("start", start, PlanStatus.INVALID_START), ("goal", goal, PlanStatus.INVALID_GOAL)):
+        if not cc.exact_valid(q)[0]:
+            reason = cc.describe_collision(q)
+            return cc, 0.0, (st, f"the {which} is in collision: {reason}", reason)
+        reason = limits(which) if limits is not None else None
+        if reason:
+            return cc, 0.0, (st, f"the {which} is invalid: {reason}", reason)
+    lb = float(cc.clearance_lb(np.array([start, goal])).min())
+    for _ in range(2):
+        if lb > 0:
+            break
+        cc = CollisionChecker(world, vehicle, resolution=cc.field.h / 2)
+        lb = float(cc.clearance_lb(np.array([start, goal])).min())
+    if lb <= 0:
+        st = PlanStatus.INVALID_START if cc.clearance_lb(start)[0] <= 0 else PlanStatus.INVALID_GOAL
+        return cc, lb, (st, "the start or goal is closer than the collision check's tolerance "
+                            f"({cc.field.h:g} m cells) to an obstacle", None)
+    return cc, lb, None
+
+
 def plan(world, vehicle, start, goal, *, planner: str = "auto", time_limit: float = 5.0,
          seed: int = 0, resolution: float = 0.05, margin: float | None = None,
          optimize: bool = True, rounds: int = 1500, patience: int = 300, cusp_cost: float = 1.0,
@@ -126,22 +155,12 @@ def plan(world, vehicle, start, goal, *, planner: str = "auto", time_limit: floa
         metrics["time_s"] = times
         return PlanResult(status, message=message, metrics=metrics, **base, **kw)
 
-    cc = checker or CollisionChecker(world, vehicle)
-    for which, q, st in (("start", start, PlanStatus.INVALID_START), ("goal", goal, PlanStatus.INVALID_GOAL)):
-        if not cc.exact_valid(q)[0]:
-            stats["invalid_reason"] = cc.describe_collision(q)
-            return finish(st, f"the {which} is in collision: {stats['invalid_reason']}")
-    # the fast check is conservative by up to ~2 cells; refine the field if it refuses an end
-    lb = float(cc.clearance_lb(np.array([start, goal])).min())
-    for _ in range(2):
-        if lb > 0:
-            break
-        cc = CollisionChecker(world, vehicle, resolution=cc.field.h / 2)
-        lb = float(cc.clearance_lb(np.array([start, goal])).min())
-    if lb <= 0:
-        return finish(PlanStatus.INVALID_START if cc.clearance_lb(start)[0] <= 0 else PlanStatus.INVALID_GOAL,
-                      "the start or goal is closer than the collision check's tolerance "
-                      f"({cc.field.h:g} m cells) to an obstacle")
+    cc, lb, refusal = check_ends(world, vehicle, start, goal, checker)
+    if refusal is not None:
+        status, message, reason = refusal
+        if reason:
+            stats["invalid_reason"] = reason
+        return finish(status, message)
     m = float(margin) if margin is not None else min(0.15, 0.8 * lb)
     stats["margin"] = m
     stats["field_resolution"] = cc.field.h

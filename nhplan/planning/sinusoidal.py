@@ -253,15 +253,7 @@ class ChainedSteering:
         from nhplan.steering.chained import SinusoidPath
         from nhplan.steering.sinusoid import ChainedPath, Stage
         ch = self.cv.chain
-        frame = np.r_[ca[:2], ca[getattr(ch, "frame_column", ch.yaw_column)]]
-        c, s_ = math.cos(frame[2]), math.sin(frame[2])
-
-        def local(q):
-            out = q.copy()
-            dx, dy = q[0] - frame[0], q[1] - frame[1]
-            out[0], out[1] = c * dx + s_ * dy, -s_ * dx + c * dy
-            out[ch.angle_columns] = np.remainder(q[ch.angle_columns] - frame[2] + np.pi, 2 * np.pi) - np.pi
-            return out
+        frame, local = self.variants[0][1].local_frame(ca)
         z0, z1 = ch.to_chained(local(ca)), ch.to_chained(local(cb))
         z1[np.arange(len(z1)) != 1] = z0[np.arange(len(z0)) != 1]     # only z2 moves
         cp = ChainedPath(z0, z1, [Stage(1.0, b0=z1[1] - z0[1])], "in-place")
@@ -1102,10 +1094,9 @@ class ChainedCertificate:
 def integrate_chain(chain: PieceChain, cv: ChainedVehicle, start, step: float):
     """The true kinematics integrated from ``start`` with every piece's inputs in turn.
 
-    Returns the solution as segments ``[(t0, t1, state coefficients, input (a, b, coef), offset)]``
-    (chain layout, world frame), the dense sample times and states (planner layout) and the
-    vehicle inputs at the samples."""
-    from numpy.polynomial import chebyshev as C
+    Returns the solution as segments ``[(t0, t1, state coefficients, input (a, b, coef))]``
+    (chain layout, world frame, absolute times), and the dense sample times and states (planner
+    layout)."""
     from nhplan.steering.chained import _picard
     q = cv.to_chain(start)
     segs = []
@@ -1127,14 +1118,13 @@ def integrate_chain(chain: PieceChain, cv: ChainedVehicle, start, step: float):
             tt, Pk = tt[1:], Pk[1:]
         T.append(tt)
         P.append(Pk)
-    del C
     return segs, np.concatenate(T), np.concatenate(P)
 
 
 def _eval(cc, a, b, t):
     from numpy.polynomial import chebyshev as C
     x = np.clip(2 * (np.asarray(t) - a) / (b - a) - 1, -1, 1)
-    return np.stack([C.chebval(x, cc[:, k]) for k in range(cc.shape[1])], -1)
+    return C.chebval(x, cc).T                     # every state at once: (K, n)
 
 
 def _inputs_at(segs, t):
@@ -1145,7 +1135,7 @@ def _inputs_at(segs, t):
     for qa, qb, _, (a, b, coef) in segs:
         m = (t >= qa) & (t <= qb)
         x = np.clip(2 * (t[m] - a) / (b - a) - 1, -1, 1)
-        out[m] = np.stack([C.chebval(x, coef[:, 0]), C.chebval(x, coef[:, 1])], -1)
+        out[m] = C.chebval(x, coef).T
     return out
 
 
@@ -1265,8 +1255,9 @@ def plan_chained(world, vehicle, start, goal, *, planner="auto", time_limit=5.0,
                  checker=None, query=""):
     """Plan a certified path for a ``car-steer`` or ``trailers`` vehicle (see the module
     docstring); the arguments are those of :func:`nhplan.planning.plan`."""
-    from nhplan.collision import CollisionChecker, warm_up
+    from nhplan.collision import warm_up
     from nhplan.export import path_metrics
+    from nhplan.planning.pipeline import check_ends
     from nhplan.result import PlanResult, PlanStatus
     warm = warm_up()
     t_start = time.perf_counter()
@@ -1298,23 +1289,16 @@ def plan_chained(world, vehicle, start, goal, *, planner="auto", time_limit=5.0,
         metrics["time_s"] = times
         return PlanResult(status, message=message, metrics=metrics, **base, **kw)
 
-    cc = checker or CollisionChecker(world, vehicle)
-    for which, q, st in (("start", start, PlanStatus.INVALID_START), ("goal", goal, PlanStatus.INVALID_GOAL)):
-        if not cc.exact_valid(cv.vehicle_states(q))[0]:
-            stats["invalid_reason"] = cc.describe_collision(cv.vehicle_states(q))
-            return finish(st, f"the {which} is in collision: {stats['invalid_reason']}")
-        if not cv.within_steer(q):
-            stats["invalid_reason"] = f"steering angle beyond +-{math.degrees(cv.max_steer):.1f} deg"
-            return finish(st, f"the {which} is invalid: {stats['invalid_reason']}")
-    lb = float(cc.clearance_lb(cv.vehicle_states(np.array([start, goal]))).min())
-    for _ in range(2):
-        if lb > 0:
-            break
-        cc = CollisionChecker(world, vehicle, resolution=cc.field.h / 2)
-        lb = float(cc.clearance_lb(cv.vehicle_states(np.array([start, goal]))).min())
-    if lb <= 0:
-        return finish(PlanStatus.INVALID_START, "the start or goal is closer than the collision check's "
-                      f"tolerance ({cc.field.h:g} m cells) to an obstacle")
+    def steering_limit(which):
+        q = start if which == "start" else goal
+        return None if cv.within_steer(q) else f"steering angle beyond +-{math.degrees(cv.max_steer):.1f} deg"
+    cc, lb, refusal = check_ends(world, vehicle, cv.vehicle_states(start), cv.vehicle_states(goal), checker,
+                                 limits=steering_limit)
+    if refusal is not None:
+        status, message, reason = refusal
+        if reason:
+            stats["invalid_reason"] = reason
+        return finish(status, message)
     m = float(margin) if margin is not None else min(0.15, 0.8 * lb)
     stats["margin"] = m
     stats["field_resolution"] = cc.field.h

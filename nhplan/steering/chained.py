@@ -296,12 +296,9 @@ class SinusoidSteering:
         self.name = {"sinusoid": "sinusoid", "onestep": "sinusoid-onestep", "straight": "sinusoid-straight"}[method]
         self.locally_controllable = self.locally_controllable_methods[method]
 
-    def path(self, q0, q1) -> SinusoidPath:
-        q0 = np.asarray(q0, dtype=float)
-        q1 = np.asarray(q1, dtype=float)
-        if not self.chain.planar:
-            cp = steer_chained(q0, q1, self.method)
-            return SinusoidPath(q0, q1, cp, self.chain, np.zeros(3), self.name)
+    def local_frame(self, q0):
+        """The frame steering from ``q0`` works in (its position and the heading of the chain's
+        frame column) and the map of a state into it."""
         ch = self.chain
         frame = np.r_[q0[:2], q0[getattr(ch, "frame_column", ch.yaw_column)]]
         c, s = math.cos(frame[2]), math.sin(frame[2])
@@ -312,6 +309,16 @@ class SinusoidSteering:
             out[0], out[1] = c * dx + s * dy, -s * dx + c * dy
             out[ch.angle_columns] = np.remainder(q[ch.angle_columns] - frame[2] + np.pi, 2 * np.pi) - np.pi
             return out
+        return frame, local
+
+    def path(self, q0, q1) -> SinusoidPath:
+        q0 = np.asarray(q0, dtype=float)
+        q1 = np.asarray(q1, dtype=float)
+        if not self.chain.planar:
+            cp = steer_chained(q0, q1, self.method)
+            return SinusoidPath(q0, q1, cp, self.chain, np.zeros(3), self.name)
+        ch = self.chain
+        frame, local = self.local_frame(q0)
         cp = steer_chained(ch.to_chained(local(q0)), ch.to_chained(local(q1)), self.method,
                            onestep_scale=self.onestep_scale)
         return SinusoidPath(q0, q1, cp, ch, frame, self.name)
