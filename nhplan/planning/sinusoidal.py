@@ -600,8 +600,10 @@ def reeds_shepp_runs(world, cv, start, goal, *, seed, time_limit, resolution, sl
     from nhplan.planning.pipeline import plan as plan_car
     v = cv.vehicle
     car = replace(v, model="car", min_turning_radius=slack * v.min_turning_radius)
+    # a long optimisation budget, so that counted rounds (patience 100), not the clock, end the
+    # car's shortcuts: the seed alone decides the path
     r = plan_car(world, car, start[:3], goal[:3], time_limit=time_limit, seed=seed,
-                 resolution=max(resolution, 0.1), restarts=0, optimize_time=0.5)
+                 resolution=max(resolution, 0.1), restarts=0, optimize_time=10.0, patience=100)
     if not r.solved:
         return None, None
     S, gear = r.samples, r.gear
