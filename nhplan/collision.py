@@ -19,6 +19,7 @@ steering within ``max_steer``).
 from __future__ import annotations
 
 import math
+from functools import cached_property
 
 import numpy as np
 
@@ -60,18 +61,31 @@ class CollisionChecker:
         covers = [b.disk_cover(self.overshoot) for b in vehicle.bodies]
         self.disks = [tuple(np.asarray(a, dtype=float) for a in c) for c in covers]
         self.bound_disks = [b.bounding_disk() for b in vehicle.bodies]
-        band = max(3.0, max(r for _, r in self.bound_disks) + self.margin + 2 * h)
-        self.field = world.clearance_field(h, band)
-        f = self.field
-        self._x0, self._y0, self._inv = f.x0, f.y0, 1.0 / f.h
-        self._ny, self._nx = f.shape
-        self._S = f.safe_flat
+        self._h = h
+        self._band = max(3.0, max(r for _, r in self.bound_disks) + self.margin + 2 * h)
         # disks sorted largest first: a collision is usually found by the big ones
         self._scalar_bodies = []
         for (bx, br), (dx, dy, r) in zip(self.bound_disks, self.disks):
             order = np.argsort(-r, kind="stable")
             self._scalar_bodies.append((bx, br, tuple(zip(dx[order].tolist(), dy[order].tolist(),
                                                           r[order].tolist()))))
+
+    @cached_property
+    def field(self):
+        """The world's clearance field at this checker's resolution, built on first use (the
+        exact checks alone, as ``nhplan check`` needs, never build it)."""
+        f = self.world.clearance_field(self._h, self._band)
+        self._x0, self._y0, self._inv = f.x0, f.y0, 1.0 / f.h
+        self._ny, self._nx = f.shape
+        self._S = f.safe_flat
+        return f
+
+    def __getattr__(self, name):
+        # the field's lookup constants appear once the field is built
+        if name in ("_x0", "_y0", "_inv", "_ny", "_nx", "_S"):
+            self.field
+            return self.__dict__[name]
+        raise AttributeError(name)
 
     # ------------------------------------------------------------ limits
     def within_limits(self, states) -> np.ndarray:
@@ -298,19 +312,45 @@ class CollisionChecker:
             return f"steering angle {math.degrees(s[3]):.1f} deg beyond +-{math.degrees(v.max_steer):.1f}"
         xmin, ymin, xmax, ymax = self.world.bounds
         names = ["car"] + [f"trailer {i + 1}" for i in range(len(v.trailers))]
-        for name, geom in zip(names, v.footprint(s)):
+        poses = v.body_poses(s[None])[0]
+        for name, geom, body, pose in zip(names, v.footprint(s), v.bodies, poses):
+            if body.radius is not None:      # a disc: exact distances, not its polygon
+                c, r = shapely.Point(pose[0], pose[1]), body.radius
+                out = max(xmin - (pose[0] - r), (pose[0] + r) - xmax, ymin - (pose[1] - r), (pose[1] + r) - ymax)
+                if out >= 0:
+                    return _overlap(f"the {name} leaves the bounds", out, "touches the bounds", name)
+                for k, p in enumerate(self.world.polygons):
+                    d = c.distance(p) if not p.contains(c) else -p.exterior.distance(c)
+                    if d <= r:
+                        return _overlap(f"the {name} overlaps obstacle polygon {k}", r - d,
+                                        f"touches obstacle polygon {k}", name)
+                for k, (cx, cy, rc) in enumerate(self.world.circles):
+                    d = math.hypot(pose[0] - cx, pose[1] - cy)
+                    if d <= r + rc:
+                        return _overlap(f"the {name} overlaps circle {k}", r + rc - d, f"touches circle {k}", name)
+                continue
             if not geom.within(self.world.bounds_box) or geom.intersects(self.world.bounds_box.exterior):
                 out = geom.difference(self.world.bounds_box)
-                return f"the {name} leaves the bounds by {_depth(geom, self.world.bounds_box):.2f} m" \
-                    if not out.is_empty else f"the {name} touches the bounds"
+                if out.is_empty:
+                    return f"the {name} touches the bounds"
+                return _overlap(f"the {name} leaves the bounds", _depth(geom, self.world.bounds_box),
+                                "touches the bounds", name)
             for k, p in enumerate(self.world.polygons):
                 if geom.intersects(p):
-                    return f"the {name} overlaps obstacle polygon {k} by {_depth(geom, p, inside=True):.2f} m"
+                    return _overlap(f"the {name} overlaps obstacle polygon {k}", _depth(geom, p, inside=True),
+                                    f"touches obstacle polygon {k}", name)
             for k, (cx, cy, r) in enumerate(self.world.circles):
                 d = geom.distance(shapely.Point(cx, cy))
                 if d <= r:
-                    return f"the {name} overlaps circle {k} by {r - d:.2f} m"
+                    return _overlap(f"the {name} overlaps circle {k}", r - d, f"touches circle {k}", name)
         return "collision-free"
+
+
+def _overlap(what: str, depth: float, touch: str, name: str) -> str:
+    """``what by D m``, or ``the NAME touches ...`` when the overlap rounds to zero."""
+    if depth < 0.005:
+        return f"the {name} {touch}" + (f" (overlap {depth:.1e} m)" if depth > 0 else "")
+    return f"{what} by {depth:.2f} m"
 
 
 def _depth(geom, other, inside=False) -> float:

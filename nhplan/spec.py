@@ -18,7 +18,10 @@ def number(value: Any, entry: str, err=NhplanError) -> float:
     """A finite real number (bools and strings are refused)."""
     if isinstance(value, bool) or not isinstance(value, (int, float)):
         raise err(f"expected a number, got {value!r}", entry=entry)
-    v = float(value)
+    try:
+        v = float(value)
+    except OverflowError:
+        raise err(f"number too large: {str(value)[:20]}...", entry=entry) from None
     if not math.isfinite(v):
         raise err(f"expected a finite number, got {value!r}", entry=entry)
     return v
@@ -71,13 +74,83 @@ def _closest(word: str, choices: list[str]) -> str | None:
     return m[0] if m else None
 
 
+#: the largest input file read (bytes)
+MAX_FILE_BYTES = 64 * 2 ** 20
+#: the deepest nesting of a YAML document
+MAX_YAML_DEPTH = 64
+
+
+def read_bytes(path, err=NhplanError, max_bytes: int = MAX_FILE_BYTES) -> bytes:
+    """The bytes of a regular file of at most ``max_bytes``; anything else is one clear line.
+
+    Named pipes, devices and directories are refused before they are opened (reading a pipe or
+    ``/dev/zero`` would block or never end).
+    """
+    import os
+    import stat
+    p = os.fspath(path)
+    try:
+        st = os.stat(p)
+    except FileNotFoundError:
+        raise err("no such file", file=p) from None
+    except OSError as e:
+        raise err(f"cannot read: {e.strerror}", file=p) from None
+    if stat.S_ISDIR(st.st_mode):
+        raise err("is a directory, not a file", file=p)
+    if not stat.S_ISREG(st.st_mode):
+        raise err("not a regular file (a pipe, device or socket)", file=p)
+    if st.st_size > max_bytes:
+        raise err(f"file too large: {st.st_size / 2 ** 20:.1f} MB (the limit is {max_bytes / 2 ** 20:.0f} MB)",
+                  file=p)
+    try:
+        with open(p, "rb") as f:
+            data = f.read(max_bytes + 1)
+    except OSError as e:
+        raise err(f"cannot read: {e.strerror}", file=p) from None
+    if len(data) > max_bytes:
+        raise err(f"file too large (the limit is {max_bytes / 2 ** 20:.0f} MB)", file=p)
+    return data
+
+
+def read_text(path, err=NhplanError, max_bytes: int = MAX_FILE_BYTES) -> str:
+    """A regular UTF-8 text file (a byte-order mark is dropped)."""
+    import os
+    raw = read_bytes(path, err, max_bytes)
+    try:
+        text = raw.decode("utf-8")
+    except UnicodeDecodeError as e:
+        raise err(f"not a text (UTF-8) file: byte {e.start} is 0x{raw[e.start]:02x}", file=os.fspath(path)) from None
+    return text[1:] if text.startswith("\ufeff") else text
+
+
 class _UniqueKeyLoader(yaml.SafeLoader):
-    """SafeLoader that refuses duplicate keys (a typo must not pass silently)."""
+    """SafeLoader that refuses duplicate keys (a typo must not pass silently), aliases (an alias
+    "bomb" of a few lines expands to gigabytes), merge keys and nesting deeper than
+    :data:`MAX_YAML_DEPTH`; it reads ``1e-9`` and ``1e6`` as numbers (YAML 1.2 does, 1.1 does not)."""
+
+    _depth = 0
+
+    def compose_node(self, parent, index):
+        if self.check_event(yaml.events.AliasEvent):
+            ev = self.peek_event()
+            raise yaml.composer.ComposerError(None, None, f"YAML aliases (*{ev.anchor}) are not accepted",
+                                              ev.start_mark)
+        self._depth += 1
+        if self._depth > MAX_YAML_DEPTH:
+            raise yaml.composer.ComposerError(None, None, f"nested deeper than {MAX_YAML_DEPTH} levels",
+                                              self.peek_event().start_mark)
+        try:
+            return super().compose_node(parent, index)
+        finally:
+            self._depth -= 1
 
 
 def _construct_mapping(loader, node, deep=False):
     seen = set()
     for key_node, _ in node.value:
+        if key_node.tag == "tag:yaml.org,2002:merge":
+            raise yaml.constructor.ConstructorError(None, None, "YAML merge keys (<<) are not accepted",
+                                                    key_node.start_mark)
         key = loader.construct_object(key_node, deep=deep)
         try:
             hash(key)
@@ -92,22 +165,27 @@ def _construct_mapping(loader, node, deep=False):
     return yaml.SafeLoader.construct_mapping(loader, node, deep)
 
 
+def _construct_int(loader, node):
+    text = loader.construct_scalar(node)
+    if len(text.replace("_", "").lstrip("+-")) > 300:
+        raise yaml.constructor.ConstructorError(None, None, "number too large", node.start_mark)
+    return yaml.SafeLoader.construct_yaml_int(loader, node)
+
+
 _UniqueKeyLoader.add_constructor(yaml.resolver.BaseResolver.DEFAULT_MAPPING_TAG, _construct_mapping)
+_UniqueKeyLoader.add_constructor("tag:yaml.org,2002:int", _construct_int)
+# YAML 1.2 floats: 1e-9, 1E6, -2.5e+3 (YAML 1.1 wants a dot: 1.0e-9)
+import re as _re  # noqa: E402
+_UniqueKeyLoader.add_implicit_resolver(
+    "tag:yaml.org,2002:float", _re.compile(r"^[-+]?(?:[0-9][0-9_]*)(?:\.[0-9_]*)?[eE][-+]?[0-9]+$"),
+    list("-+0123456789"))
 
 
 def read_yaml(path, err=NhplanError) -> Any:
-    """Read a YAML file; a missing file or a syntax error becomes one clear line."""
+    """Read a YAML file; a missing file, a syntax error or a refused construct becomes one clear line."""
     import os
     p = os.fspath(path)
-    try:
-        with open(p, "rb") as f:
-            raw = f.read()
-    except FileNotFoundError:
-        raise err("no such file", file=p) from None
-    except IsADirectoryError:
-        raise err("is a directory, not a file", file=p) from None
-    except OSError as e:
-        raise err(f"cannot read: {e.strerror}", file=p) from None
+    raw = read_bytes(p, err)
     try:
         text = raw.decode("utf-8")
     except UnicodeDecodeError:
@@ -118,6 +196,10 @@ def read_yaml(path, err=NhplanError) -> Any:
         mark = e.problem_mark or e.context_mark
         where = f"line {mark.line + 1}, column {mark.column + 1}" if mark else None
         problem = (e.problem or e.context or "syntax error").strip()
-        raise err(f"YAML syntax error: {problem}", file=p, entry=where) from None
+        kind = "YAML syntax error" if isinstance(e, (yaml.scanner.ScannerError, yaml.parser.ParserError)) \
+            else "YAML error"
+        raise err(f"{kind}: {problem}", file=p, entry=where) from None
+    except RecursionError:
+        raise err(f"YAML nested deeper than {MAX_YAML_DEPTH} levels", file=p) from None
     except yaml.YAMLError as e:  # pragma: no cover - other YAML errors
-        raise err(f"YAML error: {e}", file=p) from None
+        raise err(f"YAML error: {' '.join(str(e).split())}", file=p) from None

@@ -26,9 +26,21 @@ from typing import Any, Callable
 import numpy as np
 
 from nhplan.errors import MapError, QueryError, NhplanError
-from nhplan.spec import mapping, number, numbers, positive, read_yaml
+from nhplan.geometry import wrap_angle
+from nhplan.spec import mapping, number, numbers, positive, read_text, read_yaml, read_bytes
 
 FORMAT_VERSION = 1
+#: the most cells a grid map may have (a 5000 x 5000 grid)
+MAX_GRID_CELLS = 25_000_000
+#: the most obstacle polygons a grid's occupied cells may merge into before the exact check
+#: (shapely) on them is too slow to promise answers within a budget
+MAX_GRID_PIECES = 20_000
+#: coordinates (m) beyond this are refused: a double keeps ~2e-6 m of resolution there
+MAX_COORDINATE = 1.0e10
+#: the largest side of a map (m)
+MAX_EXTENT = 1.0e5
+#: maps reaching further than this from the origin (m) are planned in a local frame
+LOCAL_FRAME_BEYOND = 1.0e4
 
 
 # --------------------------------------------------------------------------- grid
@@ -51,6 +63,12 @@ class OccupancyGrid:
         h, w = self.occupied.shape
         x0, y0 = self.origin
         return (x0, y0, x0 + w * self.resolution, y0 + h * self.resolution)
+
+    def runs(self) -> int:
+        """The number of horizontal runs of occupied cells (the boxes :meth:`polygons` merges)."""
+        occ = np.asarray(self.occupied, dtype=bool)
+        pad = np.zeros((occ.shape[0], 1), dtype=bool)
+        return int(np.count_nonzero(np.diff(np.hstack([pad, occ]).astype(np.int8), axis=1) == 1))
 
     def polygons(self):
         """The occupied cells as the exact union of their squares (shapely polygons)."""
@@ -252,7 +270,11 @@ class Query:
                 counts = "3" if vehicle.n == 3 else f"3 or {vehicle.n}"
                 raise QueryError(f"expected {counts} numbers ({names}), got {len(pose)}",
                                  entry=f"{self.entry or self.name}.{which}")
-            out.append(vehicle.complete_state(pose))
+            s = np.array(vehicle.complete_state(pose), dtype=float)
+            for i, nm in enumerate(vehicle.state_names):
+                if nm.endswith("yaw") and abs(s[i]) > math.pi:   # headings of any size are wrapped
+                    s[i] = float(wrap_angle(s[i]))                 # (steering angles are limits)
+            out.append(s)
         return out[0], out[1]
 
 
@@ -266,6 +288,19 @@ class MapSpec:
     path: str = ""
     angles: str = "deg"
     description: str = ""
+
+    @property
+    def offset(self) -> tuple[float, float]:
+        """File coordinates = world coordinates + offset (design.md, Local frame)."""
+        return tuple(self.world.offset)
+
+    def to_file(self, states) -> np.ndarray:
+        """States (..., n) from the world frame to the file's frame (x and y shifted back)."""
+        return to_file_frame(states, self.world.offset)
+
+    def to_world(self, states) -> np.ndarray:
+        """States (..., n) from the file's frame to the world frame."""
+        return to_file_frame(states, (-self.world.offset[0], -self.world.offset[1]))
 
     def query(self, name: str) -> Query:
         for q in self.queries:
@@ -285,11 +320,57 @@ class MapSpec:
             raise e.within(file=self.path)
 
 
+def to_file_frame(states, offset) -> np.ndarray:
+    """``states`` with ``offset`` added to their x and y columns (a copy)."""
+    s = np.array(states, dtype=float, copy=True)
+    if s.size and any(offset):
+        s[..., 0] += offset[0]
+        s[..., 1] += offset[1]
+    return s
+
+
+def local_offset(bounds) -> tuple[float, float]:
+    """The translation of a map into its local frame: (0, 0) near the origin, else the integer
+    lower-left corner (integers are exact in a double, and x - offset is then exact too)."""
+    xmin, ymin, xmax, ymax = bounds
+    if max(abs(v) for v in bounds) <= LOCAL_FRAME_BEYOND:
+        return (0.0, 0.0)
+    return (float(math.floor(xmin)), float(math.floor(ymin)))
+
+
+def check_extent(bounds, entry="bounds"):
+    """Refuse maps too far from the origin or too large to plan on."""
+    big = max(abs(v) for v in bounds)
+    if big > MAX_COORDINATE:
+        raise MapError(f"coordinates up to {big:.3g} m; nhplan plans within +-{MAX_COORDINATE:.0e} m "
+                       "(a double keeps about 1e-6 m of resolution at 1e10 m)", entry=entry)
+    w, h = bounds[2] - bounds[0], bounds[3] - bounds[1]
+    if max(w, h) > MAX_EXTENT:
+        raise MapError(f"the map is {w:.3g} x {h:.3g} m; at most {MAX_EXTENT:.0e} m on a side", entry=entry)
+
+
+def _translated(world_args, queries, offset):
+    """Polygons, circles and query poses moved by -offset (exact for integer offsets)."""
+    import shapely
+    polys, circles = world_args
+    if not any(offset):
+        return polys, circles, queries
+    o = np.array(offset)
+    polys = [shapely.transform(p, lambda c: c - o) for p in polys]
+    circles = [(cx - o[0], cy - o[1], r) for cx, cy, r in circles]
+    for q in queries:
+        q.start = to_file_frame(q.start, (-o[0], -o[1]))
+        q.goal = to_file_frame(q.goal, (-o[0], -o[1]))
+    return polys, circles, queries
+
+
 # ------------------------------------------------------------------------ loaders
 _MAP_KEYS = ("nhplan", "name", "description", "angles", "bounds", "obstacles", "vehicle", "queries")
 
 
 def _pose(value, entry, to_rad) -> np.ndarray:
+    if isinstance(value, (list, tuple)) and len(value) > 64:
+        raise MapError(f"expected a pose [x, y, yaw, ...], got {len(value)} numbers", entry=entry)
     if not isinstance(value, (list, tuple)) or len(value) < 3:
         n = len(value) if isinstance(value, (list, tuple)) else None
         raise MapError("expected a pose [x, y, yaw, ...] of at least 3 numbers"
@@ -370,6 +451,7 @@ def load_format1(doc: dict, path: str) -> MapSpec:
         raise MapError(f"xmin ({b[0]:g}) must be less than xmax ({b[2]:g})", entry="bounds")
     if b[1] >= b[3]:
         raise MapError(f"ymin ({b[1]:g}) must be less than ymax ({b[3]:g})", entry="bounds")
+    check_extent(b)
     obs = doc.get("obstacles") or []
     if not isinstance(obs, list):
         raise MapError("expected a list of obstacles", entry="obstacles")
@@ -378,7 +460,8 @@ def load_format1(doc: dict, path: str) -> MapSpec:
         kind, g = _obstacle(o, f"obstacles[{i}]", to_rad)
         (polys if kind == "polygon" else circles).append(g)
     name = doc.get("name", os.path.splitext(os.path.basename(path))[0])
-    world = World(b, polys, circles, name=str(name))
+    if not isinstance(name, (str, int, float)) or isinstance(name, bool):
+        raise MapError(f"expected a name, got {type(name).__name__}", entry="name")
     queries = []
     qs = doc.get("queries") or []
     if not isinstance(qs, list):
@@ -387,7 +470,7 @@ def load_format1(doc: dict, path: str) -> MapSpec:
     for i, q in enumerate(qs):
         e = f"queries[{i}]"
         q = mapping(q, e, ("name", "start", "goal", "description"), required=("start", "goal"), err=MapError)
-        qname = str(q.get("name", f"query{i + 1}"))
+        qname = query_name(q.get("name", f"query{i + 1}"), f"{e}.name")
         if qname in seen:
             raise MapError(f"duplicate query name {qname!r}", entry=f"{e}.name")
         seen.add(qname)
@@ -397,7 +480,28 @@ def load_format1(doc: dict, path: str) -> MapSpec:
     veh = doc.get("vehicle")
     if veh is not None and not isinstance(veh, (str, dict)):
         raise MapError("expected a preset name or a vehicle mapping", entry="vehicle")
-    return MapSpec(world, queries, veh, path, angles, str(doc.get("description", "")))
+    desc = doc.get("description", "")
+    if not isinstance(desc, (str, int, float)):
+        raise MapError(f"expected text, got {type(desc).__name__}", entry="description")
+    offset = local_offset(b)
+    polys, circles, queries = _translated((polys, circles), queries, offset)
+    bw = (b[0] - offset[0], b[1] - offset[1], b[2] - offset[0], b[3] - offset[1])
+    world = World(bw, polys, circles, name=str(name), offset=offset)
+    return MapSpec(world, queries, veh, path, angles, str(desc))
+
+
+_NAME_OK = set("abcdefghijklmnopqrstuvwxyzABCDEFGHIJKLMNOPQRSTUVWXYZ0123456789._-")
+
+
+def query_name(value, entry) -> str:
+    """A query name: it becomes part of output file names, so letters, digits, '.', '_', '-' only."""
+    if isinstance(value, bool) or not isinstance(value, (str, int)):
+        raise MapError(f"expected a name, got {value!r}"[:120], entry=entry)
+    name = str(value)
+    if not name or len(name) > 100 or not set(name) <= _NAME_OK or name.startswith("."):
+        raise MapError(f"query names may hold letters, digits, '.', '_' and '-' (up to 100, not starting "
+                       f"with '.'), got {name[:60]!r}", entry=entry)
+    return name
 
 
 def load_ros(doc: dict, path: str) -> MapSpec:
@@ -405,6 +509,8 @@ def load_ros(doc: dict, path: str) -> MapSpec:
     keys = ("image", "resolution", "origin", "negate", "occupied_thresh", "free_thresh", "mode")
     mapping(doc, "", keys, required=("image", "resolution", "origin"), err=MapError)
     res = positive(doc["resolution"], "resolution", MapError)
+    if not 1e-4 <= res <= 1e3:
+        raise MapError(f"expected metres per cell between 1e-4 and 1e3, got {res:g}", entry="resolution")
     origin = numbers(doc["origin"], "origin", 3, MapError)
     negate = doc.get("negate", 0)
     if negate not in (0, 1, True, False):
@@ -420,12 +526,25 @@ def load_ros(doc: dict, path: str) -> MapSpec:
     img_path = os.path.join(os.path.dirname(path), img_name)
     if not os.path.exists(img_path):
         raise MapError(f"image file {img_path!r} does not exist", entry="image")
+    import io
     from PIL import Image
     try:
-        with Image.open(img_path) as im:
+        raw = read_bytes(img_path, MapError)
+    except MapError as e:
+        raise MapError(f"image file {img_path!r}: {e.message}", entry="image") from None
+    try:
+        with Image.open(io.BytesIO(raw)) as im:
+            if im.width * im.height > MAX_GRID_CELLS:
+                raise MapError(f"image of {im.width} x {im.height} pixels; at most {MAX_GRID_CELLS:,} cells",
+                               entry="image")
+            if im.width * im.height == 0:
+                raise MapError("the image has no pixels", entry="image")
             a = np.asarray(im.convert("L") if im.mode not in ("L", "I", "I;16") else im, dtype=float)
-    except Exception as e:  # PIL raises many kinds
-        raise MapError(f"cannot read image {img_path!r}: {e}", entry="image") from None
+    except MapError:
+        raise
+    except Exception as e:  # PIL raises many kinds  # noqa: BLE001
+        msg = " ".join(str(e).split())[:200]
+        raise MapError(f"cannot read image {img_path!r}: {msg}", entry="image") from None
     # nav2 map_io semantics: p >= occupied_thresh -> 100, p <= free_thresh -> 0, else -1 (unknown)
     if mode == "raw":
         occ = np.where((a >= 0) & (a <= 100), a, -1).astype(np.int8)
@@ -442,62 +561,81 @@ def load_ros(doc: dict, path: str) -> MapSpec:
     grid = OccupancyGrid(occupied, res, (origin[0], origin[1]), occupancy=occupancy)
     if origin[2] != 0:
         warnings.warn(f"{path}: origin yaw {origin[2]:g} is ignored (as map_server's consumers do)")
-    world = World(grid.extent, grid.polygons(), grid=grid,
-                  name=os.path.splitext(os.path.basename(path))[0])
-    return MapSpec(world, [], None, path, "rad")
+    return MapSpec(_grid_world(grid, os.path.splitext(os.path.basename(path))[0]), [], None, path, "rad")
+
+
+def _grid_world(grid: OccupancyGrid, name: str, queries=()) -> World:
+    """A world of a grid map, in its local frame, refusing grids too large or too fragmented."""
+    check_extent(grid.extent, "origin")
+    offset = local_offset(grid.extent)
+    if any(offset):
+        grid.origin = (grid.origin[0] - offset[0], grid.origin[1] - offset[1])
+        for q in queries:
+            q.start = to_file_frame(q.start, (-offset[0], -offset[1]))
+            q.goal = to_file_frame(q.goal, (-offset[0], -offset[1]))
+    runs = grid.runs()
+    if runs > MAX_GRID_PIECES * 10:
+        raise MapError(f"the grid's occupied cells form {runs:,} row runs; nhplan checks at most "
+                       f"{MAX_GRID_PIECES * 10:,} exactly (noise-like maps: smooth or threshold them first)")
+    polys = grid.polygons()
+    if len(polys) > MAX_GRID_PIECES:
+        raise MapError(f"the grid's occupied cells form {len(polys):,} separate obstacles; nhplan checks at "
+                       f"most {MAX_GRID_PIECES:,} exactly (noise-like maps: smooth or threshold them first)")
+    return World(grid.extent, polys, grid=grid, name=name, offset=offset)
 
 
 def load_movingai(path: str, scale: float = 1.0) -> MapSpec:
     """A MovingAI ``.map`` (cell (0, 0) upper left, x = column), queries from ``.map.scen``."""
-    try:
-        with open(path) as f:
-            lines = f.read().splitlines()
-    except FileNotFoundError:
-        raise MapError("no such file", file=path) from None
+    lines = read_text(path, MapError).splitlines()
     header, i = {}, 0
     while i < len(lines) and lines[i].strip() != "map":
         parts = lines[i].split()
         if len(parts) == 2:
             header[parts[0]] = parts[1]
         elif parts:
-            raise MapError(f"bad header line {lines[i]!r}", file=path, entry=f"line {i + 1}")
+            raise MapError(f"bad header line {lines[i][:60]!r}", file=path, entry=f"line {i + 1}")
         i += 1
     try:
         H, W = int(header["height"]), int(header["width"])
     except (KeyError, ValueError):
         raise MapError("header needs 'height H' and 'width W' before 'map'", file=path) from None
+    if H < 1 or W < 1:
+        raise MapError(f"height and width must be at least 1, got {H} x {W}", file=path)
+    if H * W > MAX_GRID_CELLS:
+        raise MapError(f"{W} x {H} cells; at most {MAX_GRID_CELLS:,}", file=path)
     rows = lines[i + 1:i + 1 + H]
     if len(rows) != H or any(len(r) < W for r in rows):
         raise MapError(f"expected {H} rows of {W} characters after 'map'", file=path)
-    free = np.array([[c in ".G" for c in r[:W]] for r in rows])
+    chars = np.frombuffer("".join(r[:W] for r in rows).encode("utf-32-le"), dtype=np.uint32).reshape(H, W)
+    free = (chars == ord(".")) | (chars == ord("G"))
     grid = OccupancyGrid(np.ascontiguousarray(~free[::-1]), scale)
-    world = World(grid.extent, grid.polygons(), grid=grid, name=os.path.basename(path))
     queries = []
     scen = path + ".scen"
-    if os.path.exists(scen):
-        for q in parse_scen(scen, H, scale):
-            queries.append(q)
+    if os.path.lexists(scen):
+        queries = parse_scen(scen, H, scale)
+    world = _grid_world(grid, os.path.basename(path), queries)
     return MapSpec(world, queries, None, path, "rad")
 
 
 def parse_scen(path: str, height: int, scale: float = 1.0) -> list[Query]:
     """MovingAI scenarios; lines that do not parse are skipped with one warning."""
     out, bad = [], 0
-    with open(path) as f:
-        for ln, line in enumerate(f, 1):
-            parts = line.rstrip("\n").split("\t")
-            if ln == 1 and line.startswith("version"):
-                continue
-            try:
-                sx, sy, gx, gy = (int(parts[k]) for k in (4, 5, 6, 7))
-                float(parts[8])
-            except (IndexError, ValueError):
-                if line.strip():
-                    bad += 1
-                continue
-            def pose(cx, cy):
-                return np.array([(cx + 0.5) * scale, (height - cy - 0.5) * scale, 0.0])
-            out.append(Query(f"scen{len(out)}", pose(sx, sy), pose(gx, gy), entry=f"line {ln}"))
+    for ln, line in enumerate(read_text(path, MapError).splitlines(), 1):
+        parts = line.split("\t")
+        if ln == 1 and line.startswith("version"):
+            continue
+        try:
+            sx, sy, gx, gy = (int(parts[k]) for k in (4, 5, 6, 7))
+            if not math.isfinite(float(parts[8])):
+                raise ValueError
+        except (IndexError, ValueError):
+            if line.strip():
+                bad += 1
+            continue
+
+        def pose(cx, cy):
+            return np.array([(cx + 0.5) * scale, (height - cy - 0.5) * scale, 0.0])
+        out.append(Query(f"scen{len(out)}", pose(sx, sy), pose(gx, gy), entry=f"line {ln}"))
     if bad:
         warnings.warn(f"{path}: skipped {bad} line(s) that are not scenarios")
     return out
@@ -506,31 +644,40 @@ def parse_scen(path: str, height: int, scale: float = 1.0) -> list[Query]:
 def load_tpcap(path: str, margin: float = 5.0) -> MapSpec:
     """A TPCAP case (one CSV line; radians; rear-axle poses), in a local frame."""
     import shapely
-    try:
-        with open(path) as f:
-            text = f.read()
-    except FileNotFoundError:
-        raise MapError("no such file", file=path) from None
+    text = read_text(path, MapError)
     try:
         V = [float(t) for t in text.replace("\n", ",").split(",") if t.strip()]
     except ValueError as e:
-        raise MapError(f"not a TPCAP case: {e}", file=path) from None
+        raise MapError(f"not a TPCAP case: {' '.join(str(e).split())[:120]}", file=path) from None
     if len(V) < 7 or not all(math.isfinite(v) for v in V):
         raise MapError("not a TPCAP case: needs x0, y0, th0, xf, yf, thf, N, ...", file=path)
+    if V[6] != int(V[6]) or not 0 <= V[6] <= len(V):
+        raise MapError(f"the obstacle count N = {V[6]:g} is not a whole number up to the numbers given",
+                       file=path)
     n = int(V[6])
-    counts = [int(c) for c in V[7:7 + n]]
-    if n < 0 or len(counts) != n or len(V) != 7 + n + 2 * sum(counts):
+    counts = V[7:7 + n]
+    if len(counts) != n or any(c != int(c) or c < 0 for c in counts):
+        raise MapError(f"expected {n} whole vertex counts after N", file=path)
+    counts = [int(c) for c in counts]
+    if len(V) != 7 + n + 2 * sum(counts):
         raise MapError(f"expected {7 + n + 2 * sum(counts)} numbers for {n} obstacles, got {len(V)}", file=path)
+    check_extent([min(V[0], V[3]), min(V[1], V[4]), max(V[0], V[3]), max(V[1], V[4])], "case")
     ox, oy = round(V[0]), round(V[1])  # local frame: coordinates near 1e9 lose precision
     k = 7 + n
     polys = []
     for i, c in enumerate(counts):
         pts = np.array(V[k:k + 2 * c]).reshape(c, 2) - (ox, oy)
         k += 2 * c
+        if c < 3:
+            raise MapError(f"needs at least 3 vertices, got {c}", file=path, entry=f"obstacle {i + 1}")
+        if np.abs(pts).max() > MAX_EXTENT:
+            raise MapError(f"lies more than {MAX_EXTENT:.0e} m from the start", file=path, entry=f"obstacle {i + 1}")
         p = shapely.Polygon(pts)
         if not p.is_valid:
             p = p.buffer(0)
-        polys.append(p)
+        if p.is_empty or p.area <= 0:
+            raise MapError("has zero area (collinear vertices)", file=path, entry=f"obstacle {i + 1}")
+        polys.extend(getattr(p, "geoms", [p]))
     from nhplan.geometry import wrap_angle
     start = np.array([V[0] - ox, V[1] - oy, float(wrap_angle(V[2]))])
     goal = np.array([V[3] - ox, V[4] - oy, float(wrap_angle(V[5]))])

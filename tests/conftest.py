@@ -1,4 +1,4 @@
-"""Shared fixtures: paths to bundled and external maps, a writer for temporary map files,
+"""Shared fixtures: paths to bundled maps and to the test data in ``tests/data``, a writer for temporary map files,
 and a seeded random world like the benchmark's."""
 
 from __future__ import annotations
@@ -11,9 +11,9 @@ import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
 MAPS = ROOT / "maps"
-SHARED = ROOT.parent / "shared"
-SHARED_MAPS = SHARED / "maps"
-ORACLES = SHARED_MAPS / "oracles"
+DATA = ROOT / "tests" / "data"      # external data copied into the project (see its README)
+ORACLES = DATA / "oracles"
+HOSTILE = DATA / "hostile"
 
 BUNDLED_MAPS = sorted(p.name for p in MAPS.glob("*.yaml"))
 

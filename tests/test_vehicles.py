@@ -18,8 +18,8 @@ def test_presets_build(name):
 
 def test_tpcap_preset_matches_benchmark_file():
     import json
-    from conftest import SHARED_MAPS
-    d = json.loads((SHARED_MAPS / "tpcap" / "vehicle_and_format.json").read_text())["vehicle"]
+    from conftest import DATA
+    d = json.loads((DATA / "tpcap" / "vehicle_and_format.json").read_text())["vehicle"]
     v = Vehicle.preset("tpcap")
     assert v.wheelbase == d["wheelbase_lw_m"]
     assert v.body.length == pytest.approx(d["front_overhang_lf_m"] + d["wheelbase_lw_m"] + d["rear_overhang_lr_m"])

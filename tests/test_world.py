@@ -10,7 +10,7 @@ from hypothesis import given, settings, strategies as st, HealthCheck
 
 from nhplan.errors import MapError, NhplanError
 from nhplan.world import load_map
-from conftest import MAPS, SHARED_MAPS, ORACLES, BUNDLED_MAPS, random_world
+from conftest import MAPS, DATA, ORACLES, BUNDLED_MAPS, random_world
 
 GOOD = """
 nhplan: 1
@@ -180,7 +180,7 @@ def test_ros_testmap_matches_nav2():
     """navigation2's expected occupancy grid for its testmap (oracle written by others)."""
     exp = json.loads((ORACLES / "ros_map_loader_expected.json").read_text())["expected_occupancy_grid"]
     with pytest.warns(UserWarning, match="origin yaw"):
-        spec = load_map(SHARED_MAPS / "ros" / "testmap.yaml")
+        spec = load_map(DATA / "ros" / "testmap.yaml")
     g = spec.world.grid
     assert g.occupied.shape == (exp["height"], exp["width"])
     assert g.resolution == exp["resolution"]
@@ -189,7 +189,7 @@ def test_ros_testmap_matches_nav2():
 
 
 def test_ros_cells_are_the_truth():
-    spec = load_map(SHARED_MAPS / "ros" / "TenByTen.yaml")
+    spec = load_map(DATA / "ros" / "TenByTen.yaml")
     g = spec.world.grid
     union = shapely.union_all(spec.world.polygons)
     assert union.area == pytest.approx(g.occupied.sum() * g.resolution ** 2)
@@ -201,18 +201,18 @@ def test_ros_cells_are_the_truth():
 def test_ros_missing_image():
     """shared/maps/ros/empty_room.yaml names empty.pgm, which is not there: a real broken reference."""
     with pytest.raises(MapError, match="image file .*empty.pgm.* does not exist") as ei:
-        load_map(SHARED_MAPS / "ros" / "empty_room.yaml")
+        load_map(DATA / "ros" / "empty_room.yaml")
     assert ei.value.entry == "image"
 
 
 def test_movingai_and_scen():
     with pytest.warns(UserWarning, match="skipped 12 line"):
-        spec = load_map(SHARED_MAPS / "movingai" / "arena.map")
+        spec = load_map(DATA / "movingai" / "arena.map")
     assert spec.world.bounds == (0, 0, 49, 49)
     assert len(spec.queries) == 130
     # first scenario: start cell (19, 26) -> centre (19.5, 49 - 26 - 0.5)
     assert spec.queries[0].start[:2].tolist() == [19.5, 22.5]
-    spec2 = load_map(SHARED_MAPS / "movingai" / "Berlin_0_256.map")
+    spec2 = load_map(DATA / "movingai" / "Berlin_0_256.map")
     assert len(spec2.queries) == 930
     g = spec2.world.grid
     # scenario starts are on free cells
@@ -222,18 +222,18 @@ def test_movingai_and_scen():
 
 
 def test_tpcap_local_frame_and_angles():
-    spec = load_map(SHARED_MAPS / "tpcap" / "Case1.csv")
+    spec = load_map(DATA / "tpcap" / "Case1.csv")
     q = spec.query("case")
     assert abs(q.start[0]) < 1 and abs(q.start[1]) < 1       # local frame at the start
     assert -math.pi <= q.goal[2] < math.pi
     assert spec.default_vehicle().name == "tpcap"
-    text = (SHARED_MAPS / "tpcap" / "Case1.csv").read_text()
+    text = (DATA / "tpcap" / "Case1.csv").read_text()
     V = [float(t) for t in text.split(",")]
     assert spec.world.offset[0] + q.goal[0] == pytest.approx(V[3])
 
 
 def test_tpcap_huge_coordinates(tmp_path):
-    text = (SHARED_MAPS / "tpcap" / "Case1.csv").read_text()
+    text = (DATA / "tpcap" / "Case1.csv").read_text()
     V = [float(t) for t in text.split(",")]
     n = int(V[6])
     shifted = list(V)
@@ -246,7 +246,7 @@ def test_tpcap_huge_coordinates(tmp_path):
         shifted[k + 1] += 9e9
     p = tmp_path / "huge.csv"
     p.write_text(",".join(repr(v) for v in shifted))
-    a, b = load_map(SHARED_MAPS / "tpcap" / "Case1.csv"), load_map(p)
+    a, b = load_map(DATA / "tpcap" / "Case1.csv"), load_map(p)
     assert b.query("case").start[2] == pytest.approx(a.query("case").start[2], abs=1e-9)
     assert b.world.polygons[0].area == pytest.approx(a.world.polygons[0].area, rel=1e-6)
 

@@ -319,52 +319,54 @@ def load_system_file(path: str) -> System:
         point: [0, 0, 0]                 # optional default configuration (radians)
     """
     import sympy as sp
-    from nhplan.spec import mapping, read_yaml
+    from nhplan.expr import check_name, to_sympy
+    from nhplan.spec import mapping, number, numbers, read_yaml
     doc = read_yaml(path)
     try:
         doc = mapping(doc, "", ["states", "angles", "parameters", "inputs", "drift", "point", "name"],
                       required=["states", "inputs"])
-        states = [str(s) for s in doc["states"]]
-        if not states or len(set(states)) != len(states):
-            raise NhplanError("needs distinct state names", file=path, entry="states")
-        syms = sp.symbols(states)
-        syms = (syms,) if isinstance(syms, sp.Symbol) else tuple(syms)
-        local = {s: v for s, v in zip(states, syms)}
+        if not isinstance(doc["states"], list) or not doc["states"]:
+            raise NhplanError("expected a non-empty list of state names", entry="states")
+        states = [check_name(s, f"states[{i}]") for i, s in enumerate(doc["states"])]
+        if len(set(states)) != len(states):
+            raise NhplanError("needs distinct state names", entry="states")
+        if len(states) > 64:
+            raise NhplanError(f"at most 64 states, got {len(states)}", entry="states")
+        syms = tuple(sp.Symbol(s) for s in states)
+        local = dict(zip(states, syms))
         params = doc.get("parameters") or {}
         if not isinstance(params, dict):
-            raise NhplanError("must be a mapping name -> number", file=path, entry="parameters")
-        local.update({str(k): sp.Float(float(v)) for k, v in params.items()})
-
-        def parse(e, entry):
-            try:
-                val = sp.sympify(str(e), locals=local)
-            except (sp.SympifyError, SyntaxError, TypeError) as err:
-                raise NhplanError(f"cannot read expression {e!r}: {err}", file=path, entry=entry) from None
-            extra = val.free_symbols - set(syms)
-            if extra:
-                raise NhplanError(f"unknown name(s) {', '.join(sorted(map(str, extra)))} in {e!r}",
-                                  file=path, entry=entry)
-            return val
+            raise NhplanError("must be a mapping name -> number", entry="parameters")
+        for k, v in params.items():
+            name = check_name(k, "parameters")
+            if name in local:
+                raise NhplanError(f"{name!r} is also a state", entry=f"parameters.{name}")
+            local[name] = sp.Float(number(v, f"parameters.{name}"))
 
         def vec(v, entry):
             if not isinstance(v, (list, tuple)) or len(v) != len(states):
-                raise NhplanError(f"needs {len(states)} expressions (one per state)", file=path, entry=entry)
-            return sp.Matrix([[parse(e, f"{entry}[{i}]")] for i, e in enumerate(v)])
+                raise NhplanError(f"needs {len(states)} expressions (one per state)", entry=entry)
+            return sp.Matrix([[to_sympy(e, local, f"{entry}[{i}]")] for i, e in enumerate(v)])
 
         inputs = doc["inputs"]
         if not isinstance(inputs, dict) or not inputs:
-            raise NhplanError("must map input names to vector fields", file=path, entry="inputs")
+            raise NhplanError("must map input names to vector fields", entry="inputs")
+        for k in inputs:
+            check_name(k, "inputs")
         fields = [vec(v, f"inputs.{k}") for k, v in inputs.items()]
         drift = vec(doc["drift"], "drift") if doc.get("drift") is not None else None
-        angles = [str(a) for a in (doc.get("angles") or [])]
+        angles = doc.get("angles") or []
+        if not isinstance(angles, list):
+            raise NhplanError("expected a list of state names", entry="angles")
         for a in angles:
             if a not in states:
-                raise NhplanError(f"{a!r} is not a state", file=path, entry="angles")
+                raise NhplanError(f"{a!r} is not a state", entry="angles")
         point = doc.get("point")
         if point is not None:
-            if not isinstance(point, (list, tuple)) or len(point) != len(states):
-                raise NhplanError(f"needs {len(states)} numbers", file=path, entry="point")
-            point = tuple(float(v) for v in point)
+            point = tuple(numbers(point, "point", len(states)))
+        name = doc.get("name")
+        if name is not None and not isinstance(name, (str, int, float)):
+            raise NhplanError("expected a name", entry="name")
     except NhplanError as e:
         raise e.within(path) from None
     return System(str(doc.get("name") or os.path.splitext(os.path.basename(path))[0]), syms, fields, drift,

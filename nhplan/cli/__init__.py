@@ -12,25 +12,59 @@ import click
 
 from nhplan import __version__
 from nhplan.errors import NhplanError
+from nhplan.cli.options import set_verbosity
 
 
 class NhplanGroup(click.Group):
-    """Turns the project's errors into one line on stderr and exit status 2."""
+    """Every way a command can end becomes one line on stderr and an exit status.
 
-    def invoke(self, ctx):
+    0 done, 1 no result (a status, e.g. no path), 2 bad input (``NhplanError``, click's usage
+    errors), 3 an internal error (a bug: the traceback with ``-v``), 130 interrupted.
+    """
+
+    def main(self, args=None, prog_name=None, complete_var=None, standalone_mode=True, **extra):
+        if not standalone_mode:
+            return super().main(args, prog_name, complete_var, standalone_mode, **extra)
+        argv = sys.argv[1:] if args is None else list(args)
+        verbose = any(a in ("-v", "--verbose") for a in argv)
         try:
-            return super().invoke(ctx)
+            rv = super().main(args, prog_name or "nhplan", complete_var, standalone_mode=False, **extra)
+        except click.exceptions.UsageError as e:
+            where = e.ctx.command_path if e.ctx is not None else "nhplan"
+            msg = " ".join(e.format_message().split())
+            click.echo(f"Error: {where}: {msg} (see '{where} --help')", err=True)
+            sys.exit(2)
+        except click.exceptions.ClickException as e:
+            click.echo(f"Error: {' '.join(e.format_message().split())}", err=True)
+            sys.exit(2)
         except NhplanError as e:
-            if ctx.obj and ctx.obj.get("verbose"):
+            if verbose:
                 traceback.print_exc()
             click.echo(f"Error: {e.line()}", err=True)
             sys.exit(2)
+        except (click.exceptions.Abort, KeyboardInterrupt):
+            click.echo("Error: interrupted", err=True)
+            sys.exit(130)
+        except Exception as e:   # noqa: BLE001 - a bug; the user still gets one line
+            if verbose:
+                traceback.print_exc()
+            click.echo(f"Error: {internal_error_line(e)}", err=True)
+            sys.exit(3)
+        sys.exit(rv if isinstance(rv, int) else 0)
+
+
+def internal_error_line(e: BaseException) -> str:
+    """``internal error: KIND: message, run with -v for the traceback`` on one line."""
+    text = " ".join(str(e).split())[:300]
+    return f"internal error: {type(e).__name__}" + (f": {text}" if text else "") + \
+        ", run with -v for the traceback"
 
 
 @click.group(cls=NhplanGroup, context_settings={"help_option_names": ["-h", "--help"]})
 @click.version_option(__version__, prog_name="nhplan")
-@click.option("-v", "--verbose", is_flag=True, help="Show more detail (and tracebacks on errors).")
-@click.option("-q", "--quiet", is_flag=True, help="Print nothing but errors.")
+@click.option("-v", "--verbose", is_flag=True, help="Show more detail (and tracebacks on errors); also after "
+                                                   "the command.")
+@click.option("-q", "--quiet", is_flag=True, help="Print nothing but errors; also after the command.")
 @click.pass_context
 def main(ctx, verbose, quiet):
     """Motion planning for nonholonomic vehicles.
@@ -47,11 +81,7 @@ def main(ctx, verbose, quiet):
       nhplan steer --from 0,0,0 --to 0,2,0 --png sideways.png
     """
     ctx.ensure_object(dict)
-    ctx.obj["verbose"] = verbose
-    ctx.obj["quiet"] = quiet
-    import warnings
-    if not verbose:
-        warnings.simplefilter("ignore")
+    set_verbosity(ctx, verbose=verbose, quiet=quiet)
 
 
 from nhplan.cli import analyze, check, plan, steer  # noqa: E402,F401

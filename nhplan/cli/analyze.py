@@ -6,10 +6,11 @@ import math
 
 import click
 
-from nhplan.cli.options import dump_json, echo, parse_state
+from nhplan.cli.options import verbosity_options, dump_json, echo, parse_state
 
 
 @click.command()
+@verbosity_options
 @click.option("--system", "system_name", metavar="NAME|FILE", default=None,
               help="unicycle, car, dubins, car-steer[:front], trailers:N, trailers-steer:N, hopper, "
                    "rolling-sphere, chained:n, brockett:m, nilpotent:k, or a YAML file of vector fields.")

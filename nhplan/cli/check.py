@@ -7,10 +7,11 @@ import math
 import click
 import numpy as np
 
-from nhplan.cli.options import dump_json, echo, figure_options, fmt_pose, vehicle_option
+from nhplan.cli.options import verbosity_options, dump_json, echo, figure_options, fmt_pose, vehicle_option
 
 
 @click.command()
+@verbosity_options
 @click.argument("map_file", metavar="MAP", type=click.Path(dir_okay=False))
 @vehicle_option
 @figure_options
@@ -72,8 +73,10 @@ def check(ctx, map_file, vehicle, png, svg, as_json):
             save_figure(plot_check(spec, veh, report).figure, path)
             echo(ctx, f"wrote    {path}") if not as_json else None
     if not report.ok:
-        for e in report.problems:
-            click.echo(f"Error: {e.line()}", err=True)
+        more = len(report.problems) - 1
+        click.echo(f"Error: {report.problems[0].line()}"
+                   + (f" (and {more} more problem{'s' if more > 1 else ''}: see the queries listed above"
+                      + (" or the JSON)" if as_json else ")") if more else ""), err=True)
         ctx.exit(2)
 
 

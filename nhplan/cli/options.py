@@ -12,6 +12,34 @@ import numpy as np
 from nhplan.errors import NhplanError
 
 
+def set_verbosity(ctx, verbose=None, quiet=None):
+    """Record -v/-q in the root context's object (they may stand before or after the command)."""
+    root = ctx.find_root()
+    root.ensure_object(dict)
+    if verbose is not None:
+        root.obj["verbose"] = root.obj.get("verbose", False) or bool(verbose)
+    if quiet is not None:
+        root.obj["quiet"] = root.obj.get("quiet", False) or bool(quiet)
+    import warnings
+    if not root.obj.get("verbose"):
+        warnings.simplefilter("ignore")
+    else:
+        warnings.simplefilter("default")
+    if ctx.obj is None:
+        ctx.obj = root.obj
+
+
+def verbosity_options(f):
+    """``-q/--quiet`` and ``-v/--verbose`` after the command too (``nhplan plan ... -q``)."""
+    f = click.option("-v", "--verbose", is_flag=True, expose_value=False, is_eager=True,
+                     callback=lambda ctx, p, v: set_verbosity(ctx, verbose=v) if v else None,
+                     help="Show more detail (and tracebacks on errors).")(f)
+    f = click.option("-q", "--quiet", is_flag=True, expose_value=False, is_eager=True,
+                     callback=lambda ctx, p, v: set_verbosity(ctx, quiet=v) if v else None,
+                     help="Print nothing but errors.")(f)
+    return f
+
+
 def vehicle_option(f):
     return click.option("--vehicle", "vehicle", metavar="NAME|FILE", default=None,
                         help="A preset (car, tpcap, dubins, car-steer, truck-trailer, car-2-trailers, "

@@ -6,13 +6,14 @@ import os
 
 import click
 
-from nhplan.cli.options import dump_json, echo, figure_options, parse_state, vehicle_option
+from nhplan.cli.options import verbosity_options, dump_json, echo, figure_options, parse_state, vehicle_option
 
 PLANNER_NAMES = ("rrtconnect", "rrt", "rrtstar", "informedrrtstar", "sorrtstar", "bitstar", "prmstar",
                  "prm", "fmt", "kpiece", "bkpiece", "lbkpiece", "aorrtc")
 
 
 @click.command()
+@verbosity_options
 @click.option("--map", "map_file", required=True, metavar="FILE", type=click.Path(dir_okay=False),
               help="The map: nhplan YAML, ROS map_server YAML, MovingAI .map or TPCAP .csv.")
 @click.option("--query", "queries", multiple=True, metavar="NAME",

@@ -6,10 +6,11 @@ import math
 
 import click
 
-from nhplan.cli.options import dump_json, echo, figure_options, fmt_pose, parse_state
+from nhplan.cli.options import verbosity_options, dump_json, echo, figure_options, fmt_pose, parse_state
 
 
 @click.command()
+@verbosity_options
 @click.option("--model", "model", type=click.Choice(["reeds-shepp", "dubins"]), default="reeds-shepp",
               show_default=True, help="Steering method. Dubins is forward only and NOT locally "
                                       "controllable (no small-time local controllability: sideways steps "

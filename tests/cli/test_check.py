@@ -6,7 +6,7 @@ import pytest
 from click.testing import CliRunner
 
 from nhplan.cli import main
-from conftest import MAPS, SHARED_MAPS
+from conftest import MAPS, DATA
 
 GOOD = """
 nhplan: 1
@@ -68,7 +68,7 @@ def test_bad_query_exit_2(write_map, edit, words):
 
 @pytest.mark.parametrize("args,words", [
     (["check", "nope.yaml"], "nope.yaml: no such file"),
-    (["check", str(SHARED_MAPS / "ros" / "empty_room.yaml")], "image: image file"),
+    (["check", str(DATA / "ros" / "empty_room.yaml")], "image: image file"),
     (["check", str(MAPS / "parking.yaml"), "--vehicle", "bus"], "unknown vehicle preset 'bus'"),
     (["check", str(MAPS / "parking.yaml"), "--png", "x.jpg"], "must end in .png or .svg"),
 ])
