@@ -50,4 +50,4 @@ def write_csv(path, samples, direction, s, state_names):
         w = csv.writer(f)
         w.writerow(list(state_names) + ["gear", "s"])
         for row, g, sv in zip(np.asarray(samples).tolist(), direction, s):
-            w.writerow([f"{v:.9g}" for v in row] + [int(g), f"{sv:.9g}"])
+            w.writerow([repr(float(v)) for v in row] + [int(g), repr(float(sv))])   # round-trip exact

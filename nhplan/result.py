@@ -18,6 +18,8 @@ class PlanStatus(str, enum.Enum):
     TIMEOUT = "timeout"
     INVALID_START = "invalid-start"
     INVALID_GOAL = "invalid-goal"
+    #: an internal error (a bug): the message says what; never a path
+    ERROR = "error"
 
     def __str__(self) -> str:
         return self.value
@@ -86,18 +88,22 @@ class PlanResult:
     def to_json(self) -> dict:
         """The ``nhplan-path/1`` dictionary (DESIGN.md), with ``query``, ``message``, ``holonomic``, ``stats``."""
         from nhplan.export import path_json
+        from nhplan.world import to_file_frame
+        off = tuple(self.world.offset or (0.0, 0.0))
+        stats = {k: v for k, v in self.stats.items() if k != "traceback"}
         extra = {"query": self.query, "message": self.message, "vehicle": self.vehicle.name,
-                 "map": self.world.name, "start": np.asarray(self.start).tolist(),
-                 "goal": np.asarray(self.goal).tolist(),
-                 "holonomic": None if self.holonomic is None else np.asarray(self.holonomic).tolist(),
-                 "stats": _plain(self.stats)}
-        if self.world.offset is not None and any(self.world.offset):
-            extra["frame_offset"] = list(self.world.offset)
+                 "map": self.world.name, "start": to_file_frame(self.start, off).tolist(),
+                 "goal": to_file_frame(self.goal, off).tolist(),
+                 "holonomic": None if self.holonomic is None else to_file_frame(self.holonomic, off).tolist(),
+                 "stats": _plain(stats)}
+        if any(off):
+            # planned in the map's local frame (world = file - offset); everything here is in the file's
+            extra["frame_offset"] = list(off)
         if self.times is not None and self.solved:
             extra["t"] = np.asarray(self.times).tolist()
             extra["inputs"] = np.asarray(self.inputs).tolist()
             extra["input_names"] = ["v", "steer_rate"]
-        S = self.samples if self.samples is not None else np.zeros((0, len(self.names)))
+        S = to_file_frame(self.samples, off) if self.samples is not None else np.zeros((0, len(self.names)))
         g = self.gear if self.gear is not None else np.zeros(0, dtype=int)
         s = self.s if self.s is not None else np.zeros(0)
         segs = self.chain.segments() if self.chain is not None and self.solved else []
@@ -112,7 +118,8 @@ class PlanResult:
         if self.solved:
             m, st = self.metrics, self.stats
             lines.append(f"  length {m['length']:.2f} m, {m['cusps']} cusp{'s' if m['cusps'] != 1 else ''}"
-                         f" (before shortcuts {st.get('cusps_before', '?')}), min clearance "
+                         + (f" (before shortcuts {st['cusps_before']})" if "cusps_before" in st else "")
+                         + ", min clearance "
                          f"{m['min_clearance']:.3f} m, max curvature {m['max_curvature']:.3f} 1/m")
             if "depth" in st:
                 lines.append(f"  subdivision depth {st['depth']}, {st['steering_calls']} steering calls, "

@@ -242,7 +242,8 @@ class Vehicle:
         try:
             spec = PRESETS[name]
         except KeyError:
-            raise VehicleError(f"unknown vehicle preset {name!r}; presets: {', '.join(PRESETS)}",
+            shown = repr(name) if len(str(name)) <= 40 else repr(str(name)[:40]) + "..."
+            raise VehicleError(f"unknown vehicle preset {shown}; presets: {', '.join(PRESETS)}",
                                entry="vehicle") from None
         return vehicle_from_spec(spec, name=name)
 
@@ -252,16 +253,31 @@ _VEHICLE_KEYS = ("model", "name", "wheelbase", "min_turning_radius", "max_steer"
 _TRAILER_KEYS = ("hitch", "length", "width", "rear_overhang", "radius")
 
 
+#: sizes (m) a vehicle spec may give: lengths, widths, wheelbases, hitches, radii
+SIZE_RANGE = (0.01, 1000.0)
+#: turning radii (m) a vehicle may have
+RADIUS_RANGE = (0.01, 10000.0)
+
+
+def _size(value, entry: str, lo_hi=SIZE_RANGE) -> float:
+    """A positive size within a range that a road vehicle can have (refused up front, with the range)."""
+    v = positive(value, entry, VehicleError)
+    lo, hi = lo_hi
+    if not lo <= v <= hi:
+        raise VehicleError(f"expected between {lo:g} and {hi:g} m, got {v:g}", entry=entry)
+    return v
+
+
 def _body(spec: dict, entry: str, defaults: Body | None = None) -> Body:
     if "radius" in spec:
         for k in ("length", "width", "rear_overhang"):
             if k in spec:
                 raise VehicleError(f"give either 'radius' (a disc) or {k!r} (a rectangle), not both",
                                    entry=entry)
-        return Body(radius=positive(spec["radius"], f"{entry}.radius", VehicleError))
+        return Body(radius=_size(spec["radius"], f"{entry}.radius"))
     d = defaults or Body(4.5, 1.8, 0.9)
-    length = positive(spec.get("length", d.length), f"{entry}.length", VehicleError)
-    width = positive(spec.get("width", d.width), f"{entry}.width", VehicleError)
+    length = _size(spec.get("length", d.length), f"{entry}.length")
+    width = _size(spec.get("width", d.width), f"{entry}.width")
     ro = non_negative(spec.get("rear_overhang", d.rear_overhang), f"{entry}.rear_overhang", VehicleError)
     if ro >= length:
         raise VehicleError(f"rear_overhang ({ro:g}) must be less than length ({length:g})",
@@ -294,7 +310,7 @@ def vehicle_from_spec(spec: Any, name: str | None = None, angles: str = "deg",
                            entry=f"{entry}.model")
     model = _MODEL_ALIASES.get(model, model)
     to_rad = math.radians if angles == "deg" else float
-    wheelbase = positive(spec.get("wheelbase", 2.7), f"{entry}.wheelbase", VehicleError)
+    wheelbase = _size(spec.get("wheelbase", 2.7), f"{entry}.wheelbase")
     if "min_turning_radius" in spec and "max_steer" in spec:
         raise VehicleError("give min_turning_radius or max_steer, not both", entry=entry)
     if "max_steer" in spec:
@@ -303,8 +319,12 @@ def vehicle_from_spec(spec: Any, name: str | None = None, angles: str = "deg",
             raise VehicleError(f"max_steer must be below 90 degrees, got {math.degrees(ms):g}",
                                entry=f"{entry}.max_steer")
         r = wheelbase / math.tan(ms)
+        lo, hi = RADIUS_RANGE
+        if not lo <= r <= hi:
+            raise VehicleError(f"gives a turning radius of {r:.3g} m (wheelbase / tan(max_steer)); expected "
+                               f"between {lo:g} and {hi:g} m", entry=f"{entry}.max_steer")
     else:
-        r = positive(spec.get("min_turning_radius", 4.0), f"{entry}.min_turning_radius", VehicleError)
+        r = _size(spec.get("min_turning_radius", 4.0), f"{entry}.min_turning_radius", RADIUS_RANGE)
     body = _body(spec, entry)
     trailers = ()
     if "trailers" in spec:
@@ -317,7 +337,7 @@ def vehicle_from_spec(spec: Any, name: str | None = None, angles: str = "deg",
         for i, t in enumerate(lst):
             e = f"{entry}.trailers[{i}]"
             t = mapping(t, e, _TRAILER_KEYS, required=("hitch",), err=VehicleError)
-            tl.append(Trailer(positive(t["hitch"], f"{e}.hitch", VehicleError),
+            tl.append(Trailer(_size(t["hitch"], f"{e}.hitch"),
                               _body(t, e, Body(4.0, 1.9, 0.8))))
         trailers = tuple(tl)
     elif model == "trailers":
@@ -334,12 +354,18 @@ def vehicle_from_spec(spec: Any, name: str | None = None, angles: str = "deg",
 def load_vehicle(name_or_file: str | os.PathLike) -> Vehicle:
     """A preset by name, or a YAML vehicle file (``vehicle:`` mapping at the top, or the mapping itself)."""
     s = os.fspath(name_or_file)
+    if not s.strip():
+        raise VehicleError(f"expected a preset ({', '.join(PRESETS)}) or a YAML file, got an empty name",
+                           entry="--vehicle")
     if s in PRESETS:
         return Vehicle.preset(s)
     if not (s.endswith((".yaml", ".yml")) or os.path.sep in s or os.path.exists(s)):
         raise VehicleError(f"unknown vehicle preset {s!r}; presets: {', '.join(PRESETS)} (or give a YAML file)",
                            entry="--vehicle")
     doc = read_yaml(s, VehicleError)
+    if not isinstance(doc, dict):
+        raise VehicleError(f"expected a vehicle mapping (model, sizes, ...), got "
+                           f"{'nothing' if doc is None else type(doc).__name__}", file=s)
     angles = "deg"
     if isinstance(doc, dict) and "vehicle" in doc:
         extra = set(doc) - {"vehicle", "angles", "nhplan"}

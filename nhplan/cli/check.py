@@ -7,7 +7,7 @@ import math
 import click
 import numpy as np
 
-from nhplan.cli.options import verbosity_options, dump_json, echo, figure_options, fmt_pose, vehicle_option
+from nhplan.cli.options import check_outputs, verbosity_options, dump_json, echo, figure_options, fmt_pose, vehicle_option
 
 
 @click.command()
@@ -34,29 +34,30 @@ def check(ctx, map_file, vehicle, png, svg, as_json):
     from nhplan.vehicles import load_vehicle
     from nhplan.validate import check_map
 
+    check_outputs({"--png": png, "--svg": svg}, {"--png": (".png",), "--svg": (".svg",)})
     spec = load_map(map_file)
-    veh = load_vehicle(vehicle) if vehicle else spec.default_vehicle()
+    veh = load_vehicle(vehicle) if vehicle is not None else spec.default_vehicle()
     report = check_map(spec, veh)
     w = spec.world
     ang = veh.angle_states
+    x0, y0, x1, y1 = spec.to_file(np.reshape(w.bounds, (2, 2))).ravel()   # in the file's frame
     if as_json:
         dump_json({
-            "map": map_file, "name": w.name, "bounds": list(w.bounds),
+            "map": map_file, "name": w.name, "bounds": [x0, y0, x1, y1],
             "obstacles": {"polygons": len(w.polygons), "circles": len(w.circles),
                           "grid": None if w.grid is None else list(w.grid.occupied.shape)},
             "vehicle": {"name": veh.name, "model": veh.model, "state_names": list(veh.state_names),
                         "min_turning_radius": veh.min_turning_radius},
             "queries": [{"name": q.name,
-                         "start": _deg(q.start, ang), "goal": _deg(q.goal, ang),
+                         "start": _deg(spec.to_file(q.start), ang), "goal": _deg(spec.to_file(q.goal), ang),
                          "start_clearance": _num(q.start_clearance), "goal_clearance": _num(q.goal_clearance),
                          "ok": q.ok, "problems": q.problems} for q in report.queries],
             "angle_unit": "deg",
             "ok": report.ok, "problems": [e.line() for e in report.problems],
         }, "-")
     else:
-        x0, y0, x1, y1 = w.bounds
         echo(ctx, f"map      {map_file} ({w.name})")
-        echo(ctx, f"bounds   [{x0:g}, {y0:g}, {x1:g}, {y1:g}]  ({x1 - x0:g} x {y1 - y0:g} m)")
+        echo(ctx, f"bounds   [{x0:.12g}, {y0:.12g}, {x1:.12g}, {y1:.12g}]  ({x1 - x0:.6g} x {y1 - y0:.6g} m)")
         kinds = f"{_n(len(w.polygons), 'polygon')}, {_n(len(w.circles), 'circle')}"
         if w.grid is not None:
             kinds = f"grid {w.grid.occupied.shape[1]} x {w.grid.occupied.shape[0]} cells at {w.grid.resolution:g} m"
@@ -65,8 +66,11 @@ def check(ctx, map_file, vehicle, png, svg, as_json):
         echo(ctx, f"queries  {len(spec.queries)}")
         for q in report.queries:
             status = "ok" if q.ok else "INVALID: " + "; ".join(q.problems)
-            echo(ctx, f"  {q.name:<14} start {fmt_pose(q.start, ang)} clearance {_cl(q.start_clearance)}"
-                      f"   goal {fmt_pose(q.goal, ang)} clearance {_cl(q.goal_clearance)}   {status}")
+            echo(ctx, f"  {q.name:<14} start {fmt_pose(spec.to_file(q.start), ang)} clearance "
+                      f"{_cl(q.start_clearance)}   goal {fmt_pose(spec.to_file(q.goal), ang)} clearance "
+                      f"{_cl(q.goal_clearance)}   {status}")
+        if any(spec.offset):
+            echo(ctx, f"frame    planned in a local frame: world = file - ({spec.offset[0]:.0f}, {spec.offset[1]:.0f})")
     for path in (png, svg):
         if path:
             from nhplan.plotting import plot_check, save_figure

@@ -90,12 +90,28 @@ def echo(ctx, text: str = "", **kw):
 
 def dump_json(obj, dest: str | None):
     """JSON to a file, or to stdout for ``-``."""
-    text = json.dumps(obj, indent=1, default=_default)
+    text = json.dumps(_nan_to_none(obj), indent=1, default=_default, allow_nan=False)
     if dest in (None, "-"):
         sys.stdout.write(text + "\n")
     else:
-        with open(dest, "w") as f:
-            f.write(text + "\n")
+        try:
+            with open(dest, "w") as f:
+                f.write(text + "\n")
+        except OSError as e:
+            raise NhplanError(f"cannot write {dest!r}: {e.strerror}", entry="--json") from None
+
+
+def _nan_to_none(o):
+    """Strict JSON has no NaN or infinity: they become null."""
+    if isinstance(o, dict):
+        return {k: _nan_to_none(v) for k, v in o.items()}
+    if isinstance(o, (list, tuple)):
+        return [_nan_to_none(v) for v in o]
+    if isinstance(o, np.ndarray):
+        return _nan_to_none(o.tolist())
+    if isinstance(o, (float, np.floating)) and not math.isfinite(float(o)):
+        return None
+    return o
 
 
 def _default(o):
@@ -106,3 +122,86 @@ def _default(o):
     if isinstance(o, np.bool_):
         return bool(o)
     raise TypeError(type(o).__name__)
+
+
+# ------------------------------------------------------------------ validated numbers
+class Number(click.ParamType):
+    """A finite number in a range (click's FloatRange lets NaN through: NaN compares false)."""
+
+    name = "number"
+
+    def __init__(self, lo=None, hi=None, lo_open=False, integer=False):
+        self.lo, self.hi, self.lo_open, self.integer = lo, hi, lo_open, integer
+        self.name = "integer" if integer else "number"
+
+    def convert(self, value, param, ctx):
+        if isinstance(value, (int, float)) and not isinstance(value, bool):
+            v = value
+        else:
+            text = str(value).strip()
+            try:
+                v = int(text) if self.integer else float(text)
+            except ValueError:
+                self.fail(f"expected {'an integer' if self.integer else 'a number'}, got {text[:40]!r}", param, ctx)
+        if not math.isfinite(v):
+            self.fail(f"expected a finite number, got {value!r}", param, ctx)
+        lo, hi = self.lo, self.hi
+        if (lo is not None and (v < lo or (self.lo_open and v == lo))) or (hi is not None and v > hi):
+            f = (lambda x: str(int(x))) if self.integer else (lambda x: f"{x:g}")
+            rng = (f"{'>' if self.lo_open else '>='} {f(lo)}" if lo is not None else "") + \
+                  (" and " if lo is not None and hi is not None else "") + (f"<= {f(hi)}" if hi is not None else "")
+            self.fail(f"must be {rng}, got {v:g}", param, ctx)
+        return v
+
+
+# ------------------------------------------------------------------ output files
+def check_outputs(outputs: dict, suffixes: dict | None = None) -> None:
+    """Before any work: every output file can be written, and no two options write one file.
+
+    ``outputs`` maps an option (``"--json"``) to a file name or a list of them (``-`` is stdout and
+    is skipped); ``suffixes`` maps an option to the suffixes it accepts. Nothing is left behind:
+    a file created to test the directory is removed again.
+    """
+    import os
+    seen = {}
+    for opt, names in outputs.items():
+        if names is None:
+            continue
+        for name in ([names] if isinstance(names, str) else names):
+            if name in (None, "-"):
+                continue
+            ok = (suffixes or {}).get(opt)
+            if ok and os.path.splitext(name)[1].lower() not in ok:
+                raise NhplanError(f"{name!r} must end in {' or '.join(ok)}", entry=opt)
+            key = os.path.realpath(name)
+            if key in seen:
+                raise NhplanError(f"{name!r} is also the file of {seen[key]}; give each output its own file",
+                                  entry=opt)
+            seen[key] = opt
+            _writable(name, opt)
+
+
+def _writable(name: str, opt: str) -> None:
+    import os
+    if os.path.isdir(name):
+        raise NhplanError(f"{name!r} is a directory; give a file name", entry=opt)
+    if os.path.exists(name):
+        if not os.access(name, os.W_OK):
+            raise NhplanError(f"cannot write {name!r}: permission denied", entry=opt)
+        return
+    parent = os.path.dirname(os.path.abspath(name))
+    anc = parent
+    while not os.path.exists(anc):
+        anc = os.path.dirname(anc)
+    if not os.path.isdir(anc):
+        raise NhplanError(f"cannot write {name!r}: {anc!r} is not a directory", entry=opt)
+    if anc != parent:       # the writer makes the missing folders; the nearest one must be writable
+        if not os.access(anc, os.W_OK):
+            raise NhplanError(f"cannot write {name!r}: {anc!r} is not writable", entry=opt)
+        return
+    try:
+        fd = os.open(name, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o644)
+    except OSError as e:
+        raise NhplanError(f"cannot write {name!r}: {e.strerror}", entry=opt) from None
+    os.close(fd)
+    os.unlink(name)

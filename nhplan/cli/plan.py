@@ -6,7 +6,8 @@ import os
 
 import click
 
-from nhplan.cli.options import verbosity_options, dump_json, echo, figure_options, parse_state, vehicle_option
+from nhplan.cli.options import (Number, check_outputs, dump_json, echo, figure_options, parse_state,
+                                vehicle_option, verbosity_options)
 
 PLANNER_NAMES = ("rrtconnect", "rrt", "rrtstar", "informedrrtstar", "sorrtstar", "bitstar", "prmstar",
                  "prm", "fmt", "kpiece", "bkpiece", "lbkpiece", "aorrtc")
@@ -26,19 +27,19 @@ PLANNER_NAMES = ("rrtconnect", "rrt", "rrtstar", "informedrrtstar", "sorrtstar",
 @click.option("--planner", type=click.Choice(("auto",) + PLANNER_NAMES), default="auto", show_default=True,
               help="OMPL planner for the holonomic path (Dubins vehicles: in the Dubins space). "
                    "auto: rrtconnect, or rrt for Dubins (one tree suits a forward-only space).")
-@click.option("--time", "time_limit", type=float, default=5.0, show_default=True,
+@click.option("--time", "time_limit", type=Number(0, 86400, lo_open=True), default=5.0, show_default=True,
               help="Time budget in seconds for the global step and for the subdivision.")
-@click.option("--seed", type=int, default=0, show_default=True,
+@click.option("--seed", type=Number(0, 2 ** 31 - 1, integer=True), default=0, show_default=True,
               help="Random seed (OMPL and the shortcuts): the same seed gives the same path.")
-@click.option("--resolution", type=float, default=0.05, show_default=True,
-              help="Output sample spacing in metres; local paths are checked at this spacing.")
-@click.option("--margin", type=float, default=None,
+@click.option("--resolution", type=Number(0.001, 1.0), default=0.05, show_default=True,
+              help="Output sample spacing in metres (0.001 to 1); local paths are checked at this spacing.")
+@click.option("--margin", type=Number(0, 100), default=None,
               help="Clearance (m) of the holonomic path. Default: min(0.15, 0.8 x the start's and goal's).")
 @click.option("--optimize/--no-optimize", default=True, show_default=True,
               help="Shorten the path by random shortcuts with the same steering method.")
-@click.option("--cusp-cost", type=float, default=1.0, show_default=True,
+@click.option("--cusp-cost", type=Number(0, 1e6), default=1.0, show_default=True,
               help="Metres of path one cusp is worth to the shortcuts.")
-@click.option("--restarts", type=int, default=2, show_default=True,
+@click.option("--restarts", type=Number(0, 1000, integer=True), default=2, show_default=True,
               help="Further holonomic paths to approximate and optimise (within --time); the "
                    "cheapest certified result is kept.")
 @click.option("--json", "json_out", metavar="FILE|-", default=None,
@@ -80,8 +81,12 @@ def plan(ctx, map_file, queries, start, goal, vehicle, planner, time_limit, seed
     JSON lists the trailer yaws and the steering angle in `state_names`, with
     the times `t` and the inputs (speed, steering rate).
 
+    Coordinates: --start/--goal and the JSON/CSV are in the map file's frame;
+    maps far from the origin (TPCAP cases near 1e9 m) are planned in a local
+    frame and translated back.
+
     Exit status: 0 every query solved, 1 some query not solved (the JSON is
-    still written), 2 bad input.
+    still written), 2 bad input (nothing is planned), 3 an internal error.
 
     \b
     Examples:
@@ -99,7 +104,7 @@ def plan(ctx, map_file, queries, start, goal, vehicle, planner, time_limit, seed
     from nhplan.world import Query, load_map
 
     spec = load_map(map_file)
-    veh = load_vehicle(vehicle) if vehicle else spec.default_vehicle()
+    veh = load_vehicle(vehicle) if vehicle is not None else spec.default_vehicle()
     from nhplan.planning import steering_for
     steering_for(veh)          # refuses models the planner cannot plan yet, before any work
     if (start is None) != (goal is None):
@@ -107,53 +112,56 @@ def plan(ctx, map_file, queries, start, goal, vehicle, planner, time_limit, seed
     if start is not None:
         if queries:
             raise NhplanError("give --query or --start/--goal, not both", entry="--query")
-        todo = [Query("cli", parse_state(start, "--start", None, veh.angle_states),
-                      parse_state(goal, "--goal", None, veh.angle_states), "--start/--goal")]
+        todo = [Query("cli", spec.to_world(parse_state(start, "--start", None, veh.angle_states)),
+                      spec.to_world(parse_state(goal, "--goal", None, veh.angle_states)), "--start/--goal")]
     elif queries:
         todo = [spec.query(n) for n in queries]
     else:
         todo = list(spec.queries)
         if not todo:
             raise NhplanError("the map has no queries; give --start and --goal", file=map_file, entry="queries")
-    for name, v in (("--time", time_limit), ("--resolution", resolution)):
-        if not v > 0:
-            raise NhplanError(f"must be positive, got {v:g}", entry=name)
-    if restarts < 0:
-        raise NhplanError(f"must be >= 0, got {restarts}", entry="--restarts")
-    if margin is not None and not margin >= 0:
-        raise NhplanError(f"must be >= 0, got {margin:g}", entry="--margin")
+    several = len(todo) > 1
+    names = [q.name for q in todo]
+    outs = {opt: (None if f is None else [_name(f, n, several) for n in names])
+            for opt, f in (("--json", json_out), ("--csv", csv_out), ("--animate", animate), ("--png", png),
+                           ("--svg", svg))}
+    check_outputs(outs, {"--png": (".png",), "--svg": (".svg",), "--csv": (".csv", ".txt", ""),
+                         "--animate": (".gif", ".mp4")})
     if animate is not None:
         from nhplan.animation import check_target
         check_target(animate)
+    ends = []
+    for q in todo:
+        try:
+            ends.append(q.states(veh))
+        except NhplanError as e:
+            raise e.within(map_file if q.entry != "--start/--goal" else None) from None
 
     to_stdout = json_out == "-"
     say = (lambda text: click.echo(text, err=True) if not ctx.obj.get("quiet") else None) if to_stdout \
         else (lambda text: echo(ctx, text))
-    several = len(todo) > 1
     results, docs = [], []
     bad_input = None
-    for k, q in enumerate(todo):
-        try:
-            s0, g0 = q.states(veh)
-        except NhplanError as e:
-            raise e.within(map_file) from None
+    for k, (q, (s0, g0)) in enumerate(zip(todo, ends)):
         if several:
             say(f"[{k + 1}/{len(todo)}] {q.name} ...")
-        r = run_plan(spec.world, veh, s0, g0, planner=planner, time_limit=time_limit, seed=seed,
-                     resolution=resolution, margin=margin, optimize=optimize, cusp_cost=cusp_cost, restarts=restarts,
-                     query=q.name)
+        r = run_plan(spec.world, veh, s0, g0, planner=planner, time_limit=time_limit, seed=int(seed),
+                     resolution=resolution, margin=margin, optimize=optimize, cusp_cost=cusp_cost,
+                     restarts=int(restarts), query=q.name)
         results.append(r)
         say(r.summary())
+        if r.status is PlanStatus.ERROR and ctx.obj.get("verbose"):
+            click.echo(r.stats.get("traceback", ""), err=True)
         doc = r.to_json()
         doc["map_file"] = map_file
-        if json_out:
+        if json_out and r.status is not PlanStatus.ERROR:
             doc["analysis"] = _analysis(veh, s0[:veh.n])
         docs.append(doc)
         if json_out and not to_stdout:
             dump_json(doc, _name(json_out, q.name, several))
         if csv_out and r.solved:
             from nhplan.export import write_csv
-            write_csv(_name(csv_out, q.name, several), r.samples, r.gear, r.s, r.names)
+            write_csv(_name(csv_out, q.name, several), spec.to_file(r.samples), r.gear, r.s, r.names)
         if animate and r.solved:
             from nhplan.animation import animate_plan
             out = animate_plan(r, _name(animate, q.name, several))
@@ -170,6 +178,10 @@ def plan(ctx, map_file, queries, start, goal, vehicle, planner, time_limit, seed
                                     entry=entry)
     if to_stdout:
         dump_json(docs if several else docs[0], "-")
+    errors = [r for r in results if r.status is PlanStatus.ERROR]
+    if errors:
+        click.echo(f"Error: {errors[0].query}: {errors[0].message}, run with -v for the traceback", err=True)
+        ctx.exit(3)
     if bad_input is not None:
         raise bad_input
     ctx.exit(0 if all(r.solved for r in results) else 1)

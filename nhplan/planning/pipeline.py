@@ -112,7 +112,11 @@ def plan(world, vehicle, start, goal, *, planner: str = "auto", time_limit: floa
     Returns
     -------
     PlanResult
-        ``status`` is ``solved`` only for a path that passed :func:`~nhplan.planning.certify.certify`.
+        ``status`` is ``solved`` only for a path that passed :func:`~nhplan.planning.certify.certify`;
+        a start equal to the goal is solved by the zero-length path. No exception escapes but
+        :class:`~nhplan.errors.NhplanError` for bad arguments (naming the argument, e.g. ``goal[2]``):
+        an internal error is the status ``error`` with the message (and the traceback in
+        ``stats["traceback"]``).
 
     Examples
     --------
@@ -123,6 +127,110 @@ def plan(world, vehicle, start, goal, *, planner: str = "auto", time_limit: floa
     >>> r.status, r.metrics["cusps"]                                      # doctest: +SKIP
     (<PlanStatus.SOLVED: 'solved'>, 2)
     """
+    start, goal = check_arguments(vehicle, start, goal, time_limit=time_limit, seed=seed, resolution=resolution,
+                                  margin=margin, cusp_cost=cusp_cost, restarts=restarts, planner=planner)
+    t0 = time.perf_counter()
+    try:
+        if np.allclose(start, goal, rtol=0.0, atol=SAME_STATE_TOL):
+            return _plan_in_place(world, vehicle, start, goal, checker, query, t0)
+        return _plan(world, vehicle, start, goal, planner=planner, time_limit=time_limit, seed=seed,
+                     resolution=resolution, margin=margin, optimize=optimize, rounds=rounds, patience=patience,
+                     cusp_cost=cusp_cost, optimize_time=optimize_time, restarts=restarts, max_depth=max_depth,
+                     checker=checker, query=query)
+    except NhplanError:
+        raise
+    except Exception as e:  # noqa: BLE001 - a bug: reported as a status, never a traceback for the user
+        import traceback
+        text = " ".join(str(e).split())[:300]
+        return PlanResult(PlanStatus.ERROR, vehicle, world, start, goal, query=query,
+                          message=f"internal error: {type(e).__name__}" + (f": {text}" if text else ""),
+                          metrics={"time_s": {"total": time.perf_counter() - t0}},
+                          stats={"traceback": traceback.format_exc()})
+
+
+#: states closer than this (m or rad, in every coordinate) are the same state: the path is empty
+SAME_STATE_TOL = 1e-9
+#: the coordinates (m) a start or goal may have (a double keeps ~2e-6 m of resolution at 1e10)
+MAX_COORDINATE = 1.0e10
+
+
+def _in_range(value, name, lo, hi, lo_open=False, integer=False):
+    """A finite number in [lo, hi] (or (lo, hi]); else an NhplanError naming the argument."""
+    ok_type = isinstance(value, (int, np.integer)) if integer else isinstance(value, (int, float, np.number))
+    if isinstance(value, bool) or not ok_type:
+        raise NhplanError(f"expected {'an integer' if integer else 'a number'}, got {value!r}", entry=name)
+    v = float(value)
+    if not math.isfinite(v) or v > hi or v < lo or (lo_open and v == lo):
+        raise NhplanError(f"must be {'>' if lo_open else '>='} {lo:g} and <= {hi:g}, got {value!r}", entry=name)
+    return value
+
+
+def check_arguments(vehicle, start, goal, *, time_limit, seed, resolution, margin, cusp_cost, restarts, planner):
+    """Validate :func:`plan`'s arguments before any work; returns start and goal as full states
+    (yaws wrapped). Errors name the argument (``time_limit``, ``goal[2]``)."""
+    from nhplan.geometry import wrap_angle
+    _in_range(time_limit, "time_limit", 0.0, 86400.0, lo_open=True)
+    _in_range(seed, "seed", 0, 2 ** 31 - 1, integer=True)
+    _in_range(resolution, "resolution", 1e-3, 1.0)
+    if margin is not None:
+        _in_range(margin, "margin", 0.0, 100.0)
+    _in_range(cusp_cost, "cusp_cost", 0.0, 1e6)
+    _in_range(restarts, "restarts", 0, 1000, integer=True)
+    if planner not in (None, "auto") and not isinstance(planner, str):
+        raise NhplanError(f"expected a planner name, got {planner!r}", entry="planner")
+    out = []
+    for which, q in (("start", start), ("goal", goal)):
+        try:
+            s = np.asarray(q, dtype=float).reshape(-1)
+        except (TypeError, ValueError):
+            raise NhplanError(f"expected a state of numbers, got {q!r}", entry=which) from None
+        if len(s) not in (3, vehicle.n):
+            raise NhplanError(f"expected 3 or {vehicle.n} numbers ({', '.join(vehicle.state_names)}), got {len(s)}",
+                              entry=which)
+        for i, v in enumerate(s):
+            if not math.isfinite(v) or (i < 2 and abs(v) > MAX_COORDINATE):
+                raise NhplanError(f"expected a finite number{' within +-1e10 m' if i < 2 else ''}, got {v!r}",
+                                  entry=f"{which}[{i}]")
+        s = np.array(vehicle.complete_state(s), dtype=float)
+        for i, nm in enumerate(vehicle.state_names):
+            if nm.endswith("yaw") and abs(s[i]) > math.pi:
+                s[i] = float(wrap_angle(s[i]))
+        out.append(s)
+    return out[0], out[1]
+
+
+def _plan_in_place(world, vehicle, start, goal, checker, query, t0):
+    """Start = goal: the zero-length path, certified like any other (the state valid by the exact
+    check and within the vehicle's limits)."""
+    from nhplan.export import path_metrics
+    cc, _, refusal = check_ends(world, vehicle, start, goal, checker)
+    times = {"global": 0.0, "approximate": 0.0, "optimize": 0.0, "certify": 0.0}
+    stats = {"method": "in-place", "seed": None}
+    if refusal is not None:
+        status, message, reason = refusal
+        if reason:
+            stats["invalid_reason"] = reason
+        times["total"] = time.perf_counter() - t0
+        return PlanResult(status, vehicle, world, start, goal, message=message, query=query,
+                          metrics={"time_s": times}, stats=stats)
+    names = vehicle.state_names
+    samples = np.asarray(goal, dtype=float)[None, :len(names)]
+    gear, s = np.ones(1, dtype=int), np.zeros(1)
+    metrics = path_metrics(samples, gear, s)
+    metrics.update(min_clearance=float(cc.clearance(samples[0])), pieces=0)
+    stats["certificate"] = {"ok": True, "end_error": 0.0, "problems": []}
+    times["first_path"] = times["total"] = time.perf_counter() - t0
+    metrics["time_s"] = times
+    return PlanResult(PlanStatus.SOLVED, vehicle, world, start, goal, message="the start is the goal",
+                      query=query, samples=samples, gear=gear, s=s, metrics=metrics, stats=stats)
+
+
+def _plan(world, vehicle, start, goal, *, planner: str = "auto", time_limit: float = 5.0,
+          seed: int = 0, resolution: float = 0.05, margin: float | None = None,
+          optimize: bool = True, rounds: int = 1500, patience: int = 300, cusp_cost: float = 1.0,
+          optimize_time: float = 1.5, restarts: int = 2, max_depth: int = 18, checker: CollisionChecker | None = None,
+          query: str = "") -> PlanResult:
+    """:func:`plan` after its arguments are checked."""
     if vehicle.model in ("car-steer", "trailers"):
         from nhplan.planning.sinusoidal import plan_chained
         return plan_chained(world, vehicle, start, goal, planner=planner, time_limit=time_limit, seed=seed,
