@@ -164,6 +164,27 @@ def test_rolling_sphere_correction_closes_the_error():
     p = steer_rolling_sphere(np.zeros(5), np.array([0.0, 0.0, 0.0, 0.1, 0.0]))
     assert p.errors[0] > 1e-3            # the approximate design alone misses on the true system
     assert p.goal_error < 1e-6 and p.errors[-1] == pytest.approx(p.goal_error)
+    assert p.design_error > 1e-6 and p.converged       # the correction was needed, and it closed the gap
+
+
+@pytest.mark.parametrize("goal", [(0, 0, 0.1, 0, 0), (0, 0, 0.3, 0.2, 0), (0.2, -0.1, 0.5, 0.4, 0.3),
+                                  (0, 0, 3.0, 2.0, 0)])
+def test_rolling_sphere_long_steps_reach_the_goal(goal):
+    # steps that once never finished: sub-steps with bounded amplitudes, the last one corrected;
+    # the end is re-checked by an independent integrator (DOP853) on the final stages
+    import time
+    from scipy.integrate import solve_ivp
+    from nhplan.steering.examples import _fields, steer_rolling_sphere
+    t0 = time.perf_counter()
+    p = steer_rolling_sphere(np.zeros(5), np.array(goal, dtype=float), deadline=time.perf_counter() + 30)
+    assert p.converged and p.goal_error < 1e-8, p.notes
+    assert time.perf_counter() - t0 < 30
+    f = _fields(p.system)
+    x = p.simulate(per_stage=1)[1][-13]         # the state three sub-steps before the end
+    for st in p.stages[-12:]:
+        x = solve_ivp(lambda t, y: f(y) @ st.u(t, 2), (0, st.T), x, method="DOP853", rtol=1e-12,
+                      atol=1e-12).y[:, -1]
+    assert np.max(np.abs(x - goal)) < 1e-8
 
 
 def test_parallel_parking_alternatives_reach_the_same_place():

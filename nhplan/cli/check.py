@@ -34,7 +34,7 @@ def check(ctx, map_file, vehicle, png, svg, as_json):
     from nhplan.vehicles import load_vehicle
     from nhplan.validate import check_map
 
-    check_outputs({"--png": png, "--svg": svg}, {"--png": (".png",), "--svg": (".svg",)})
+    check_outputs({"--png": png, "--svg": svg}, {"--png": (".png", ".svg"), "--svg": (".png", ".svg")})
     spec = load_map(map_file)
     veh = load_vehicle(vehicle) if vehicle is not None else spec.default_vehicle()
     report = check_map(spec, veh)

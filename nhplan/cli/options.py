@@ -134,6 +134,10 @@ class Number(click.ParamType):
         self.lo, self.hi, self.lo_open, self.integer = lo, hi, lo_open, integer
         self.name = "integer" if integer else "number"
 
+    def fail(self, message, param=None, ctx=None):
+        # one line naming the option, like every other bad input
+        raise NhplanError(message, entry=param.opts[-1] if param is not None and param.opts else None)
+
     def convert(self, value, param, ctx):
         if isinstance(value, (int, float)) and not isinstance(value, bool):
             v = value

@@ -125,7 +125,7 @@ def plan(ctx, map_file, queries, start, goal, vehicle, planner, time_limit, seed
     outs = {opt: (None if f is None else [_name(f, n, several) for n in names])
             for opt, f in (("--json", json_out), ("--csv", csv_out), ("--animate", animate), ("--png", png),
                            ("--svg", svg))}
-    check_outputs(outs, {"--png": (".png",), "--svg": (".svg",), "--csv": (".csv", ".txt", ""),
+    check_outputs(outs, {"--png": (".png", ".svg"), "--svg": (".png", ".svg"),
                          "--animate": (".gif", ".mp4")})
     if animate is not None:
         from nhplan.animation import check_target

@@ -5,8 +5,10 @@ from __future__ import annotations
 import math
 
 import click
+import numpy as np
 
-from nhplan.cli.options import verbosity_options, dump_json, echo, figure_options, fmt_pose, parse_state
+from nhplan.cli.options import (Number, check_outputs, dump_json, echo, figure_options, fmt_pose, parse_state,
+                                verbosity_options)
 
 
 @click.command()
@@ -15,8 +17,8 @@ from nhplan.cli.options import verbosity_options, dump_json, echo, figure_option
               show_default=True, help="Steering method. Dubins is forward only and NOT locally "
                                       "controllable (no small-time local controllability: sideways steps "
                                       "need loops).")
-@click.option("--radius", type=float, default=None,
-              help="Turning radius in metres. Default: the vehicle's minimum turning radius.")
+@click.option("--radius", type=Number(0.01, 1e4), default=None,
+              help="Turning radius in metres (0.01 to 1e4). Default: the vehicle's minimum turning radius.")
 @click.option("--system", "system_name", default=None, metavar="NAME",
               help="Steer a system with sinusoids instead: car-steer, car-steer:front, trailers:N, "
                    "trailers-steer:N, chained:n, chained-canonical:m,k, hopper, rolling-sphere, brockett:m. STATEs then follow the system's state "
@@ -28,16 +30,24 @@ from nhplan.cli.options import verbosity_options, dump_json, echo, figure_option
 @click.option("--to", "to", required=True, metavar="STATE", help="Goal (x,y,yaw; angles in degrees).")
 @click.option("--vehicle", default="car", show_default=True, metavar="NAME|FILE",
               help="Vehicle whose footprint is drawn (and whose radius is the default).")
-@click.option("--step", type=float, default=0.05, show_default=True, help="Sample spacing (m) for --json.")
+@click.option("--step", type=Number(1e-4, 100), default=0.05, show_default=True,
+              help="Sample spacing (m) for --json (1e-4 to 100).")
+@click.option("--time", "time_limit", type=Number(0, 3600, lo_open=True), default=10.0, show_default=True,
+              help="Time budget in seconds; a steering not done by then ends with the status 'timeout'.")
 @click.option("--json", "json_out", metavar="FILE|-", default=None,
               help="Write the path (nhplan-path/1) to FILE, or '-' for stdout.")
 @figure_options
 @click.pass_context
-def steer(ctx, model, system_name, method, radius, from_, to, vehicle, step, json_out, png, svg):
+def steer(ctx, model, system_name, method, radius, from_, to, vehicle, step, time_limit, json_out, png, svg):
     """Steer between two states: Reeds-Shepp/Dubins curves, or sinusoids (--system).
 
     Curves: prints the word (L/S/R with + forward, - reverse), the signed segment
     lengths and the total length, and draws the curve with the car's footprint along it.
+
+    Every result is checked before it is called solved: the end reached (curves:
+    closed-form end to 1e-6 m; sinusoids: the true system integrated, to 1e-6, the
+    rolling sphere to 1e-8), the length finite, the samples as promised. Exit
+    status 0 solved, 1 not reached (status in the JSON), 2 bad input, 3 internal error.
 
     Sinusoids (thesis chapter 6): --system car-steer, car-steer:front, trailers:N,
     trailers-steer:N or chained:n is steered through its chained form (sinusoid: the thesis' stage-by-stage
@@ -59,27 +69,30 @@ def steer(ctx, model, system_name, method, radius, from_, to, vehicle, step, jso
     from nhplan.steering import make_steering
     from nhplan.vehicles import load_vehicle
 
+    check_outputs({"--json": json_out, "--png": png, "--svg": svg}, {"--png": (".png", ".svg"), "--svg": (".png", ".svg")})
     if system_name is not None and method not in ("reeds-shepp", "dubins"):
-        return _steer_system(ctx, system_name, method or "sinusoid", from_, to, json_out, png, svg)
+        return _steer_system(ctx, system_name, method or "sinusoid", from_, to, json_out, png, svg, time_limit)
     if method in ("reeds-shepp", "dubins"):
         model = method
 
     veh = load_vehicle(vehicle)
     r = veh.min_turning_radius if radius is None else radius
-    if not (r > 0 and math.isfinite(r)):
-        raise NhplanError(f"must be a positive number, got {radius!r}", entry="--radius")
-    if not step > 0:
-        raise NhplanError(f"must be positive, got {step!r}", entry="--step")
-    q0 = parse_state(from_, "--from", 3)
-    q1 = parse_state(to, "--to", 3)
+    q0 = _pose(from_, "--from")
+    q1 = _pose(to, "--to")
     st = make_steering(model, r)
     p = st.path(q0, q1)
+    if not math.isfinite(p.length) or p.length / step > MAX_SAMPLES:
+        raise NhplanError(f"the path is {p.length:.3g} m long: {p.length / step:.2g} samples at --step "
+                          f"{step:g}; at most {MAX_SAMPLES:.0e} (raise --step or bring the poses closer)",
+                          entry="--step")
     S, gear, s = p.sample(step)
+    problem = check_curve(p, q0, q1, S, s, step)
+    status = "solved" if problem is None else "failed"
     if json_out:
         from nhplan.export import path_json
         dump_json(path_json(samples=S, direction=gear, s=s, segments=[p.segments()], state_names=["x", "y", "yaw"],
-                            status="solved", extra={"model": model, "radius": r,
-                                                    "locally_controllable": st.locally_controllable}), json_out)
+                            status=status, extra={"model": model, "radius": r, "message": problem or "",
+                                                  "locally_controllable": st.locally_controllable}), json_out)
     if json_out != "-":
         echo(ctx, f"{model}, radius {r:g} m: {fmt_pose(q0)} -> {fmt_pose(q1)}")
         echo(ctx, f"word     {p.word}")
@@ -94,91 +107,159 @@ def steer(ctx, model, system_name, method, radius, from_, to, vehicle, step, jso
             save_figure(plot_local_path(p, veh).figure, path)
             if json_out != "-":
                 echo(ctx, f"wrote    {path}")
+    if problem is not None:
+        click.echo(f"Error: the steered path failed its check: {problem}", err=True)
+        ctx.exit(1)
 
 
-def _steer_system(ctx, system_name, method, from_, to, json_out, png, svg):
-    """Sinusoidal steering of a chained-form system (thesis chapter 6)."""
+#: the most samples a steered path may have
+MAX_SAMPLES = 2_000_000
+#: coordinates (m) a pose may have
+MAX_COORDINATE = 1.0e7
+#: how close (max over the state) a sinusoidal steering must end to its goal to be called solved
+SYSTEM_TOL = 1e-6
+
+
+def _pose(text, entry):
+    from nhplan.errors import NhplanError
+    q = parse_state(text, entry, 3)
+    if max(abs(q[0]), abs(q[1])) > MAX_COORDINATE:
+        raise NhplanError(f"coordinates within +-{MAX_COORDINATE:.0e} m (a map's local frame), got "
+                          f"{max(abs(q[0]), abs(q[1])):.3g}", entry=entry)
+    if abs(q[2]) > math.pi:
+        from nhplan.geometry import wrap_angle
+        q[2] = float(wrap_angle(q[2]))
+    return q
+
+
+def check_curve(p, q0, q1, S, s, step) -> str | None:
+    """Why a steered curve is not a solution (None when it is): its closed-form end must be the
+    goal, its length finite and its samples finite, ``step`` apart, from q0 to q1."""
     import numpy as np
+    from nhplan.geometry import wrap_angle
+    if not math.isfinite(p.length) or not np.all(np.isfinite(S)):
+        return f"the length or the samples are not finite (length {p.length!r})"
+    e = p.end()
+    scale = 1.0 + max(abs(q0[0]), abs(q0[1]), abs(q1[0]), abs(q1[1]))
+    pos, ang = math.hypot(e[0] - q1[0], e[1] - q1[1]), abs(float(wrap_angle(e[2] - q1[2])))
+    if pos > 1e-6 * scale or ang > 1e-6:
+        return f"the curve ends {pos:.3g} m and {math.degrees(ang):.3g} deg from the goal"
+    if len(S) < 1 or np.max(np.abs(S[0, :2] - q0[:2])) > 1e-9 * scale:
+        return "the samples do not start at the start"
+    gaps = np.hypot(*np.diff(S[:, :2], axis=0).T) if len(S) > 1 else np.zeros(0)
+    if gaps.size and gaps.max() > step * (1 + 1e-6) + 1e-9 * scale:
+        return f"samples {gaps.max():.3g} m apart (more than --step {step:g})"
+    return None
+
+
+def _steer_system(ctx, system_name, method, from_, to, json_out, png, svg, time_limit):
+    """Sinusoidal steering of a chained-form system or one of the thesis' examples, within
+    ``time_limit`` and checked on the true system before it is called solved."""
+    import time
+
     from nhplan.analysis.systems import get_system
-    from nhplan.steering.chained import SinusoidSteering, chain_for
-    if system_name.partition(":")[0] in ("hopper", "rolling-sphere", "brockett", "chained-canonical"):
-        return _steer_example(ctx, system_name, from_, to, json_out, png, svg)
-    chain = chain_for(system_name)
+    from nhplan.budget import BudgetExceeded, time_budget
     sysm = get_system(system_name)
     names, ang = sysm.state_names, sysm.angle_states
     q0 = parse_state(from_, "--from", sysm.n, ang)
     q1 = parse_state(to, "--to", sysm.n, ang)
-    st = SinusoidSteering(chain, "onestep" if method == "sinusoid-onestep" else "sinusoid")
-    p = st.path(q0, q1)
-    t, Q, u, z = p.sample()
+    example = system_name.partition(":")[0] in ("hopper", "rolling-sphere", "brockett", "chained-canonical")
+    tol = 1e-8 if system_name == "rolling-sphere" else SYSTEM_TOL
+    t0 = time.perf_counter()
+    try:
+        with time_budget(time_limit + 1.0):      # a backstop: the rolling sphere stops on its own deadline
+            if example:
+                doc, p, t, Q, U, describe = _example(system_name, sysm, q0, q1, t0 + time_limit)
+            else:
+                doc, p, t, Q, U, describe = _chained(system_name, sysm, method, q0, q1)
+            err = p.goal_error
+    except BudgetExceeded:
+        msg = f"not done within --time {time_limit:g} s"
+        if json_out:
+            from nhplan.export import path_json
+            dump_json(path_json([], [], [], [], names, status="timeout", extra={"system": sysm.name,
+                                                                                "message": msg}), json_out)
+        click.echo(f"Error: {sysm.name}: timeout: {msg}", err=True)
+        ctx.exit(1)
+    ok = math.isfinite(err) and err <= tol and bool(np.all(np.isfinite(Q)))
+    status = "solved" if ok else "not-converged"
+    message = "" if ok else f"not converged: final error {err:.3g} > tolerance {tol:g}"
+    if not ok and getattr(p, "notes", None) and "not converged" in p.notes[-1]:
+        message = p.notes[-1]
     if json_out:
-        from nhplan.export import path_json
-        if getattr(chain, "planar", False):
-            ds = np.hypot(*np.diff(Q[:, :2], axis=0).T)
-        else:
-            ds = np.linalg.norm(np.diff(Q, axis=0), axis=1)
-        s = np.concatenate([[0.0], np.cumsum(ds)])
-        gear = np.where(u[:, 0] >= 0, 1, -1)
-        segs = [{"steer": method, "T": stg.T, "omega": stg.omega, "a0": stg.a0, "a1": stg.a1, "b0": stg.b0,
-                 "b": [float(v) for v in stg.b]} for stg in p.chained.stages]
-        doc = path_json(Q, gear, s, segs, names, status="solved",
-                        metrics={"duration": p.duration, "goal_error": p.goal_error},
-                        extra={"system": sysm.name, "method": method, "t": t.tolist(), "inputs": u.tolist(),
-                               "input_names": list(sysm.input_names), "goal_error": p.goal_error,
-                               "angle_unit": "rad", "locally_controllable": st.locally_controllable})
+        doc["status"] = status
+        doc["message"] = message
+        doc["metrics"]["goal_error"] = err
+        doc["goal_error"] = err
         dump_json(doc, json_out)
     if json_out != "-":
         echo(ctx, f"{sysm.name}, {method}: {fmt_pose(q0, ang)} -> {fmt_pose(q1, ang)}")
-        for i, stg in enumerate(p.chained.stages):
-            echo(ctx, f"stage {i + 1}  {stg.describe()}")
-        echo(ctx, f"duration {p.duration:.4g}, final error {p.goal_error:.2e} (max over the state)")
+        for line in describe:
+            echo(ctx, line)
+        echo(ctx, f"duration {p.duration:.4g}, final error {err:.2e} (max over the state; tolerance {tol:g})")
     for path in (png, svg):
         if path:
-            from nhplan.plotting import plot_sinusoid, save_figure
-            veh = None
-            if getattr(chain, "planar", False):
-                from nhplan.vehicles import Vehicle
-                veh = Vehicle.preset("car")
-            save_figure(plot_sinusoid(p, names, sysm.input_names, ang, veh), path)
+            from nhplan.plotting import plot_open_loop, plot_sinusoid, save_figure
+            if example:
+                fig = plot_open_loop(p, names, sysm.input_names, ang,
+                                     f"{sysm.name}: duration {p.duration:.3g}, goal error {err:.1e}")
+            else:
+                veh = None
+                if getattr(p, "_planar", False):
+                    from nhplan.vehicles import Vehicle
+                    veh = Vehicle.preset("car")
+                fig = plot_sinusoid(p, names, sysm.input_names, ang, veh)
+            save_figure(fig, path)
             if json_out != "-":
                 echo(ctx, f"wrote    {path}")
+    if not ok:
+        click.echo(f"Error: {sysm.name}: {message}", err=True)
+        ctx.exit(1)
 
 
-def _steer_example(ctx, system_name, from_, to, json_out, png, svg):
-    """The thesis' free-space examples: hopper, rolling sphere (with correction), Brockett's system."""
-    import numpy as np
-    from nhplan.analysis.systems import get_system
+def _chained(system_name, sysm, method, q0, q1):
+    """Chained-form steering: the JSON document (without status), the path, its samples and the
+    lines that describe its stages."""
+    from nhplan.export import path_json
+    from nhplan.steering.chained import SinusoidSteering, chain_for
+    chain = chain_for(system_name)
+    st = SinusoidSteering(chain, "onestep" if method == "sinusoid-onestep" else "sinusoid")
+    p = st.path(q0, q1)
+    p._planar = getattr(chain, "planar", False)
+    t, Q, u, z = p.sample()
+    if p._planar:
+        ds = np.hypot(*np.diff(Q[:, :2], axis=0).T)
+    else:
+        ds = np.linalg.norm(np.diff(Q, axis=0), axis=1)
+    s = np.concatenate([[0.0], np.cumsum(ds)])
+    gear = np.where(u[:, 0] >= 0, 1, -1)
+    segs = [{"steer": method, "T": stg.T, "omega": stg.omega, "a0": stg.a0, "a1": stg.a1, "b0": stg.b0,
+             "b": [float(v) for v in stg.b]} for stg in p.chained.stages]
+    doc = path_json(Q, gear, s, segs, sysm.state_names, status="solved", metrics={"duration": p.duration},
+                    extra={"system": sysm.name, "method": method, "t": t.tolist(), "inputs": u.tolist(),
+                           "input_names": list(sysm.input_names), "angle_unit": "rad",
+                           "locally_controllable": st.locally_controllable})
+    describe = [f"stage {i + 1}  {stg.describe()}" for i, stg in enumerate(p.chained.stages)]
+    return doc, p, t, Q, u, describe
+
+
+def _example(system_name, sysm, q0, q1, deadline):
+    """The thesis' free-space examples: hopper, rolling sphere (with correction), Brockett's
+    system, chained canonical systems."""
+    from nhplan.export import path_json
     from nhplan.steering.examples import steer_example
-    sysm = get_system(system_name)
-    names, ang = sysm.state_names, sysm.angle_states
-    q0 = parse_state(from_, "--from", sysm.n, ang)
-    q1 = parse_state(to, "--to", sysm.n, ang)
-    p = steer_example(system_name, q0, q1)
-    t, Q, U = p.simulate()
-    if json_out:
-        from nhplan.export import path_json
-        s = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(Q, axis=0), axis=1))])
-        segs = [{"steer": "sinusoid", "T": st.T, "terms": [
-            {"input": sysm.input_names[i], "kind": k, "amplitude": a, "frequency": kk * 2 * np.pi / st.T,
-             "phase": ph} for i, k, a, kk, ph in st.terms]} for st in p.stages]
-        doc = path_json(Q, np.ones(len(Q), dtype=int), s, segs, names, status="solved",
-                        metrics={"duration": p.duration, "goal_error": p.goal_error},
-                        extra={"system": sysm.name, "method": "sinusoid", "t": t.tolist(), "inputs": U.tolist(),
-                               "input_names": list(sysm.input_names), "goal_error": p.goal_error,
-                               "notes": p.notes})
-        dump_json(doc, json_out)
-    if json_out != "-":
-        echo(ctx, f"{sysm.name}, sinusoid: {fmt_pose(q0, ang)} -> {fmt_pose(q1, ang)}")
-        for i, st in enumerate(p.stages):
-            echo(ctx, f"stage {i + 1}  {st.describe(sysm.input_names)}")
-        for n in p.notes:
-            echo(ctx, f"note     {n}")
-        echo(ctx, f"duration {p.duration:.4g}, final error {p.goal_error:.2e} (max over the state)")
-    for path in (png, svg):
-        if path:
-            from nhplan.plotting import plot_open_loop, save_figure
-            save_figure(plot_open_loop(p, names, sysm.input_names, ang,
-                                       f"{sysm.name}: duration {p.duration:.3g}, goal error {p.goal_error:.1e}"),
-                        path)
-            if json_out != "-":
-                echo(ctx, f"wrote    {path}")
+    p = steer_example(system_name, q0, q1, deadline=deadline)
+    t, Q, U = p.simulate(per_stage=max(4, min(200, 20000 // max(1, len(p.stages)))))
+    s = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(Q, axis=0), axis=1))])
+    segs = [{"steer": "sinusoid", "T": st.T, "terms": [
+        {"input": sysm.input_names[i], "kind": k, "amplitude": a, "frequency": kk * 2 * np.pi / st.T,
+         "phase": ph} for i, k, a, kk, ph in st.terms]} for st in p.stages]
+    doc = path_json(Q, np.ones(len(Q), dtype=int), s, segs, sysm.state_names, status="solved",
+                    metrics={"duration": p.duration},
+                    extra={"system": sysm.name, "method": "sinusoid", "t": t.tolist(), "inputs": U.tolist(),
+                           "input_names": list(sysm.input_names), "notes": p.notes})
+    describe = [f"stage {i + 1}  {st.describe(sysm.input_names)}" for i, st in enumerate(p.stages)]
+    if len(describe) > 12:
+        describe = describe[:8] + [f"... ({len(describe) - 10} more stages)"] + describe[-2:]
+    describe += [f"note     {n}" for n in p.notes]
+    return doc, p, t, Q, U, describe

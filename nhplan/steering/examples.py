@@ -244,51 +244,235 @@ def _approx_system():
     return System("rolling-sphere-approx", x, [g1, g2], description="eq. 6.12")
 
 
-#: amplitude of the driving sinusoid: the contact coordinate u_f swings by 2 a / w, which must
-#: stay small (the approximation 6.12 is local, and sec(u_f) is singular at 90 degrees)
-SPHERE_A = 1.0
 
 
 def _sphere_stages(P):
-    c1, c2, b3, b4, b5 = P
-    a = SPHERE_A
+    c1, c2, b3, b4, b5 = (float(v) for v in P)
+    a = SPHERE_DRIVE
     return [InputStage(1.0, [(0, "const", c1, 0, 0.0), (1, "const", c2, 0, 0.0)]),
             InputStage(1.0, [(0, "sin", a, 1, 0.0), (1, "cos", b3, 1, 0.0)]),
             InputStage(1.0, [(0, "sin", a, 1, 0.0), (1, "cos", b4, 2, 0.0)]),
             InputStage(1.0, [(1, "sin", a, 1, 0.0), (0, "cos", b5, 2, 0.0)])]
 
 
-def steer_rolling_sphere(q0, q1, rho: float = 1.0, tol: float = 1e-8, rounds: int = 4) -> OpenLoopPath:
-    """Spherical finger on a plane (6.11). Sinusoids are designed on the approximate chained
-    system (6.12) - constants for (x1, x2), then ``sin wt / cos wt`` for x3, ``sin / cos 2wt``
-    for x5 and the roles swapped for x4 - and applied to the true system, which leaves an
-    error. The correction re-steers from where the true system arrived (the approximation is
-    good near the goal, so the error shrinks round by round) until it is below ``tol``.
-    ``notes`` and ``errors`` give the error after each round."""
+def _sphere_end(P, x0, true: bool, rho: float = 1.0, steps: int = 400, a: float | None = None):
+    """End states ``(B, 5)`` of the four stages of :func:`_sphere_stages` for amplitude rows
+    ``P (B, 5)`` from ``x0 (5,)``: the true system (6.11) or its approximation (6.12), by classical
+    Runge-Kutta with ``steps`` steps a stage (compiled; all rows in one call)."""
+    P = np.ascontiguousarray(np.atleast_2d(np.asarray(P, dtype=float)))
+    return _sphere_rk4(P, np.asarray(x0, dtype=float), bool(true), float(rho), int(steps),
+                       float(SPHERE_DRIVE if a is None else a))
+
+
+def _sphere_traj_py(p, x0, true, rho, steps, a, every):
+    """States every ``every`` RK4 steps through the four stages of one amplitude row ``p``
+    (the first row is ``x0``): ``(4 steps / every + 1, 5)``."""
+    n_out = 4 * steps // every + 1
+    out = np.empty((n_out, 5))
+    w = 2.0 * math.pi
+    h = 1.0 / steps
+    x = np.empty(5)
+    k = np.empty((4, 5))
+    y = np.empty(5)
+    frac = np.array([0.0, 0.5, 0.5, 1.0])
+    c1, c2, b3, b4, b5 = p[0], p[1], p[2], p[3], p[4]
+    for i in range(5):
+        x[i] = x0[i]
+        out[0, i] = x0[i]
+    row = 1
+    for stage in range(4):
+        for s in range(steps):
+            for e in range(4):
+                tt = (s + frac[e]) * h
+                if e == 0:
+                    for i in range(5):
+                        y[i] = x[i]
+                else:
+                    f = 1.0 if e == 3 else 0.5
+                    for i in range(5):
+                        y[i] = x[i] + f * h * k[e - 1, i]
+                if stage == 0:
+                    u1, u2 = c1, c2
+                elif stage == 1:
+                    u1, u2 = a * math.sin(w * tt), b3 * math.cos(w * tt)
+                elif stage == 2:
+                    u1, u2 = a * math.sin(w * tt), b4 * math.cos(2 * w * tt)
+                else:
+                    u1, u2 = b5 * math.cos(2 * w * tt), a * math.sin(w * tt)
+                if true:
+                    cp, sp_ = math.cos(y[4]), math.sin(y[4])
+                    k[e, 0] = u1
+                    k[e, 1] = u2 / math.cos(y[0])
+                    k[e, 2] = rho * (cp * u1 - sp_ * u2)
+                    k[e, 3] = -rho * (sp_ * u1 + cp * u2)
+                    k[e, 4] = -math.tan(y[0]) * u2
+                else:
+                    k[e, 0] = u1
+                    k[e, 1] = u2
+                    k[e, 2] = y[0] * u2
+                    k[e, 3] = y[2] * u2
+                    k[e, 4] = y[2] * u1
+            for i in range(5):
+                x[i] += h / 6.0 * (k[0, i] + 2 * k[1, i] + 2 * k[2, i] + k[3, i])
+            if (stage * steps + s + 1) % every == 0 and row < n_out:
+                for i in range(5):
+                    out[row, i] = x[i]
+                row += 1
+    return out
+
+
+def _sphere_rk4_py(P, x0, true, rho, steps, a):
+    out = np.empty((P.shape[0], 5))
+    for b in range(P.shape[0]):
+        out[b] = _sphere_traj(P[b], x0, true, rho, steps, a, 4 * steps)[-1]
+    return out
+
+
+try:
+    from numba import njit as _njit
+    _sphere_traj = _njit(cache=True)(_sphere_traj_py)
+    _sphere_rk4 = _njit(cache=True)(_sphere_rk4_py)
+except ImportError:  # pragma: no cover
+    _sphere_traj, _sphere_rk4 = _sphere_traj_py, _sphere_rk4_py
+
+
+def _newton_batch(F, p0, target, tol, iters=20, h=1e-6, deadline=None):
+    """Solve ``F(p) = target`` (F maps rows to rows) by Newton's method with a central-difference
+    Jacobian evaluated in one batch and a backtracking line search. Returns (p, error)."""
+    import time
+    p = np.asarray(p0, dtype=float).copy()
+    n = len(p)
+    r = F(p[None])[0] - target
+    err = float(np.max(np.abs(r)))
+    for _ in range(iters):
+        if err < tol or (deadline is not None and time.perf_counter() > deadline):
+            break
+        steps = h * np.maximum(1.0, np.abs(p))
+        E = np.diag(steps)
+        Y = F(np.vstack([p + E, p - E]))
+        J = ((Y[:n] - Y[n:]) / (2 * steps[:, None])).T
+        if not np.all(np.isfinite(J)):
+            break
+        dp = np.linalg.lstsq(J, r, rcond=None)[0]
+        lam = 1.0
+        while lam > 1e-3:     # backtracking: accept the first step that lowers the error
+            trial = p - lam * dp
+            rt = F(trial[None])[0] - target
+            et = float(np.max(np.abs(rt))) if np.all(np.isfinite(rt)) else math.inf
+            if et < err:
+                p, r, err = trial, rt, et
+                break
+            lam *= 0.5
+        else:
+            break
+    return p, err
+
+
+#: the driving amplitude of the sinusoids (rad/s): the contact point then swings by at most
+#: 2 a / w ~ 0.64 rad in u_f, away from the chart's singularity at 90 degrees
+SPHERE_DRIVE = 2.0
+#: the largest amplitude a sub-step's design may need; a larger one means the sub-step is halved
+SPHERE_MAX_AMPLITUDE = 2.0
+#: at most this many four-stage sub-steps before the steering reports "not converged"
+SPHERE_MAX_SUBSTEPS = 400
+
+
+class SpherePath(OpenLoopPath):
+    """Rolling-sphere steering: sub-steps of four stages each, integrated by a compiled RK4
+    (1600 steps a stage to check the end, 400 for the design)."""
+
+    def _rows(self):
+        return [np.array([st.terms[0][2], st.terms[1][2], self.stages[4 * k + 1].terms[1][2],
+                          self.stages[4 * k + 2].terms[1][2], self.stages[4 * k + 3].terms[1][2]])
+                for k, st in enumerate(self.stages[::4])]
+
+    def simulate(self, per_stage: int = 50, q0=None, rtol: float = 0.0, steps: int = 1600):
+        per_stage = max(1, min(per_stage, steps))
+        every = steps // per_stage
+        x = np.asarray(self.q0 if q0 is None else q0, dtype=float)
+        qs = [x[None]]
+        for P in self._rows():
+            tr = _sphere_traj(P, x, True, self.rho, steps, SPHERE_DRIVE, every)
+            qs.append(tr[1:])
+            x = tr[-1]
+        Q = np.concatenate(qs)
+        T = len(self.stages)
+        t = np.linspace(0.0, float(T), len(Q))
+        U = np.array([self._u(tt) for tt in t])
+        return t, Q, U
+
+    def _u(self, t):
+        k = min(int(t), len(self.stages) - 1)
+        return self.stages[k].u(t - k, 2)
+
+    def end(self) -> np.ndarray:
+        return self.simulate(per_stage=1)[1][-1]
+
+
+def _sphere_design(x0, x1, rho):
+    """Amplitudes that steer the approximate system (6.12) from x0 to x1 (approx coordinates)."""
+    P, err = _newton_batch(lambda Q: _sphere_end(Q, x0, False, rho, steps=100, a=SPHERE_DRIVE),
+                           np.array([x1[0] - x0[0], x1[1] - x0[1], 0.0, 0.0, 0.0]), x1, 1e-13)
+    return P, err
+
+
+def steer_rolling_sphere(q0, q1, rho: float = 1.0, tol: float = 1e-8, deadline: float | None = None) -> OpenLoopPath:
+    """Spherical finger on a plane (6.11), steered by sinusoids designed on its approximate
+    chained system (6.12): constants for (x1, x2), then ``sin wt / cos wt`` for x3, ``sin / cos 2wt``
+    for x5 and the roles swapped for x4. The approximation is local and the third-order motions
+    (x4, x5) grow like a^2 b, so a step is split into sub-steps whose design needs amplitudes of at
+    most :data:`SPHERE_MAX_AMPLITUDE` (halving the sub-step until it does), each steered from where
+    the true system arrived; the last sub-step is corrected on the true system by Newton's method
+    with a line search until the goal is reached to ``tol``. ``errors`` holds the arrival error of
+    every sub-step, ``design_error`` the last one's before its correction; ``converged`` says whether the goal was reached within ``tol`` before
+    ``deadline`` (a ``time.perf_counter()`` value) and :data:`SPHERE_MAX_SUBSTEPS`."""
+    import time
     s = get_system("rolling-sphere")
     q0, q1 = np.asarray(q0, dtype=float), np.asarray(q1, dtype=float)
-    A = _approx_system()
-    x1 = sphere_to_approx(q1, rho)
-    stages, cur, errors = [], q0.copy(), []
-    for r in range(rounds):
-        x0 = sphere_to_approx(cur, rho)
-        F_approx = lambda P, x0=x0: OpenLoopPath(A, x0, x1, _sphere_stages(P)).end()      # noqa: E731
-        P = _newton(F_approx, np.array([x1[0] - x0[0], x1[1] - x0[1], 0.0, 0.0, 0.0]), x1, tol=1e-14)
-        start = cur
-        if r:   # later rounds: Newton steps on the amplitudes against the true system
-            F_true = lambda P, start=start: OpenLoopPath(s, start, q1, _sphere_stages(P)).end()   # noqa: E731
-            P = _newton(F_true, P, q1, tol=tol * 0.1, iters=6)
-        new = _sphere_stages(P)
-        cur = OpenLoopPath(s, start, q1, new).end()
-        stages += new
-        errors.append(float(np.max(np.abs(cur - q1))))
-        if errors[-1] < tol:
+    X1 = sphere_to_approx(q1, rho)
+    stages, cur, errors, why, design_error = [], q0.copy(), [], "", math.nan
+    while True:
+        if deadline is not None and time.perf_counter() > deadline:
+            why = "the time ran out"
             break
-    out = OpenLoopPath(s, q0, q1, stages)
+        if len(errors) >= SPHERE_MAX_SUBSTEPS:
+            why = f"{SPHERE_MAX_SUBSTEPS} sub-steps were not enough (the step is too long for local steering)"
+            break
+        x0 = sphere_to_approx(cur, rho)
+        frac = 1.0
+        while True:               # the longest sub-step toward the goal whose design is gentle
+            target = x0 + frac * (X1 - x0)
+            P, err = _sphere_design(x0, target, rho)
+            if err < 1e-9 and np.max(np.abs(P[2:])) <= SPHERE_MAX_AMPLITUDE and abs(P[0]) < 1.0:
+                break
+            frac *= 0.5
+            if frac < 1e-4:
+                break
+        last = frac == 1.0
+        if last:      # the final sub-step: Newton on the true system, to the goal itself
+            design_error = float(np.max(np.abs(_sphere_end(P, cur, True, rho, steps=1600)[0] - q1)))
+            P, _ = _newton_batch(lambda Q, c=cur: _sphere_end(Q, c, True, rho, steps=800, a=SPHERE_DRIVE), P, q1,
+                                 tol * 0.05, deadline=deadline)
+        stages += _sphere_stages(P)
+        cur = _sphere_end(P, cur, True, rho, steps=1600, a=SPHERE_DRIVE)[0]    # as SpherePath.end integrates
+        errors.append(float(np.max(np.abs(cur - q1))))
+        if last and errors[-1] < tol:
+            break
+        if not np.all(np.isfinite(cur)) or abs(cur[0]) > 1.4:
+            why = "the contact point left the chart (|u_f| near 90 degrees)"
+            break
+    out = SpherePath(s, q0, q1, stages)
+    out.rho = rho
     out.errors = errors
-    out.notes = [f"designed on the approximate system (6.12): error on the true system {errors[0]:.2e}",
-                 "corrected (re-steered from the arrival, Newton steps on the amplitudes against the true "
-                 "system): " + ", ".join(f"{e:.1e}" for e in errors[1:])]
+    #: the last sub-step's error on the true system before the correction (the approximation's miss)
+    out.design_error = design_error
+    out.converged = not why and errors[-1] < tol
+    out.notes = [f"{len(errors)} sub-step{'s' if len(errors) > 1 else ''} of four stages, designed on the "
+                 "approximate system (6.12) with amplitudes <= "
+                 f"{SPHERE_MAX_AMPLITUDE:g}; the last corrected on the true system (Newton with a line "
+                 f"search): final error {errors[-1]:.1e}"]
+    if not out.converged:
+        out.notes.append(f"not converged after {len(errors)} sub-steps, error {errors[-1]:.2e}: {why}")
     return out
 
 
@@ -325,14 +509,14 @@ def parallel_parking(dy: float = 0.5, wheelbase: float = 2.7, variants=None, fro
     return out
 
 
-def steer_example(name: str, q0, q1) -> OpenLoopPath:
+def steer_example(name: str, q0, q1, deadline: float | None = None) -> OpenLoopPath:
     """Dispatch by system name: ``hopper``, ``rolling-sphere``, ``brockett:m``, ``chained-canonical:m,k``."""
     from nhplan.errors import NhplanError
     base, _, arg = name.partition(":")
     if base == "hopper":
         return steer_hopper(q0, q1)
     if base == "rolling-sphere":
-        return steer_rolling_sphere(q0, q1)
+        return steer_rolling_sphere(q0, q1, deadline=deadline)
     if base == "brockett":
         return steer_brockett(int(arg or 2), q0, q1)
     if base == "chained-canonical":

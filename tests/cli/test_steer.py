@@ -55,7 +55,7 @@ def test_steer_json_file(tmp_path):
     (["--from", "0,0", "--to", "1,1,0"], "--from: expected 3 numbers, got 2"),
     (["--from", "0,a,0", "--to", "1,1,0"], "--from: expected numbers"),
     (["--from", "0,0,0", "--to", "1,1,nan"], "--to: expected finite numbers"),
-    (["--from", "0,0,0", "--to", "1,1,0", "--radius", "-1"], "--radius: must be a positive number"),
+    (["--from", "0,0,0", "--to", "1,1,0", "--radius", "-1"], "--radius: must be >= 0.01"),
     (["--from", "0,0,0", "--to", "1,1,0", "--vehicle", "bus"], "unknown vehicle preset"),
 ])
 def test_steer_bad_input(args, words):
