@@ -17,7 +17,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from nhplan.analysis.hall import hall_basis, length, to_string
+from nhplan.analysis.hall import hall_basis, length, to_string, witt_dimension
 
 
 def lie_bracket(f, g, x):
@@ -25,6 +25,33 @@ def lie_bracket(f, g, x):
     import sympy as sp
     X = sp.Matrix(x)
     return g.jacobian(X) * f - f.jacobian(X) * g
+
+
+#: the most Hall-basis brackets :class:`Brackets` computes unless told otherwise (each is a
+#: symbolic vector field; their cost grows with the length and the state dimension)
+MAX_BRACKETS = 5000
+#: the largest systems analysed (states, inputs)
+MAX_STATES, MAX_INPUTS = 64, 16
+
+
+def check_size(system, max_brackets: int | None = None) -> None:
+    """Refuse, up front, systems whose brackets cannot finish: too many states or inputs, or more
+    brackets than ``max_brackets`` before the rank could possibly be full (Witt's formula)."""
+    from nhplan.errors import NhplanError
+    n, m = system.n, system.m
+    if n > MAX_STATES or m > MAX_INPUTS:
+        raise NhplanError(f"{system.name} has {n} states and {m} inputs; nhplan analyses at most {MAX_STATES} "
+                          f"states and {MAX_INPUTS} inputs", entry="--system")
+    cap = MAX_BRACKETS if max_brackets is None else int(max_brackets)
+    total, L = 0, 0
+    while total < n:          # the rank is at most the number of brackets computed
+        L += 1
+        total += witt_dimension(m, L) if m > 1 else (1 if L == 1 else 0)
+        if m == 1 and L > 1:
+            break
+        if total > cap:
+            raise NhplanError(f"{system.name} needs brackets up to length {L} at least ({total:,} Hall basis "
+                              f"elements), more than the limit of {cap:,}; raise --max-brackets", entry="--system")
 
 
 class Brackets:
@@ -38,9 +65,10 @@ class Brackets:
         Longest bracket (level of the filtration) that may be asked for.
     """
 
-    def __init__(self, system, depth: int):
+    def __init__(self, system, depth: int, max_brackets: int | None = None):
         self.system = system
         self.depth = int(depth)
+        self.max_brackets = MAX_BRACKETS if max_brackets is None else int(max_brackets)
         self.words, self.labels, self.symbolic, self._funcs = [], [], [], []
         self._cache = {i: system.fields[i] for i in range(system.m)}
         self.built = 0
@@ -53,6 +81,13 @@ class Brackets:
         level = min(int(level), self.depth)
         if level <= self.built:
             return
+        total = sum(witt_dimension(s.m, L) for L in range(1, level + 1)) if s.m > 1 else 1
+        if total > self.max_brackets:
+            have = len(self.words)
+            from nhplan.errors import NhplanError
+            raise NhplanError(f"brackets up to length {level} are {total:,} Hall basis elements ({have:,} computed "
+                              f"so far), more than the limit of {self.max_brackets:,}; raise --max-brackets or "
+                              f"lower --depth", entry="--max-brackets")
         basis = hall_basis(s.m, level) if s.m > 1 else [0]
         names = ["g%d" % (i + 1) for i in range(s.m)]
         for L in range(self.built + 1, level + 1):
@@ -191,7 +226,8 @@ def _num(v):
 
 
 def analyze(system, point=None, depth: int | None = None, tol: float = 1e-8, seed: int = 0,
-            perturbations: int = 8, radius: float = 1e-3, symbolic: bool = False) -> Analysis:
+            perturbations: int = 8, radius: float = 1e-3, symbolic: bool = False,
+            max_brackets: int | None = None) -> Analysis:
     """Controllability analysis of ``system`` at ``point`` (default: the system's regular point).
 
     Parameters
@@ -205,6 +241,9 @@ def analyze(system, point=None, depth: int | None = None, tol: float = 1e-8, see
         points within ``radius`` (each coordinate) of ``point``.
     symbolic : bool
         Also compute the generic growth vector symbolically (:func:`symbolic_growth`).
+    max_brackets : int, optional
+        Refuse (an :class:`~nhplan.errors.NhplanError`) to compute more Hall-basis brackets than
+        this (default :data:`MAX_BRACKETS`); checked up front and before each level.
 
     Examples
     --------
@@ -222,7 +261,8 @@ def analyze(system, point=None, depth: int | None = None, tol: float = 1e-8, see
     if p.shape != (n,):
         from nhplan.errors import NhplanError
         raise NhplanError(f"expected {n} numbers ({', '.join(system.state_names)}), got {p.size}", entry="--at")
-    br = Brackets(system, depth)
+    check_size(system, max_brackets)
+    br = Brackets(system, depth, max_brackets)
     f0 = filtration(br, p, tol)
     notes = list(system.notes)
     if not f0.finite:

@@ -303,7 +303,36 @@ def get_system(name: str) -> System:
         raise NhplanError(f"system {base!r} takes no ':' argument", entry="--system")
     if base == "car-steer" and arg not in ("", "front", "rear"):
         raise NhplanError(f"car-steer takes ':front' or ':rear', got {arg!r}", entry="--system")
+    _check_dimension(base, arg)
     return SYSTEMS[base](arg or None)
+
+
+#: the most states a named system may have (its fields are built symbolically)
+MAX_SYSTEM_STATES = 64
+
+
+def _check_dimension(base: str, arg: str | None) -> None:
+    """Refuse, before any symbolic work, families whose state dimension would exceed
+    :data:`MAX_SYSTEM_STATES` (building trailers:1000 or nilpotent:50 would not finish)."""
+    from nhplan.analysis.hall import witt_dimension
+    if base in ("trailers", "trailers-steer"):
+        N = _int_arg(base, arg or "1")
+        n = N + (4 if base == "trailers-steer" else 3)
+    elif base == "chained":
+        n = _int_arg(base, arg or "4")
+    elif base == "brockett":
+        m = _int_arg(base, arg or "2")
+        n = m + m * (m - 1) // 2
+    elif base == "nilpotent":
+        k = _int_arg(base, arg or "3")
+        n = sum(witt_dimension(2, L) for L in range(1, min(max(k, 1), 40) + 1))
+    elif base == "chained-canonical":
+        m, k = _two_ints(base, arg, "3,2")
+        n = m + (m * (m - 1) // 2) * (2 * max(k, 1) - 1)
+    else:
+        return
+    if n > MAX_SYSTEM_STATES:
+        raise NhplanError(f"{base}:{arg} would have {n:,} states; at most {MAX_SYSTEM_STATES}", entry="--system")
 
 
 def load_system_file(path: str) -> System:

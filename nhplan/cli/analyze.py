@@ -6,7 +6,7 @@ import math
 
 import click
 
-from nhplan.cli.options import verbosity_options, dump_json, echo, parse_state
+from nhplan.cli.options import Number, dump_json, echo, parse_state, verbosity_options
 
 
 @click.command()
@@ -23,9 +23,14 @@ from nhplan.cli.options import verbosity_options, dump_json, echo, parse_state
               help="Print a P. Hall basis on M generators up to length K instead.")
 @click.option("--symbolic", is_flag=True,
               help="Also compute the generic growth vector symbolically (sympy; slow beyond ~5 states).")
+@click.option("--max-brackets", type=Number(1, 10 ** 7, integer=True), default=5000, show_default=True,
+              help="Refuse to compute more Hall-basis brackets than this (symbolic fields; their cost grows "
+                   "quickly with length and dimension).")
+@click.option("--time", "time_limit", type=Number(0, 86400, lo_open=True), default=8.0, show_default=True,
+              help="Time budget in seconds; an analysis not done by then ends with exit status 1.")
 @click.option("--json", "as_json", is_flag=True, help="Print JSON on stdout.")
 @click.pass_context
-def analyze(ctx, system_name, at, depth, hall, symbolic, as_json):
+def analyze(ctx, system_name, at, depth, hall, symbolic, max_brackets, time_limit, as_json):
     """Controllability of a nonholonomic system: growth vector, degree of
     nonholonomy, regularity, the Lie-algebra rank condition, and Brockett's
     necessary condition for stabilising a point by continuous feedback.
@@ -46,9 +51,14 @@ def analyze(ctx, system_name, at, depth, hall, symbolic, as_json):
     from nhplan.errors import NhplanError
     if hall is not None:
         from nhplan.analysis import hall_basis, sizes, to_string
+        from nhplan.analysis.hall import witt_dimension
         m, k = hall
         if m < 1 or k < 1 or m > 9 or k > 12:
             raise NhplanError(f"needs 1 <= M <= 9 generators and 1 <= K <= 12, got {m} {k}", entry="--hall")
+        count = sum(witt_dimension(m, L) for L in range(1, k + 1))
+        if count > max_brackets * 20:
+            raise NhplanError(f"a P. Hall basis on {m} generators up to length {k} has {count:,} elements, more "
+                              f"than the limit of {max_brackets * 20:,} (20 x --max-brackets)", entry="--hall")
         basis = hall_basis(m, k)
         names = [to_string(w) for w in basis]
         if as_json:
@@ -67,7 +77,14 @@ def analyze(ctx, system_name, at, depth, hall, symbolic, as_json):
         point = parse_state(at, "--at", sysm.n, sysm.angle_states)
     if depth is not None and not 1 <= depth <= 12:
         raise NhplanError(f"must be between 1 and 12, got {depth}", entry="--depth")
-    a = run(sysm, point, depth, symbolic=symbolic)
+    from nhplan.budget import BudgetExceeded, time_budget
+    try:
+        with time_budget(time_limit):
+            a = run(sysm, point, depth, symbolic=symbolic, max_brackets=max_brackets)
+    except BudgetExceeded:
+        click.echo(f"Error: {sysm.name}: the analysis was not done within --time {time_limit:g} s "
+                   f"(raise --time, lower --depth, or leave out --symbolic)", err=True)
+        ctx.exit(1)
     if as_json:
         dump_json(a.to_json(), "-")
         return
