@@ -181,17 +181,62 @@ _UniqueKeyLoader.add_implicit_resolver(
     list("-+0123456789"))
 
 
+#: the largest YAML file read (bytes): YAML is parsed at ~0.3 MB/s, so larger worlds belong in grid maps
+MAX_YAML_BYTES = 2 * 2 ** 20
+
+_CLoader = getattr(yaml, "CSafeLoader", None)
+if _CLoader is not None:
+    class _FastUniqueKeyLoader(_CLoader):
+        """libyaml's parser with the same constructors and resolvers as :class:`_UniqueKeyLoader`
+        (aliases and depth are checked on the event stream first: the C composer recurses)."""
+
+    _FastUniqueKeyLoader.add_constructor(yaml.resolver.BaseResolver.DEFAULT_MAPPING_TAG, _construct_mapping)
+    _FastUniqueKeyLoader.add_constructor("tag:yaml.org,2002:int", _construct_int)
+    _FastUniqueKeyLoader.add_implicit_resolver(
+        "tag:yaml.org,2002:float", _re.compile(r"^[-+]?(?:[0-9][0-9_]*)(?:\.[0-9_]*)?[eE][-+]?[0-9]+$"),
+        list("-+0123456789"))
+
+
+def _check_events(text: str) -> None:
+    """Refuse aliases and nesting deeper than :data:`MAX_YAML_DEPTH`, streaming the events (no
+    recursion, nothing built)."""
+    depth = 0
+    for ev in yaml.parse(text, Loader=_CLoader):
+        if isinstance(ev, yaml.AliasEvent):
+            raise yaml.composer.ComposerError(None, None, f"YAML aliases (*{ev.anchor}) are not accepted",
+                                              ev.start_mark)
+        if isinstance(ev, yaml.CollectionStartEvent):
+            depth += 1
+            if depth > MAX_YAML_DEPTH:
+                raise yaml.composer.ComposerError(None, None, f"nested deeper than {MAX_YAML_DEPTH} levels",
+                                                  ev.start_mark)
+        elif isinstance(ev, yaml.CollectionEndEvent):
+            depth -= 1
+
+
+def _load(text: str):
+    if _CLoader is None:
+        return yaml.load(text, Loader=_UniqueKeyLoader)
+    _check_events(text)
+    return yaml.load(text, Loader=_FastUniqueKeyLoader)
+
+
 def read_yaml(path, err=NhplanError) -> Any:
     """Read a YAML file; a missing file, a syntax error or a refused construct becomes one clear line."""
     import os
     p = os.fspath(path)
-    raw = read_bytes(p, err)
+    raw = read_bytes(p, err, MAX_FILE_BYTES)
+    if len(raw) > MAX_YAML_BYTES:
+        raise err(f"YAML file of {len(raw) / 2 ** 20:.1f} MB; nhplan reads YAML up to {MAX_YAML_BYTES / 2 ** 20:.0f} MB "
+                  "(larger worlds: a grid map, ROS or MovingAI)", file=p)
     try:
         text = raw.decode("utf-8")
     except UnicodeDecodeError:
         raise err("not a text (UTF-8) file", file=p) from None
+    if text.startswith("\ufeff"):
+        text = text[1:]
     try:
-        return yaml.load(text, Loader=_UniqueKeyLoader)
+        return _load(text)
     except yaml.MarkedYAMLError as e:
         mark = e.problem_mark or e.context_mark
         where = f"line {mark.line + 1}, column {mark.column + 1}" if mark else None
