@@ -99,8 +99,11 @@ def plan(world, vehicle, start, goal, *, planner: str = "auto", time_limit: floa
         Clearance (m) of the holonomic path; default ``min(0.15, 0.8 * clearance of start and goal)``
         as seen by the fast check.
     optimize : bool
-        Shortcut the path (``rounds`` attempts at most, stopping after ``patience``
-        failures in a row or ``optimize_time`` s).
+        Shortcut the path: over the path's vertices, over a small roadmap around it, then
+        ``rounds`` random attempts at most, stopping after ``patience`` failures in a row. These
+        stop on counted work, so the seed decides the path; ``time_limit`` and
+        ``OPTIMIZE_CAP x optimize_time`` s per optimisation are safety caps
+        (``stats["time_capped"]`` says when one stopped the work).
     cusp_cost : float
         Metres of length one cusp is worth to the shortcuts.
     restarts : int
@@ -147,6 +150,10 @@ def plan(world, vehicle, start, goal, *, planner: str = "auto", time_limit: floa
                           metrics={"time_s": {"total": time.perf_counter() - t0}},
                           stats={"traceback": traceback.format_exc()})
 
+
+#: the clock cap of one optimisation, in multiples of ``optimize_time`` (a safety net: the stages
+#: stop on counted work first)
+OPTIMIZE_CAP = 4.0
 
 #: states closer than this (m or rad, in every coordinate) are the same state: the path is empty
 SAME_STATE_TOL = 1e-9
@@ -316,37 +323,43 @@ def _plan(world, vehicle, start, goal, *, planner: str = "auto", time_limit: flo
     times["first_path"] = time.perf_counter() - t_start
     first_ok = cert.ok
     if optimize:
-        def optimise(ch, sd, budget):
+        # Each stage stops on counted work (rounds, attempts, patience), so the seed alone decides
+        # the result; the clock is only a safety net (--time, and OPTIMIZE_CAP x optimize_time per
+        # optimisation), and stats["time_capped"] says when it was the clock that stopped a stage.
+        hard = t_start + time_limit
+
+        def optimise(ch, sd):
             t1 = time.perf_counter()
-            o, vinfo = vertex_shortcut(ch, steer, cc, step=resolution, cusp_cost=cusp_cost,
-                                       deadline=t1 + 0.3 * budget)
-            o, rinfo = roadmap_shortcut(o, steer, cc, seed=sd, step=resolution, cusp_cost=cusp_cost,
-                                        deadline=t1 + 0.8 * budget)
+            cap = min(hard, t1 + OPTIMIZE_CAP * optimize_time)
+            o, vinfo = vertex_shortcut(ch, steer, cc, step=resolution, cusp_cost=cusp_cost, deadline=cap)
+            o, rinfo = roadmap_shortcut(o, steer, cc, seed=sd, step=resolution, cusp_cost=cusp_cost, deadline=cap)
             o, sst = shortcut(o, steer, cc, seed=sd, step=resolution, rounds=rounds, patience=patience,
-                              cusp_cost=cusp_cost, deadline=t1 + budget)
+                              cusp_cost=cusp_cost, deadline=cap)
+            if time.perf_counter() > cap:
+                stats["time_capped"] = True
             return o, {"vertex": vinfo, "roadmap": rinfo,
                        "random": {"attempts": sst.attempts, "accepted": sst.accepted, "stopped": sst.stopped}}
 
         t0 = time.perf_counter()
-        opt, info = optimise(chain, seed, optimize_time)
+        opt, info = optimise(chain, seed)
         stats["optimization"] = info
         best_cost = cost(opt.length, opt.cusps, cusp_cost)
         tries = [round(best_cost, 3)]
         # restarts: other holonomic paths lead to other local optima; keep the cheapest
         for k in range(1, restarts + 1 if steer.locally_controllable else 1):
-            left = t_start + time_limit - time.perf_counter()     # restarts only within --time
-            if left < 0.3:
+            left = hard - time.perf_counter()
+            if left <= 0:
                 stats["restarts_skipped"] = restarts - k + 1
+                stats["time_capped"] = True
                 break
             hk = holonomic_path(cc, start, goal, margin=m, planner=planner, time_limit=left, seed=seed + k)
             if hk.states is None:
                 continue
             ak = approximate(hk.states, steer, cc, reach=body_reach(vehicle), step=resolution,
-                             max_depth=max_depth, deadline=time.perf_counter() + time_limit)
+                             max_depth=max_depth, deadline=hard)
             if not ak.ok:
                 continue
-            ok_, _ = optimise(PathChain(ak.pieces), seed + k,
-                              min(optimize_time, max(0.1, t_start + time_limit - time.perf_counter())))
+            ok_, _ = optimise(PathChain(ak.pieces), seed + k)
             c = cost(ok_.length, ok_.cusps, cusp_cost)
             tries.append(round(c, 3))
             if c < best_cost - 1e-9:
