@@ -184,7 +184,12 @@ def plan(ctx, map_file, queries, start, goal, vehicle, planner, time_limit, seed
         ctx.exit(3)
     if bad_input is not None:
         raise bad_input
-    ctx.exit(0 if all(r.solved for r in results) else 1)
+    unsolved = [r for r in results if not r.solved]
+    if unsolved:
+        click.echo(f"not solved: {len(unsolved)} of {len(results)} quer{'ies' if len(results) > 1 else 'y'} ("
+                   + ", ".join(f"{r.query}: {r.status}" for r in unsolved[:5])
+                   + (", ..." if len(unsolved) > 5 else "") + ")", err=True)
+    ctx.exit(0 if not unsolved else 1)
 
 
 def _analysis(vehicle, start):

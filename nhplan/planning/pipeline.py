@@ -42,6 +42,10 @@ def steering_for(vehicle):
                       entry="--vehicle")
 
 
+#: the most points a refined clearance field may have (float64 values + float32 safe copy)
+MAX_FIELD_POINTS = 16_000_000
+
+
 def check_ends(world, vehicle, start, goal, checker=None, limits=None):
     """The collision checker to plan with, the fast check's clearance bound at the ends, and why
     the start or goal is refused (``(status, message, reason)``) or None.
@@ -60,14 +64,15 @@ def check_ends(world, vehicle, start, goal, checker=None, limits=None):
             return cc, 0.0, (st, f"the {which} is invalid: {reason}", reason)
     lb = float(cc.clearance_lb(np.array([start, goal])).min())
     for _ in range(2):
-        if lb > 0:
+        if lb > 0 or 4 * cc.field.values.size > MAX_FIELD_POINTS:   # a finer field would not fit
             break
         cc = CollisionChecker(world, vehicle, resolution=cc.field.h / 2)
         lb = float(cc.clearance_lb(np.array([start, goal])).min())
     if lb <= 0:
         st = PlanStatus.INVALID_START if cc.clearance_lb(start)[0] <= 0 else PlanStatus.INVALID_GOAL
         return cc, lb, (st, "the start or goal is closer than the collision check's tolerance "
-                            f"({cc.field.h:g} m cells) to an obstacle", None)
+                            f"({cc.field.h:g} m cells on this {max(world.size):g} m map) to an obstacle or the "
+                            "bounds", None)
     return cc, lb, None
 
 
