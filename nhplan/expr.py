@@ -135,11 +135,13 @@ def to_sympy(text, names: dict, entry: str | None = None):
                     raise NhplanError(f"division by zero in {text!r}", entry=entry)
                 return a / b
             if isinstance(op, ast.Pow):
-                if b.is_number and (not b.is_finite or abs(float(b)) > MAX_EXPONENT):
+                if b.is_number and (not b.is_finite or abs(complex(b.evalf())) > MAX_EXPONENT):
                     raise NhplanError(f"exponent {b} too large in {text!r} (at most {MAX_EXPONENT})",
                                       entry=entry)
-                if a.is_number and b.is_number and abs(float(b)) * math.log10(max(abs(float(a)), 1.0) + 1) > 300:
-                    raise NhplanError(f"number too large in {text!r}", entry=entry)
+                if a.is_number and b.is_number:
+                    mag, ex = abs(complex(a.evalf())), abs(complex(b.evalf()))
+                    if ex * math.log10(max(mag, 1.0) + 1) > 300:
+                        raise NhplanError(f"number too large in {text!r}", entry=entry)
                 return a ** b
             bad(f"the operator {type(op).__name__}")
         if isinstance(node, ast.Call):
