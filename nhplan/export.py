@@ -8,7 +8,7 @@ FORMAT = "nhplan-path/1"
 
 
 def path_json(samples, direction, s, segments, state_names, status="solved", metrics=None, extra=None) -> dict:
-    """The ``nhplan-path/1`` dictionary (DESIGN.md "Path JSON"); angles in radians."""
+    """The ``nhplan-path/1`` dictionary (docs/design.md, "Path JSON"); angles in radians."""
     S = np.asarray(samples, dtype=float)
     d = {
         "format": FORMAT,

@@ -86,7 +86,7 @@ class PlanResult:
         return self.status is PlanStatus.SOLVED
 
     def to_json(self) -> dict:
-        """The ``nhplan-path/1`` dictionary (DESIGN.md), with ``query``, ``message``, ``holonomic``, ``stats``."""
+        """The ``nhplan-path/1`` dictionary (docs/design.md, "Path JSON"), with ``query``, ``message``, ``holonomic``, ``stats``."""
         from nhplan.export import path_json
         from nhplan.world import to_file_frame
         off = tuple(self.world.offset or (0.0, 0.0))

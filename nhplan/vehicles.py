@@ -5,7 +5,7 @@ A :class:`Vehicle` is a small contract, in the spirit of python-control's
 ``x' = sum_i g_i(x) u_i`` as plain functions of the state, a footprint made of
 rigid bodies (the car and each trailer), and the limits the planner enforces.
 
-Models (DESIGN.md, "Vehicle models"):
+Models (docs/design.md, "Mathematics"):
 
 ``car``
     Reeds-Shepp car, rear-axle reference, state (x, y, yaw); inputs (v, w) with
@@ -287,7 +287,7 @@ def _body(spec: dict, entry: str, defaults: Body | None = None) -> Body:
 
 def vehicle_from_spec(spec: Any, name: str | None = None, angles: str = "deg",
                       entry: str = "vehicle") -> Vehicle:
-    """Build a :class:`Vehicle` from a spec mapping (DESIGN.md "Vehicle spec") or a preset name."""
+    """Build a :class:`Vehicle` from a spec mapping (docs/design.md, "Vehicle spec") or a preset name."""
     if isinstance(spec, str):
         return Vehicle.preset(spec)
     spec = mapping(spec, entry, _VEHICLE_KEYS, err=VehicleError)
@@ -388,7 +388,7 @@ PRESETS: dict[str, dict] = {
     # A generic mid-size passenger car (turning radius 4 m at the rear axle, as in Bench-MR).
     "car": {"model": "car", "wheelbase": 2.7, "min_turning_radius": 4.0,
             "length": 4.5, "width": 1.8, "rear_overhang": 0.9},
-    # The TPCAP benchmark car (shared/maps/tpcap/vehicle_and_format.json): lw 2.8, lf 0.96,
+    # The TPCAP benchmark car (TPCAP's vehicle_and_format.json, copied to tests/data/tpcap/): lw 2.8, lf 0.96,
     # lr 0.929, width 1.942, max steer 0.75 rad -> r = 2.8 / tan 0.75 = 3.0068 m.
     "tpcap": {"model": "car", "wheelbase": 2.8, "max_steer": math.degrees(0.75),
               "length": 0.929 + 2.8 + 0.96, "width": 1.942, "rear_overhang": 0.929},

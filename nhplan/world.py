@@ -8,7 +8,7 @@ cells are the truth for a grid map.
 
 Loaders are chosen by file suffix and content (see :data:`LOADERS`):
 
-- ``.yaml``/``.yml`` with ``nhplan: 1``: map format 1 (DESIGN.md);
+- ``.yaml``/``.yml`` with ``nhplan: 1``: map format 1 (docs/design.md);
 - ``.yaml`` with ``image:``: a ROS map_server occupancy grid;
 - ``.map``: a MovingAI grid map (queries from the ``.map.scen`` beside it);
 - ``.csv``: a TPCAP parking case.
@@ -432,7 +432,7 @@ def _obstacle(value, entry, to_rad):
 
 
 def load_format1(doc: dict, path: str) -> MapSpec:
-    """Map format 1 (DESIGN.md "Map file")."""
+    """Map format 1 (docs/design.md, "Map format 1")."""
     mapping(doc, "", _MAP_KEYS, err=MapError)
     if "nhplan" not in doc:
         raise MapError("missing format version: add 'nhplan: 1' at the top")
@@ -505,7 +505,7 @@ def query_name(value, entry) -> str:
 
 
 def load_ros(doc: dict, path: str) -> MapSpec:
-    """A ROS map_server YAML + image (DESIGN.md; shared/maps/README.md)."""
+    """A ROS map_server YAML + image (docs/design.md, "Map format 1": other formats)."""
     keys = ("image", "resolution", "origin", "negate", "occupied_thresh", "free_thresh", "mode")
     mapping(doc, "", keys, required=("image", "resolution", "origin"), err=MapError)
     res = positive(doc["resolution"], "resolution", MapError)

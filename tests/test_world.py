@@ -199,7 +199,7 @@ def test_ros_cells_are_the_truth():
 
 
 def test_ros_missing_image():
-    """shared/maps/ros/empty_room.yaml names empty.pgm, which is not there: a real broken reference."""
+    """tests/data/ros/empty_room.yaml names empty.pgm, which is not there: a real broken reference."""
     with pytest.raises(MapError, match="image file .*empty.pgm.* does not exist") as ei:
         load_map(DATA / "ros" / "empty_room.yaml")
     assert ei.value.entry == "image"

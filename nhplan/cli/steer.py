@@ -7,6 +7,8 @@ import math
 import click
 import numpy as np
 
+from nhplan.errors import NhplanError as NhplanErrorT
+
 from nhplan.cli.options import (Number, check_outputs, dump_json, echo, figure_options, fmt_pose, parse_state,
                                 verbosity_options)
 
@@ -65,6 +67,19 @@ def steer(ctx, model, system_name, method, radius, from_, to, vehicle, step, tim
       nhplan steer --system car-steer --from 0,0,0,0 --to 0,2,0,0 --png park.png
       nhplan steer --system chained:5 --method sinusoid-onestep --from 0,0,0,0,0 --to 1,0,0,0,1
     """
+    try:
+        return _steer(ctx, model, system_name, method, radius, from_, to, vehicle, step, time_limit, json_out,
+                      png, svg)
+    except (NhplanErrorT, click.exceptions.Exit, click.ClickException):
+        raise
+    except Exception as e:  # noqa: BLE001 - a bug: the JSON still says so, then exit 3
+        if json_out:
+            from nhplan.cli import internal_error_line
+            dump_json({"format": "nhplan-path/1", "status": "error", "message": internal_error_line(e)}, json_out)
+        raise
+
+
+def _steer(ctx, model, system_name, method, radius, from_, to, vehicle, step, time_limit, json_out, png, svg):
     from nhplan.errors import NhplanError
     from nhplan.steering import make_steering
     from nhplan.vehicles import load_vehicle

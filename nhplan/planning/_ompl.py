@@ -4,7 +4,8 @@ The rest of nhplan sees plain numpy arrays: :func:`solve` takes a state-space
 kind, bounds, a scalar validity function and an optional vectorised motion
 check, and returns the path's states as an ``(K, 3)`` array plus a status.
 
-Pitfalls handled here (``../shared/reference/ompl-2.0-python-notes.md``):
+Pitfalls of OMPL 2.0's Python bindings handled here (each found and reproduced with the ``ompl``
+wheel from PyPI):
 the RNG seed must be set before any OMPL object exists (and only once per
 process); validity callbacks must return a real ``bool``; solution paths are
 references and are copied out as floats at once; AORRTC is never used on
@@ -174,7 +175,7 @@ def _run(ss, si, key, time_limit, iterations):
     ss.setOptimizationObjective(ob.PathLengthOptimizationObjective(si))
     pl = getattr(og, PLANNERS[key][0])(si)
     if key == "aorrtc":
-        pl.setup()   # destroying an AORRTC that was never set up segfaults (gotcha 6)
+        pl.setup()   # destroying an AORRTC that was never set up segfaults
     ss.setPlanner(pl)
     anytime = PLANNERS[key][1]
     cap = float(iterations if iterations is not None else 4000) if anytime else math.inf
@@ -210,7 +211,7 @@ def _motion_validator_class():
 
     class MV(ob.MotionValidator):
         def __init__(self, si, check):
-            super().__init__(si)      # do not keep `si` on self (a reference cycle: gotcha 14)
+            super().__init__(si)      # do not keep `si` on self (a reference cycle that keeps OMPL objects alive)
             self._check = check
 
         def checkMotion(self, s1, s2):

@@ -171,7 +171,7 @@ class Steering:
     """
 
     name = "steering"
-    #: the topological property of DESIGN.md: d(a, b) -> 0 implies the path
+    #: the topological property (docs/design.md, "The method"): d(a, b) -> 0 implies the path
     #: stays in a ball around a that shrinks to 0. Needed for complete subdivision.
     locally_controllable = False
     reversible = True

@@ -354,7 +354,7 @@ class TrailerChain:
     ``steer=True`` (thesis eq. 5.10): state (x, y, steer, yaw, trailer yaws ...), inputs
     (v, steering rate), wheelbase ``l``. Hitches at the axle centres, lengths ``hitch``.
 
-    ``z1 = x_N``, ``z_n = y_N`` and ``z_(k-1) = L_g1 z_k / L_g1 z1`` (DESIGN.md), which along
+    ``z1 = x_N``, ``z_n = y_N`` and ``z_(k-1) = L_g1 z_k / L_g1 z1`` (docs/design.md, "Mathematics"), which along
     the motion is ``z_(n-j) = d^j y_N / d x_N^j``: the chained coordinates are the jet of the
     last trailer's path as a graph over ``x_N``. nhplan computes both maps numerically with
     Taylor series (:mod:`nhplan.steering.jets`), for any ``N`` in microseconds, instead of

@@ -3,7 +3,7 @@ with a bounded turning radius (Reeds & Shepp 1990). Exact, all 48 words.
 
 Locally controllable: as b -> a the whole curve stays in a ball around a that
 shrinks to zero (a sideways step of delta costs about sqrt(delta)), so it has the
-topological property the subdivision planner needs (DESIGN.md).
+topological property the subdivision planner needs (docs/design.md, "The method").
 """
 
 from __future__ import annotations
