@@ -19,6 +19,10 @@ KIND_CODE = {"L": 1, "S": 2, "R": 3}
 CODE_KIND = {1: "L", 2: "S", 3: "R"}
 
 
+#: the most samples one local path may be cut into
+MAX_SAMPLES = 5_000_000
+
+
 @dataclass
 class LocalPath:
     """A local path of arcs and straights between two SE(2) poses.
@@ -73,8 +77,13 @@ class LocalPath:
         s : ndarray (M,)
             Arc length of the reference point from ``q0``.
         """
-        if step <= 0:
+        if not step > 0:
             raise ValueError("step must be positive")
+        # a degenerate path (a length that is not finite, or absurd for the step) must not
+        # allocate: this is a bug upstream, reported as one, never a MemoryError
+        if not math.isfinite(self.length) or self.length / step > MAX_SAMPLES:
+            raise ValueError(f"a local path of length {self.length!r} m cannot be sampled every {step:g} m "
+                             f"(at most {MAX_SAMPLES:.0e} samples)")
         states, gear, s = sample_segments(float(self.q0[0]), float(self.q0[1]), float(self.q0[2]),
                                           self._codes(), np.asarray(self.lengths, dtype=float),
                                           float(self.radius), float(step))
