@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 FORMAT = "nhplan-path/1"
@@ -51,3 +53,21 @@ def write_csv(path, samples, direction, s, state_names):
         w.writerow(list(state_names) + ["gear", "s"])
         for row, g, sv in zip(np.asarray(samples).tolist(), direction, s):
             w.writerow([repr(float(v)) for v in row] + [int(g), repr(float(sv))])   # round-trip exact
+
+
+def plain(o):
+    """``o`` made ready for strict JSON: numpy arrays and scalars become Python lists and numbers,
+    NaN and infinities become ``None`` (JSON has neither), dicts, lists and tuples recursively."""
+    if isinstance(o, dict):
+        return {k: plain(v) for k, v in o.items()}
+    if isinstance(o, (list, tuple)):
+        return [plain(v) for v in o]
+    if isinstance(o, np.ndarray):
+        return plain(o.tolist())
+    if isinstance(o, np.bool_):
+        return bool(o)
+    if isinstance(o, np.integer):
+        return int(o)
+    if isinstance(o, (float, np.floating)):
+        return float(o) if math.isfinite(float(o)) else None
+    return o

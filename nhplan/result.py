@@ -87,7 +87,7 @@ class PlanResult:
 
     def to_json(self) -> dict:
         """The ``nhplan-path/1`` dictionary (docs/design.md, "Path JSON"), with ``query``, ``message``, ``holonomic``, ``stats``."""
-        from nhplan.export import path_json
+        from nhplan.export import path_json, plain
         from nhplan.world import to_file_frame
         off = tuple(self.world.offset or (0.0, 0.0))
         stats = {k: v for k, v in self.stats.items() if k != "traceback"}
@@ -95,7 +95,7 @@ class PlanResult:
                  "map": self.world.name, "start": to_file_frame(self.start, off).tolist(),
                  "goal": to_file_frame(self.goal, off).tolist(),
                  "holonomic": None if self.holonomic is None else to_file_frame(self.holonomic, off).tolist(),
-                 "stats": _plain(stats)}
+                 "stats": plain(stats)}
         if any(off):
             # planned in the map's local frame (world = file - offset); everything here is in the file's
             extra["frame_offset"] = list(off)
@@ -108,7 +108,7 @@ class PlanResult:
         s = self.s if self.s is not None else np.zeros(0)
         segs = self.chain.segments() if self.chain is not None and self.solved else []
         return path_json(S, g, s, segs, self.names, status=str(self.status),
-                         metrics=_plain(self.metrics), extra=extra)
+                         metrics=plain(self.metrics), extra=extra)
 
     def summary(self) -> str:
         """A few human-readable lines."""
@@ -137,19 +137,3 @@ class PlanResult:
         """Draw the result (see :func:`nhplan.plotting.plot_plan`); returns the Axes."""
         from nhplan.plotting import plot_plan
         return plot_plan(self, ax=ax, footprints=footprints, title=title)
-
-
-def _plain(d):
-    if isinstance(d, dict):
-        return {k: _plain(v) for k, v in d.items()}
-    if isinstance(d, (list, tuple)):
-        return [_plain(v) for v in d]
-    if isinstance(d, np.ndarray):
-        return d.tolist()
-    if isinstance(d, (np.floating,)):
-        return float(d)
-    if isinstance(d, (np.integer,)):
-        return int(d)
-    if isinstance(d, float) and not math.isfinite(d):
-        return None
-    return d

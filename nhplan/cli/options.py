@@ -90,7 +90,8 @@ def echo(ctx, text: str = "", **kw):
 
 def dump_json(obj, dest: str | None):
     """JSON to a file, or to stdout for ``-``."""
-    text = json.dumps(_nan_to_none(obj), indent=1, default=_default, allow_nan=False)
+    from nhplan.export import plain
+    text = json.dumps(plain(obj), indent=1, default=_default, allow_nan=False)
     if dest in (None, "-"):
         sys.stdout.write(text + "\n")
     else:
@@ -99,19 +100,6 @@ def dump_json(obj, dest: str | None):
                 f.write(text + "\n")
         except OSError as e:
             raise NhplanError(f"cannot write {dest!r}: {e.strerror}", entry="--json") from None
-
-
-def _nan_to_none(o):
-    """Strict JSON has no NaN or infinity: they become null."""
-    if isinstance(o, dict):
-        return {k: _nan_to_none(v) for k, v in o.items()}
-    if isinstance(o, (list, tuple)):
-        return [_nan_to_none(v) for v in o]
-    if isinstance(o, np.ndarray):
-        return _nan_to_none(o.tolist())
-    if isinstance(o, (float, np.floating)) and not math.isfinite(float(o)):
-        return None
-    return o
 
 
 def _default(o):
