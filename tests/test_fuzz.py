@@ -51,20 +51,52 @@ def independent_check(result, doc, vehicle):
     for o in doc["obstacles_world"]:
         obstacles.append(shapely.Polygon(o) if isinstance(o, list) else shapely.Point(o[0], o[1]).buffer(o[2], 256))
     obs = shapely.union_all(obstacles) if obstacles else shapely.Polygon()
-    body = vehicle.body
+    names = list(result.names)
+    trailer_cols = [names.index(f"trailer{i + 1}_yaw") for i in range(len(vehicle.trailers))]
+
+    def bodies(p):
+        """(pose, length, width, rear overhang, radius) of the car and each trailer, chained by hitches."""
+        x, y = p[0], p[1]
+        out = [((x, y, p[2]), vehicle.body)]
+        for tr, col in zip(vehicle.trailers, trailer_cols):
+            x, y = x - tr.hitch * math.cos(p[col]), y - tr.hitch * math.sin(p[col])
+            out.append(((x, y, p[col]), tr.body))
+        return out
+
     poses = [S[0]]
     for a, c in zip(S[:-1], S[1:]):
         mid = (a + c) / 2
-        mid[2] = a[2] + math.remainder(c[2] - a[2], 2 * math.pi) / 2
+        for col in [2] + trailer_cols:
+            mid[col] = a[col] + math.remainder(c[col] - a[col], 2 * math.pi) / 2
         poses += [mid, c]
+    hit = None
     for p in poses:
-        if body.radius is not None:
-            fp = shapely.Point(p[0], p[1]).buffer(body.radius, 256)
-        else:
-            fp = _footprint(p, body.length, body.width, body.rear_overhang)
-        if not box.contains(fp) or fp.intersects(obs):
-            problems.append(f"collision at {p[:3]}")
+        for pose, body in bodies(p):
+            if body.radius is not None:
+                fp = shapely.Point(pose[0], pose[1]).buffer(body.radius, 256)
+            else:
+                fp = _footprint(pose, body.length, body.width, body.rear_overhang)
+            if not box.contains(fp) or fp.intersects(obs):
+                hit = p
+        if hit is not None:
+            problems.append(f"collision at {hit[:3]}")
             break
+    if trailer_cols:      # hitch angles inside the limit (no jack-knife), every trailer rolling without slip
+        prev = S[:, [2] + trailer_cols[:-1]]
+        rel = np.abs(np.remainder(prev - S[:, trailer_cols] + math.pi, 2 * math.pi) - math.pi)
+        if rel.max() >= vehicle.max_hitch_angle:
+            problems.append(f"hitch angle {math.degrees(rel.max()):.1f} deg")
+        for k, col in enumerate(trailer_cols):
+            axle = np.array([bodies(p)[k + 1][0][:2] for p in S])
+            da = np.diff(axle, axis=0)
+            h = np.stack([np.cos(S[:-1, col]), np.sin(S[:-1, col])], axis=1)
+            dsa = np.hypot(da[:, 0], da[:, 1])
+            lat = np.abs(h[:, 0] * da[:, 1] - h[:, 1] * da[:, 0])
+            if np.any(lat > 0.05 * dsa + 1e-6):
+                problems.append(f"trailer {k + 1} slides sideways {lat.max():.3g} m")
+    if "steer" in names and vehicle.model == "car-steer":
+        if np.abs(S[:, names.index("steer")]).max() > vehicle.max_steer + 1e-9:
+            problems.append("steering angle beyond its limit")
     d = np.diff(S[:, :2], axis=0)
     ds = np.hypot(d[:, 0], d[:, 1])
     heading = np.stack([np.cos(S[:-1, 2]), np.sin(S[:-1, 2])], axis=1)
@@ -85,8 +117,8 @@ def independent_check(result, doc, vehicle):
 # ------------------------------------------------------------------ random worlds
 @st.composite
 def scenes(draw):
-    W = draw(st.floats(14, 40))
-    H = draw(st.floats(10, 30))
+    W = draw(st.floats(20, 50))
+    H = draw(st.floats(14, 36))
     far = draw(st.sampled_from([0.0, 0.0, 1.0e6, 4.5e9]))
     n = draw(st.integers(0, 6))
     obstacles = []
@@ -98,11 +130,12 @@ def scenes(draw):
         else:
             obstacles.append(("circle", cx, cy, draw(st.floats(0.2, 3))))
     def pose():
-        return [draw(st.floats(1, W - 1)), draw(st.floats(1, H - 1)), draw(st.floats(-720, 720))]
+        return [draw(st.floats(W / 4, W - 3)), draw(st.floats(3, H - 3)), draw(st.floats(-720, 720))]
     start, goal = pose(), pose()
     if draw(st.integers(0, 9)) == 0:
         goal = list(start)
-    vehicle = draw(st.sampled_from(["car", "car", "tpcap", "point", "dubins"]))
+    vehicle = draw(st.sampled_from(["car", "car", "tpcap", "point", "dubins", "car-steer", "truck-trailer",
+                                    "car-2-trailers"]))
     return dict(W=W, H=H, far=far, obstacles=obstacles, start=start, goal=goal, vehicle=vehicle,
                 seed=draw(st.integers(0, 50)), time=draw(st.sampled_from([0.5, 1.0])))
 
