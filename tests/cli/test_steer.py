@@ -97,3 +97,19 @@ def test_steer_system_trailers_steer_and_canonical():
     assert r.exit_code == 0 and "final error" in r.output
     r = run("steer", "--system", "chained-canonical:2", "--from", "0,0,0,0,0", "--to", "1,1,0,0.5,-0.5")
     assert r.exit_code == 2 and "m,k" in r.output
+
+
+def test_the_curve_check_can_fail():
+    # the check behind `steer`'s "solved": a curve whose segments do not reach the goal is refused
+    import dataclasses
+    import numpy as np
+    from nhplan.cli.steer import check_curve
+    from nhplan.steering import make_steering
+    q0, q1 = np.array([0.0, 0.0, 0.0]), np.array([3.0, 2.0, 0.5])
+    p = make_steering("reeds-shepp", 4.0).path(q0, q1)
+    S, g, s = p.sample(0.05)
+    assert check_curve(p, q0, q1, S, s, 0.05) is None
+    bent = dataclasses.replace(p, lengths=np.asarray(p.lengths) * 1.01)
+    assert "from the goal" in check_curve(bent, q0, q1, *bent.sample(0.05)[::2], 0.05)
+    assert "apart" in check_curve(p, q0, q1, S[::3], s[::3], 0.05)
+    assert "not finite" in check_curve(p, q0, q1, S * np.nan, s, 0.05)
