@@ -25,7 +25,7 @@ VALID_MAPS = {"angles-rad", "at1e9", "at1e9b", "bigyaw", "bom", "dupvert", "outs
 # and what a refusal says, where the problem is a specific one
 MAP_WORDS = {
     "bomb-desc": "aliases", "bomb-name": "aliases", "bomb-name2": "aliases", "bomb-start": "aliases",
-    "deep10000": "nested deeper", "deep500": "nested deeper", "deepmap": "nested deeper",
+    "deep10000": "nest", "deep500": "nest", "deepmap": "nest",   # libyaml may stop it first ("nesting depth")
     "hugeint": "number too large", "huge1e300": "coordinates up to", "at1e15": "coordinates up to",
     "mergekey": "not accepted", "qname-slash": "query names may hold", "qname-list": "expected a name",
     "disc-corner": "touches obstacle", "edge-touch": "touches obstacle", "edge-corner": "touches obstacle",
