@@ -172,13 +172,18 @@ def _construct_int(loader, node):
     return yaml.SafeLoader.construct_yaml_int(loader, node)
 
 
-_UniqueKeyLoader.add_constructor(yaml.resolver.BaseResolver.DEFAULT_MAPPING_TAG, _construct_mapping)
-_UniqueKeyLoader.add_constructor("tag:yaml.org,2002:int", _construct_int)
-# YAML 1.2 floats: 1e-9, 1E6, -2.5e+3 (YAML 1.1 wants a dot: 1.0e-9)
-import re as _re  # noqa: E402
-_UniqueKeyLoader.add_implicit_resolver(
-    "tag:yaml.org,2002:float", _re.compile(r"^[-+]?(?:[0-9][0-9_]*)(?:\.[0-9_]*)?[eE][-+]?[0-9]+$"),
-    list("-+0123456789"))
+def _configure(loader_cls):
+    """The constructors and resolvers both loaders share: no duplicate keys or merge keys, no
+    huge integers, and YAML 1.2 floats such as 1e-9, 1E6, -2.5e+3 (YAML 1.1 wants a dot: 1.0e-9)."""
+    import re
+    loader_cls.add_constructor(yaml.resolver.BaseResolver.DEFAULT_MAPPING_TAG, _construct_mapping)
+    loader_cls.add_constructor("tag:yaml.org,2002:int", _construct_int)
+    loader_cls.add_implicit_resolver("tag:yaml.org,2002:float",
+                                     re.compile(r"^[-+]?(?:[0-9][0-9_]*)(?:\.[0-9_]*)?[eE][-+]?[0-9]+$"),
+                                     list("-+0123456789"))
+
+
+_configure(_UniqueKeyLoader)
 
 
 #: the largest YAML file read (bytes): YAML is parsed at ~0.3 MB/s, so larger worlds belong in grid maps
@@ -190,11 +195,7 @@ if _CLoader is not None:
         """libyaml's parser with the same constructors and resolvers as :class:`_UniqueKeyLoader`
         (aliases and depth are checked on the event stream first: the C composer recurses)."""
 
-    _FastUniqueKeyLoader.add_constructor(yaml.resolver.BaseResolver.DEFAULT_MAPPING_TAG, _construct_mapping)
-    _FastUniqueKeyLoader.add_constructor("tag:yaml.org,2002:int", _construct_int)
-    _FastUniqueKeyLoader.add_implicit_resolver(
-        "tag:yaml.org,2002:float", _re.compile(r"^[-+]?(?:[0-9][0-9_]*)(?:\.[0-9_]*)?[eE][-+]?[0-9]+$"),
-        list("-+0123456789"))
+    _configure(_FastUniqueKeyLoader)
 
 
 def _check_events(text: str) -> None:

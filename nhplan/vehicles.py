@@ -227,6 +227,17 @@ class Vehicle:
             out[..., i] = out[..., 2] if self.model == "trailers" else 0.0
         return out
 
+    def input_state(self, pose) -> np.ndarray:
+        """A pose or state given by a user as a full state: :meth:`complete_state`, with headings of
+        any size (the car's and the trailers' yaws) wrapped into [-pi, pi); yaws already within
+        +-pi and steering angles (a limit, not a heading) are kept as they are."""
+        from nhplan.geometry import wrap_angle
+        s = np.array(self.complete_state(pose), dtype=float)
+        for i, nm in enumerate(self.state_names):
+            if nm.endswith("yaw") and abs(s[..., i]).max(initial=0.0) > math.pi:
+                s[..., i] = np.where(np.abs(s[..., i]) > math.pi, wrap_angle(s[..., i]), s[..., i])
+        return s
+
     def describe(self) -> str:
         b = self.body
         shape = f"disc r={b.radius:g} m" if b.radius is not None else \

@@ -26,7 +26,6 @@ from typing import Any, Callable
 import numpy as np
 
 from nhplan.errors import MapError, QueryError, NhplanError
-from nhplan.geometry import wrap_angle
 from nhplan.spec import mapping, number, numbers, positive, read_text, read_yaml, read_bytes
 
 FORMAT_VERSION = 1
@@ -270,11 +269,7 @@ class Query:
                 counts = "3" if vehicle.n == 3 else f"3 or {vehicle.n}"
                 raise QueryError(f"expected {counts} numbers ({names}), got {len(pose)}",
                                  entry=f"{self.entry or self.name}.{which}")
-            s = np.array(vehicle.complete_state(pose), dtype=float)
-            for i, nm in enumerate(vehicle.state_names):
-                if nm.endswith("yaw") and abs(s[i]) > math.pi:   # headings of any size are wrapped
-                    s[i] = float(wrap_angle(s[i]))                 # (steering angles are limits)
-            out.append(s)
+            out.append(vehicle.input_state(pose))      # headings of any size wrapped
         return out[0], out[1]
 
 

@@ -141,10 +141,8 @@ def _pose(text, entry):
     if max(abs(q[0]), abs(q[1])) > MAX_COORDINATE:
         raise NhplanError(f"coordinates within +-{MAX_COORDINATE:.0e} m (a map's local frame), got "
                           f"{max(abs(q[0]), abs(q[1])):.3g}", entry=entry)
-    if abs(q[2]) > math.pi:
-        from nhplan.geometry import wrap_angle
-        q[2] = float(wrap_angle(q[2]))
-    return q
+    from nhplan.vehicles import Vehicle
+    return Vehicle.preset("car").input_state(q)        # headings of any size wrapped
 
 
 def check_curve(p, q0, q1, S, s, step) -> str | None:

@@ -20,6 +20,7 @@ from nhplan.planning.optimize import roadmap_shortcut, shortcut, vertex_shortcut
 from nhplan.planning.subdivide import approximate
 from nhplan.result import PlanResult, PlanStatus
 from nhplan.steering import Dubins, ReedsShepp
+from nhplan.world import MAX_COORDINATE
 
 #: models the planner handles: Reeds-Shepp or Dubins steering, or sinusoids on the chained form
 PLANNABLE = ("car", "dubins", "car-steer", "trailers")
@@ -162,8 +163,6 @@ OPTIMIZE_CAP = 4.0
 
 #: states closer than this (m or rad, in every coordinate) are the same state: the path is empty
 SAME_STATE_TOL = 1e-9
-#: the coordinates (m) a start or goal may have (a double keeps ~2e-6 m of resolution at 1e10)
-MAX_COORDINATE = 1.0e10
 
 
 def _in_range(value, name, lo, hi, lo_open=False, integer=False):
@@ -180,7 +179,6 @@ def _in_range(value, name, lo, hi, lo_open=False, integer=False):
 def check_arguments(vehicle, start, goal, *, time_limit, seed, resolution, margin, cusp_cost, restarts, planner):
     """Validate :func:`plan`'s arguments before any work; returns start and goal as full states
     (yaws wrapped). Errors name the argument (``time_limit``, ``goal[2]``)."""
-    from nhplan.geometry import wrap_angle
     _in_range(time_limit, "time_limit", 0.0, 86400.0, lo_open=True)
     _in_range(seed, "seed", 0, 2 ** 31 - 1, integer=True)
     _in_range(resolution, "resolution", 1e-3, 1.0)
@@ -200,14 +198,10 @@ def check_arguments(vehicle, start, goal, *, time_limit, seed, resolution, margi
             raise NhplanError(f"expected 3 or {vehicle.n} numbers ({', '.join(vehicle.state_names)}), got {len(s)}",
                               entry=which)
         for i, v in enumerate(s):
-            if not math.isfinite(v) or (i < 2 and abs(v) > MAX_COORDINATE):
+            if not math.isfinite(v) or (i < 2 and abs(v) > MAX_COORDINATE):      # world.MAX_COORDINATE
                 raise NhplanError(f"expected a finite number{' within +-1e10 m' if i < 2 else ''}, got {v!r}",
                                   entry=f"{which}[{i}]")
-        s = np.array(vehicle.complete_state(s), dtype=float)
-        for i, nm in enumerate(vehicle.state_names):
-            if nm.endswith("yaw") and abs(s[i]) > math.pi:
-                s[i] = float(wrap_angle(s[i]))
-        out.append(s)
+        out.append(vehicle.input_state(s))
     return out[0], out[1]
 
 
