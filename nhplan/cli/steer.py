@@ -34,7 +34,7 @@ from nhplan.cli.options import (Number, check_outputs, dump_json, echo, figure_o
               help="Vehicle whose footprint is drawn (and whose radius is the default).")
 @click.option("--step", type=Number(1e-4, 100), default=0.05, show_default=True,
               help="Sample spacing (m) for --json (1e-4 to 100).")
-@click.option("--time", "time_limit", type=Number(0, 3600, lo_open=True), default=10.0, show_default=True,
+@click.option("--time", "time_limit", type=Number(0, 3600, lo_open=True), default=8.0, show_default=True,
               help="Time budget in seconds; a steering not done by then ends with the status 'timeout'.")
 @click.option("--json", "json_out", metavar="FILE|-", default=None,
               help="Write the path (nhplan-path/1) to FILE, or '-' for stdout.")
