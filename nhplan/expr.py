@@ -12,7 +12,7 @@ Example
 >>> import sympy as sp
 >>> x, th = sp.symbols("x theta")
 >>> to_sympy("x * cos(theta) + 2**-1", {"x": x, "theta": th})
-x*cos(theta) + 0.5
+x*cos(theta) + 1/2
 """
 
 from __future__ import annotations

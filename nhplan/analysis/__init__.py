@@ -7,7 +7,8 @@
 
 from nhplan.analysis.brockett import brockett_condition
 from nhplan.analysis.hall import grayson_grossman, hall_basis, sizes, to_string, witt_dimension
-from nhplan.analysis.lie import Analysis, Brackets, analyze, filtration, lie_bracket, numerical_rank
+from nhplan.analysis.lie import Analysis, Brackets, analyze, filtration, lie_bracket
+from nhplan.analysis.rank import numerical_rank
 from nhplan.analysis.systems import System, get_system, load_system_file, system_names
 
 __all__ = ["analyze", "Analysis", "Brackets", "filtration", "lie_bracket", "numerical_rank", "brockett_condition",

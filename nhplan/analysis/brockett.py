@@ -18,11 +18,12 @@ from __future__ import annotations
 
 import numpy as np
 
+from nhplan.analysis.rank import numerical_rank
+
 
 def brockett_condition(system, point, tol: float = 1e-8) -> dict:
     """``{"verdict": "fails" | "satisfied" | "inconclusive", "reason": str, "advice": str}``."""
     import sympy as sp
-    from nhplan.analysis.lie import numerical_rank
     x = sp.Matrix(system.x)
     p = np.asarray(point, dtype=float)
     n, m = system.n, system.m

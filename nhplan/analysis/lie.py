@@ -17,7 +17,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from nhplan.analysis.brockett import brockett_condition
 from nhplan.analysis.hall import hall_basis, length, to_string, witt_dimension
+from nhplan.analysis.rank import numerical_rank
 
 
 def lie_bracket(f, g, x):
@@ -115,16 +117,6 @@ class Brackets:
             if count:
                 cols.append(np.array([float(v) for v in f(p)]).reshape(count, n).T)
         return np.hstack(cols) if cols else np.zeros((n, 0))
-
-
-def numerical_rank(M: np.ndarray, tol: float = 1e-8) -> tuple[int, float, float, float]:
-    """(rank, threshold, smallest kept singular value, largest dropped) of ``M``."""
-    if M.size == 0:
-        return 0, 0.0, math.nan, math.nan
-    s = np.linalg.svd(M, compute_uv=False)
-    thr = tol * max(s[0], 1e-300)
-    r = int(np.sum(s > thr))
-    return r, float(thr), float(s[r - 1]) if r else math.nan, float(s[r]) if r < len(s) else 0.0
 
 
 def symbolic_growth(br: Brackets, max_level: int | None = None) -> list[int]:
@@ -253,7 +245,6 @@ def analyze(system, point=None, depth: int | None = None, tol: float = 1e-8, see
     ([2, 3, 4], 2, 'fails')
     """
     import time
-    from nhplan.analysis.brockett import brockett_condition
     t0 = time.perf_counter()
     n, m = system.n, system.m
     depth = int(depth or max(1, n - m + 1))
