@@ -22,9 +22,9 @@ def check_target(path) -> str:
         return "pillow"
     if ext == ".mp4":
         if shutil.which("ffmpeg") is None:
-            raise NhplanError("MP4 needs ffmpeg on the PATH (not found); write a .gif instead", entry="--animate")
+            raise NhplanError("MP4 needs ffmpeg on the PATH (not found); write a .gif instead", entry="animation")
         return "ffmpeg"
-    raise NhplanError(f"animation must be .gif or .mp4, got {ext or 'no suffix'!r}", entry="--animate")
+    raise NhplanError(f"animation must be .gif or .mp4, got {ext or 'no suffix'!r}", entry="animation")
 
 
 def frame_indices(result, frames: int) -> np.ndarray:
@@ -44,7 +44,7 @@ def animate_plan(result, path, *, frames: int = 100, fps: int = 20, dpi: int = 7
     Returns the path written.
     """
     if not result.solved or result.samples is None:
-        raise NhplanError("only a solved path can be animated", entry="--animate")
+        raise NhplanError("only a solved path can be animated", entry="animation")
     writer = check_target(path)
     from matplotlib import animation
     from matplotlib.patches import Polygon as MplPolygon

@@ -367,12 +367,12 @@ def load_vehicle(name_or_file: str | os.PathLike) -> Vehicle:
     s = os.fspath(name_or_file)
     if not s.strip():
         raise VehicleError(f"expected a preset ({', '.join(PRESETS)}) or a YAML file, got an empty name",
-                           entry="--vehicle")
+                           entry="vehicle")
     if s in PRESETS:
         return Vehicle.preset(s)
     if not (s.endswith((".yaml", ".yml")) or os.path.sep in s or os.path.exists(s)):
         raise VehicleError(f"unknown vehicle preset {s!r}; presets: {', '.join(PRESETS)} (or give a YAML file)",
-                           entry="--vehicle")
+                           entry="vehicle")
     doc = read_yaml(s, VehicleError)
     if not isinstance(doc, dict):
         raise VehicleError(f"expected a vehicle mapping (model, sizes, ...), got "

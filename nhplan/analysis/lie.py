@@ -43,7 +43,7 @@ def check_size(system, max_brackets: int | None = None) -> None:
     n, m = system.n, system.m
     if n > MAX_STATES or m > MAX_INPUTS:
         raise NhplanError(f"{system.name} has {n} states and {m} inputs; nhplan analyses at most {MAX_STATES} "
-                          f"states and {MAX_INPUTS} inputs", entry="--system")
+                          f"states and {MAX_INPUTS} inputs", entry="system")
     cap = MAX_BRACKETS if max_brackets is None else int(max_brackets)
     total, L = 0, 0
     while total < n:          # the rank is at most the number of brackets computed
@@ -53,7 +53,7 @@ def check_size(system, max_brackets: int | None = None) -> None:
             break
         if total > cap:
             raise NhplanError(f"{system.name} needs brackets up to length {L} at least ({total:,} Hall basis "
-                              f"elements), more than the limit of {cap:,}; raise --max-brackets", entry="--system")
+                              f"elements), more than the limit of {cap:,} (max_brackets)", entry="system")
 
 
 class Brackets:
@@ -88,8 +88,8 @@ class Brackets:
             have = len(self.words)
             from nhplan.errors import NhplanError
             raise NhplanError(f"brackets up to length {level} are {total:,} Hall basis elements ({have:,} computed "
-                              f"so far), more than the limit of {self.max_brackets:,}; raise --max-brackets or "
-                              f"lower --depth", entry="--max-brackets")
+                              f"so far), more than the limit of {self.max_brackets:,} (max_brackets); raise it or "
+                              f"lower the depth", entry="max_brackets")
         basis = hall_basis(s.m, level) if s.m > 1 else [0]
         names = ["g%d" % (i + 1) for i in range(s.m)]
         for L in range(self.built + 1, level + 1):
@@ -251,7 +251,7 @@ def analyze(system, point=None, depth: int | None = None, tol: float = 1e-8, see
     p = np.asarray(point if point is not None else system.point, dtype=float)
     if p.shape != (n,):
         from nhplan.errors import NhplanError
-        raise NhplanError(f"expected {n} numbers ({', '.join(system.state_names)}), got {p.size}", entry="--at")
+        raise NhplanError(f"expected {n} numbers ({', '.join(system.state_names)}), got {p.size}", entry="point")
     check_size(system, max_brackets)
     br = Brackets(system, depth, max_brackets)
     f0 = filtration(br, p, tol)

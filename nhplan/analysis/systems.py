@@ -103,7 +103,7 @@ def trailers(N: int, steer: bool = False, l: float = 1.0, d: float = 1.0):
     """
     import sympy as sp
     if N < 1:
-        raise NhplanError(f"needs at least one trailer, got {N}", entry="--system")
+        raise NhplanError(f"needs at least one trailer, got {N}", entry="system")
     x, y = sp.symbols("x y")
     th = (sp.Symbol("yaw"),) + tuple(sp.Symbol(f"trailer{i}_yaw") for i in range(1, N + 1))
     # trailer i turns with the component of the previous body's velocity across it
@@ -165,7 +165,7 @@ def rolling_sphere(rho: float = 1.0):
 def chained(n: int):
     import sympy as sp
     if n < 2:
-        raise NhplanError(f"chained:n needs n >= 2, got {n}", entry="--system")
+        raise NhplanError(f"chained:n needs n >= 2, got {n}", entry="system")
     z = sp.symbols(f"z1:{n + 1}")
     g1 = _col(1, 0, *z[1:n - 1])
     g2 = _col(0, 1, *([0] * (n - 2)))
@@ -185,7 +185,7 @@ def chained_canonical(m: int = 3, k: int = 2):
     import sympy as sp
     if m < 2 or k < 1:
         raise NhplanError(f"chained-canonical:m,k needs m >= 2 inputs and k >= 1 levels, got {m},{k}",
-                          entry="--system")
+                          entry="system")
     h0 = [sp.Symbol(f"h0_{p + 1}") for p in range(m)]
     names = list(h0)
     rows = [[1 if q == p else 0 for q in range(m)] for p in range(m)]   # rows[state][input]
@@ -210,14 +210,14 @@ def chained_canonical(m: int = 3, k: int = 2):
 def _two_ints(name, arg, default):
     parts = (arg or default).split(",")
     if len(parts) != 2:
-        raise NhplanError(f"{name} needs two integers 'm,k' after ':', got {arg!r}", entry="--system")
+        raise NhplanError(f"{name} needs two integers 'm,k' after ':', got {arg!r}", entry="system")
     return [_int_arg(name, v) for v in parts]
 
 
 def brockett(m: int):
     import sympy as sp
     if m < 2:
-        raise NhplanError(f"brockett:m needs m >= 2 inputs, got {m}", entry="--system")
+        raise NhplanError(f"brockett:m needs m >= 2 inputs, got {m}", entry="system")
     xs = list(sp.symbols(f"x1:{m + 1}"))
     pairs = [(i, j) for i in range(m) for j in range(i + 1, m)]
     xij = [sp.Symbol(f"x{i + 1}{j + 1}") for i, j in pairs]
@@ -234,7 +234,7 @@ def brockett(m: int):
 def nilpotent(k: int):
     from nhplan.analysis.hall import grayson_grossman
     if k < 1:
-        raise NhplanError(f"nilpotent:k needs k >= 1, got {k}", entry="--system")
+        raise NhplanError(f"nilpotent:k needs k >= 1, got {k}", entry="system")
     h, X1, X2, _ = grayson_grossman(k)
     return System(f"nilpotent:{k}", tuple(h), [X1, X2],
                   description=f"Grayson-Grossman fields generating the free nilpotent Lie algebra of order {k} "
@@ -245,7 +245,7 @@ def _int_arg(name, arg):
     try:
         v = int(arg)
     except (TypeError, ValueError):
-        raise NhplanError(f"{name} needs an integer after ':', got {arg!r}", entry="--system") from None
+        raise NhplanError(f"{name} needs an integer after ':', got {arg!r}", entry="system") from None
     return v
 
 
@@ -298,11 +298,11 @@ def get_system(name: str) -> System:
     base, _, arg = name.partition(":")
     if base not in SYSTEMS:
         raise NhplanError(f"unknown system {name!r}; systems: {', '.join(system_names())}, or a YAML file",
-                          entry="--system")
+                          entry="system")
     if arg and base in ("unicycle", "car", "dubins", "hopper", "rolling-sphere"):
-        raise NhplanError(f"system {base!r} takes no ':' argument", entry="--system")
+        raise NhplanError(f"system {base!r} takes no ':' argument", entry="system")
     if base == "car-steer" and arg not in ("", "front", "rear"):
-        raise NhplanError(f"car-steer takes ':front' or ':rear', got {arg!r}", entry="--system")
+        raise NhplanError(f"car-steer takes ':front' or ':rear', got {arg!r}", entry="system")
     _check_dimension(base, arg)
     return SYSTEMS[base](arg or None)
 
@@ -332,7 +332,7 @@ def _check_dimension(base: str, arg: str | None) -> None:
     else:
         return
     if n > MAX_SYSTEM_STATES:
-        raise NhplanError(f"{base}:{arg} would have {n:,} states; at most {MAX_SYSTEM_STATES}", entry="--system")
+        raise NhplanError(f"{base}:{arg} would have {n:,} states; at most {MAX_SYSTEM_STATES}", entry="system")
 
 
 def load_system_file(path: str) -> System:

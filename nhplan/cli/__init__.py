@@ -53,6 +53,37 @@ class NhplanGroup(click.Group):
         sys.exit(rv if isinstance(rv, int) else 0)
 
 
+    def invoke(self, ctx):
+        try:
+            return super().invoke(ctx)
+        except NhplanError as e:
+            cmd = self.get_command(ctx, ctx.invoked_subcommand) if ctx.invoked_subcommand else None
+            raise as_option_error(e, cmd) from e.__cause__
+
+
+#: library argument names -> the option that carries them, where the names differ
+OPTION_ALIASES = {"steer": {"start": "--from", "goal": "--to", "system": "--system"},
+                  "analyze": {"point": "--at", "system": "--system"},
+                  "plan": {"query": "--query", "start": "--start", "goal": "--goal", "animation": "--animate"},
+                  "check": {}}
+
+
+def as_option_error(e: NhplanError, cmd) -> NhplanError:
+    """The library names what is wrong by its argument (``time_limit``, ``goal[2]``, ``system``);
+    on the command line, say the option (``--time``, ``--to[2]``, ``--system``). Errors about a
+    file keep their entries (``queries[park].start``)."""
+    if cmd is None or e.file or not e.entry or e.entry.startswith("-"):
+        return e
+    head = e.entry.split(".")[0].split("[")[0]
+    opt = OPTION_ALIASES.get(cmd.name, {}).get(head)
+    if opt is None:
+        opt = next((p.opts[-1] for p in cmd.params if p.name == head and getattr(p, "opts", None)), None)
+    if opt is not None:
+        e.entry = opt + e.entry[len(head):]
+        e.args = (e.line(),)
+    return e
+
+
 def internal_error_line(e: BaseException) -> str:
     """``internal error: KIND: message, run with -v for the traceback`` on one line."""
     text = " ".join(str(e).split())[:300]

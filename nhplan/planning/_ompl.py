@@ -66,11 +66,11 @@ def seed_rng(seed: int) -> bool:
 def check_planner(name: str, space: str = "se2") -> str:
     key = name.lower().replace("-", "").replace("_", "").replace("*", "star")
     if key not in PLANNERS:
-        raise NhplanError(f"unknown planner {name!r}; planners: {', '.join(PLANNERS)}", entry="--planner")
+        raise NhplanError(f"unknown planner {name!r}; planners: {', '.join(PLANNERS)}", entry="planner")
     if space == "dubins" and key in _NOT_FOR_DUBINS:
         raise NhplanError(f"planner {name!r} assumes reversible motions or a symmetric distance and is not "
                           f"safe in OMPL's DubinsStateSpace; use rrtconnect, rrt, bitstar or kpiece",
-                          entry="--planner")
+                          entry="planner")
     return key
 
 

@@ -40,7 +40,7 @@ def steering_for(vehicle):
         from nhplan.planning.sinusoidal import ChainedSteering, ChainedVehicle
         return ChainedSteering(ChainedVehicle(vehicle))
     raise NhplanError(f"no planner for model {vehicle.model!r}; plannable models: {', '.join(PLANNABLE)}",
-                      entry="--vehicle")
+                      entry="vehicle")
 
 
 #: the most points a refined clearance field may have (float64 values + float32 safe copy)
@@ -247,9 +247,9 @@ def _plan(world, vehicle, start, goal, *, planner: str = "auto", time_limit: flo
     t_start = time.perf_counter()
     steer = steering_for(vehicle)
     if not (resolution > 0 and math.isfinite(resolution)):
-        raise NhplanError(f"must be a positive number of metres, got {resolution!r}", entry="--resolution")
+        raise NhplanError(f"must be a positive number of metres, got {resolution!r}", entry="resolution")
     if not (time_limit > 0):
-        raise NhplanError(f"must be positive, got {time_limit!r}", entry="--time")
+        raise NhplanError(f"must be positive, got {time_limit!r}", entry="time_limit")
     if planner in (None, "auto"):
         # RRTConnect's second tree grows backwards, which a forward-only (asymmetric)
         # space makes slow; one tree with goal bias does much better there

@@ -71,7 +71,7 @@ class ChainedVehicle:
             self.names = tuple(vehicle.state_names) + ("steer",)
             self.steer_column = len(self.names) - 1
         else:
-            raise NhplanError(f"no chained form for model {vehicle.model!r}", entry="--vehicle")
+            raise NhplanError(f"no chained form for model {vehicle.model!r}", entry="vehicle")
         self.n = len(self.names)
         self.max_steer = vehicle.max_steer
         self.reach = body_reach(vehicle)
@@ -1264,9 +1264,9 @@ def plan_chained(world, vehicle, start, goal, *, planner="auto", time_limit=5.0,
     warm = warm_up()
     t_start = time.perf_counter()
     if not (resolution > 0 and math.isfinite(resolution)):
-        raise NhplanError(f"must be a positive number of metres, got {resolution!r}", entry="--resolution")
+        raise NhplanError(f"must be a positive number of metres, got {resolution!r}", entry="resolution")
     if not (time_limit > 0):
-        raise NhplanError(f"must be positive, got {time_limit!r}", entry="--time")
+        raise NhplanError(f"must be positive, got {time_limit!r}", entry="time_limit")
     planner = "rrtconnect" if planner in (None, "auto") else planner
     _ompl.check_planner(planner, "real")
     cv = ChainedVehicle(vehicle)

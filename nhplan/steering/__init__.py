@@ -20,7 +20,7 @@ def make_steering(name: str, radius: float) -> Steering:
     except KeyError:
         from nhplan.errors import NhplanError
         raise NhplanError(f"unknown steering method {name!r}; methods: {', '.join(METHODS)}",
-                          entry="--model") from None
+                          entry="model") from None
 
 
 __all__ = ["LocalPath", "Steering", "ReedsShepp", "Dubins", "check_steering", "make_steering", "METHODS"]

@@ -51,7 +51,7 @@ class CarSteerChain:
         x, y, th, phi = q.T
         if np.any(np.abs(th) >= math.pi / 2) or np.any(np.abs(phi) >= math.pi / 2):
             raise NhplanError("outside the chained form's domain: the heading must stay within 90 deg of "
-                              "the start's and the steering angle within 90 deg", entry="--to")
+                              "the start's and the steering angle within 90 deg", entry="goal")
         z = np.stack([x, np.tan(phi) / (self.l * np.cos(th) ** 3), np.tan(th), y], axis=-1)
         return z if np.ndim(q) > 1 and len(q) > 1 else z[0]
 
@@ -289,7 +289,7 @@ class SinusoidSteering:
 
     def __init__(self, chain: CarSteerChain, method: str = "sinusoid", onestep_scale: float | None = None):
         if method not in ("sinusoid", "onestep", "straight"):
-            raise NhplanError(f"unknown method {method!r}", entry="--method")
+            raise NhplanError(f"unknown method {method!r}", entry="method")
         self.chain = chain
         self.method = method
         self.onestep_scale = onestep_scale
@@ -329,21 +329,21 @@ def chain_for(system_name: str):
     base, _, arg = system_name.partition(":")
     if base == "car-steer":
         if arg not in ("", "rear", "front"):
-            raise NhplanError(f"car-steer takes ':front' or ':rear', got {arg!r}", entry="--system")
+            raise NhplanError(f"car-steer takes ':front' or ':rear', got {arg!r}", entry="system")
         return CarSteerChain(2.7, front=(arg == "front"))
     from nhplan.analysis.systems import _int_arg
     if base in ("trailers", "trailers-steer"):
         N = _int_arg(base, arg or "1")
         if N < 1:
-            raise NhplanError(f"needs at least one trailer, got {N}", entry="--system")
+            raise NhplanError(f"needs at least one trailer, got {N}", entry="system")
         return trailer_chain(N, steer=base == "trailers-steer")
     if base == "chained":
         n = _int_arg("chained", arg or "4")
         if n < 2:
-            raise NhplanError(f"chained:n needs n >= 2, got {n}", entry="--system")
+            raise NhplanError(f"chained:n needs n >= 2, got {n}", entry="system")
         return IdentityChain(n)
     raise NhplanError(f"sinusoidal steering of {system_name!r} is not available yet; systems with a chained "
-                      f"form here: car-steer, car-steer:front, trailers:N, trailers-steer:N, chained:n", entry="--system")
+                      f"form here: car-steer, car-steer:front, trailers:N, trailers-steer:N, chained:n", entry="system")
 
 
 class TrailerChain:
@@ -376,7 +376,7 @@ class TrailerChain:
     def __init__(self, N: int = 1, hitch=1.0, steer: bool = False, wheelbase: float = 1.0):
         self.N = int(N)
         if self.N < 1:
-            raise NhplanError(f"needs at least one trailer, got {self.N}", entry="--system")
+            raise NhplanError(f"needs at least one trailer, got {self.N}", entry="system")
         self.hitch = [float(v) for v in hitch] if isinstance(hitch, (list, tuple)) else [float(hitch)] * self.N
         self.steer = bool(steer)
         self.l = float(wheelbase)
@@ -430,7 +430,7 @@ class TrailerChain:
             bad |= np.abs(q[:, 2]) >= math.pi / 2
         if np.any(bad):
             raise NhplanError("outside the chained form's domain: every hitch angle and the last trailer's "
-                              "heading relative to the start must stay within 90 deg", entry="--to")
+                              "heading relative to the start must stay within 90 deg", entry="goal")
 
     # -- the maps --------------------------------------------------------------------------
     def to_chained(self, q) -> np.ndarray:
@@ -476,7 +476,7 @@ class TrailerChain:
             a = jets.mul(DX, c) + jets.mul(DY, s)
             b = jets.mul(DY, c) - jets.mul(DX, s)
             if check and np.any(a[0].real <= 0):
-                raise NhplanError(f"outside the chained form's domain: hitch {i} reaches 90 deg", entry="--to")
+                raise NhplanError(f"outside the chained form's domain: hitch {i} reaches 90 deg", entry="goal")
             th[i - 1] = th[i][:-1] + jets.atan(jets.div(b, a))
         q = np.empty((B, n), dtype=z.dtype)
         q[:, 0], q[:, 1] = X[0], Y[0]

@@ -170,7 +170,7 @@ def steer_hopper(q0, q1, leg_amplitude: float = 1.0) -> OpenLoopPath:
         a *= 2
     from nhplan.errors import NhplanError
     raise NhplanError("this body rotation is out of reach in one cycle of the leg; split it into smaller "
-                      "rotations", entry="--to")
+                      "rotations", entry="goal")
 
 
 # ---------------------------------------------------------------- Brockett
@@ -522,4 +522,4 @@ def steer_example(name: str, q0, q1, deadline: float | None = None) -> OpenLoopP
     if base == "chained-canonical":
         from nhplan.analysis.systems import _two_ints
         return steer_chained_canonical(*_two_ints(base, arg, "3,2"), q0, q1)
-    raise NhplanError(f"no sinusoidal steering for {name!r}", entry="--system")
+    raise NhplanError(f"no sinusoidal steering for {name!r}", entry="system")
