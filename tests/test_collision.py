@@ -126,7 +126,8 @@ def test_segment_free_agrees_with_checking_every_state(world50):
 
 def test_half_turn_is_checked_the_way_it_is_interpolated():
     # a yaw step of exactly pi is ambiguous; the check and the interpolation must agree on it
-    from nhplan.planning.holonomic import body_reach, segment_states, shorter_arc
+    from nhplan.geometry import wrap_angle as shorter_arc
+    from nhplan.planning.holonomic import body_reach, segment_states
     w = World((0, 0, 20, 20), circles=[(10.0, 12.6, 0.4)])
     cc = CollisionChecker(w, Vehicle.preset("car"))
     a, b = np.array([9.0, 10.0, np.pi / 2]), np.array([9.0, 10.0, 3 * np.pi / 2])

@@ -14,7 +14,6 @@ import math
 import time
 
 import numpy as np
-import pytest
 import yaml
 from hypothesis import HealthCheck, given, settings, strategies as st
 

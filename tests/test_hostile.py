@@ -45,10 +45,8 @@ def hostile_runs(tmp_path_factory):
 
 
 def _ids():
-    from pathlib import Path
-    import tempfile
     # the ids only need the file names: list them from the shipped folder
-    return [c[0] for c in commands(Path(HOSTILE))]
+    return [c[0] for c in commands(HOSTILE)]
 
 
 @pytest.mark.parametrize("cid", _ids())

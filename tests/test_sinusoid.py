@@ -181,9 +181,9 @@ def test_rolling_sphere_long_steps_reach_the_goal(goal):
     assert time.perf_counter() - t0 < 30
     f = _fields(p.system)
     x = p.simulate(per_stage=1)[1][-13]         # the state three sub-steps before the end
-    for st in p.stages[-12:]:
-        x = solve_ivp(lambda t, y: f(y) @ st.u(t, 2), (0, st.T), x, method="DOP853", rtol=1e-12,
-                      atol=1e-12).y[:, -1]
+    for stage in p.stages[-12:]:
+        x = solve_ivp(lambda t, y, stage=stage: f(y) @ stage.u(t, 2), (0, stage.T), x, method="DOP853",
+                      rtol=1e-12, atol=1e-12).y[:, -1]
     assert np.max(np.abs(x - goal)) < 1e-8
 
 

@@ -16,6 +16,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from nhplan.geometry import wrap_angle  # the yaw step of SE(2) interpolation, as the collision kernel takes it
+
 from nhplan.planning import _ompl
 
 
@@ -59,7 +61,7 @@ def segment_states(a, b, reach: float, step: float) -> np.ndarray:
     """States along the SE(2) straight motion a -> b, no body point moving more than ``step``."""
     a = np.asarray(a, dtype=float)
     b = np.asarray(b, dtype=float)
-    dth = float(shorter_arc(b[2] - a[2]))
+    dth = float(wrap_angle(b[2] - a[2]))
     d = math.hypot(b[0] - a[0], b[1] - a[1]) + reach * abs(dth)
     n = max(2, int(math.ceil(d / step)) + 1)
     t = np.linspace(0.0, 1.0, n)[:, None]
@@ -119,15 +121,9 @@ def holonomic_path(checker, start, goal, *, margin: float, planner: str = "rrtco
     return HolonomicPath(S, "solved", out.time, raw, out.iterations)
 
 
-def shorter_arc(d):
-    """The yaw step taken by SE(2) interpolation, in [-pi, pi): the same formula as the
-    collision kernel's, so that a half turn goes the way that was checked."""
-    return (np.asarray(d, dtype=float) + math.pi) % (2 * math.pi) - math.pi
-
-
 def _unwrap_shortest(yaw: np.ndarray) -> np.ndarray:
     """Yaws such that each step is the shorter arc (what SE(2) interpolation does)."""
-    return np.concatenate([[yaw[0]], yaw[0] + np.cumsum(shorter_arc(np.diff(yaw)))])
+    return np.concatenate([[yaw[0]], yaw[0] + np.cumsum(wrap_angle(np.diff(yaw)))])
 
 
 def shortcut_polyline(S: np.ndarray, check, rng, rounds: int) -> np.ndarray:
@@ -162,7 +158,7 @@ def orient_polyline(S: np.ndarray, check, max_gap: float = 3.0) -> np.ndarray:
     for a, b in zip(S[:-1], S[1:]):
         d = math.hypot(b[0] - a[0], b[1] - a[1])
         k = int(d // max_gap)
-        dth = float(shorter_arc(b[2] - a[2]))
+        dth = float(wrap_angle(b[2] - a[2]))
         for i in range(1, k + 1):
             t = i / (k + 1)
             pts.append(np.array([a[0] + t * (b[0] - a[0]), a[1] + t * (b[1] - a[1]), a[2] + t * dth]))

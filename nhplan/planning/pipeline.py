@@ -246,10 +246,6 @@ def _plan(world, vehicle, start, goal, *, planner: str = "auto", time_limit: flo
     warm = warm_up()      # numba compiles on a fresh install: not part of any time budget
     t_start = time.perf_counter()
     steer = steering_for(vehicle)
-    if not (resolution > 0 and math.isfinite(resolution)):
-        raise NhplanError(f"must be a positive number of metres, got {resolution!r}", entry="resolution")
-    if not (time_limit > 0):
-        raise NhplanError(f"must be positive, got {time_limit!r}", entry="time_limit")
     if planner in (None, "auto"):
         # RRTConnect's second tree grows backwards, which a forward-only (asymmetric)
         # space makes slow; one tree with goal bias does much better there

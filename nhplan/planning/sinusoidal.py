@@ -45,7 +45,8 @@ import numpy as np
 
 from nhplan.errors import NhplanError
 from nhplan.planning import _ompl
-from nhplan.planning.holonomic import body_reach, shortcut_polyline, shorter_arc
+from nhplan.geometry import wrap_angle
+from nhplan.planning.holonomic import body_reach, shortcut_polyline
 from nhplan.steering import jets
 
 
@@ -301,7 +302,7 @@ class HolonomicSpace:
         H[:, 2] = self.rho * P[:, 2]
         if self.N:
             yaws = P[:, 2:3 + self.N]
-            H[:, 3:-1] = self.rho * shorter_arc(yaws[:, :-1] - yaws[:, 1:])
+            H[:, 3:-1] = self.rho * wrap_angle(yaws[:, :-1] - yaws[:, 1:])
         H[:, -1] = self.cv.vehicle.wheelbase * P[:, self.cv.steer_column]
         return H
 
@@ -462,7 +463,7 @@ def _orient(H, hs, motion, max_gap: float = 4.0, cusp_cost: float | None = None)
                 if not math.isfinite(cost[i - 1][pc]):
                     continue
                 dep, arr = gear(p, q, p), gear(p, q, q)
-                cc = cost[i - 1][pc] + abs(float(shorter_arc(yaw(q) - yaw(p))))
+                cc = cost[i - 1][pc] + abs(float(wrap_angle(yaw(q) - yaw(p))))
                 cc += 3 * cusp_cost if dep != arr else 0.0
                 cc += cusp_cost if (i > 1 and dep != gin[i - 1][pc]) else 0.0
                 if cc < best[0] and motion(p, q):
@@ -480,9 +481,9 @@ def _orient(H, hs, motion, max_gap: float = 4.0, cusp_cost: float | None = None)
         choice[i - 1] = back[i][choice[i]]
     Q = np.array([cands[i][choice[i]] for i in range(n)])
     for i in range(1, n):             # headings continuous (the turn count of the path)
-        Q[i, 2] = Q[i - 1, 2] + hs.rho * float(shorter_arc(yaw(Q[i]) - yaw(Q[i - 1])))
+        Q[i, 2] = Q[i - 1, 2] + hs.rho * float(wrap_angle(yaw(Q[i]) - yaw(Q[i - 1])))
     Q[-1, 2:] = P[-1, 2:]
-    Q[-1, 2] = Q[-2, 2] + hs.rho * float(shorter_arc(yaw(P[-1]) - yaw(Q[-2])))
+    Q[-1, 2] = Q[-2, 2] + hs.rho * float(wrap_angle(yaw(P[-1]) - yaw(Q[-2])))
     if not all(motion(a, b) for a, b in zip(Q[:-1], Q[1:])):
         return P
     return _cusp_stubs(Q, hs, motion, None)
@@ -557,7 +558,7 @@ def _chaikin(run, hs, gear, radius, rounds):
     P = np.zeros((len(xy), hs.cv.n))
     P[:, :2] = xy
     y0 = run[0, 2] / hs.rho
-    head = y0 + np.concatenate([[0.0], np.cumsum(shorter_arc(np.diff(head)))]) + float(shorter_arc(head[0] - y0))
+    head = y0 + np.concatenate([[0.0], np.cumsum(wrap_angle(np.diff(head)))]) + float(wrap_angle(head[0] - y0))
     P[:, 2] = head
     P[0, 2], P[-1, 2] = run[0, 2] / hs.rho, run[-1, 2] / hs.rho
     ds = np.hypot(*np.gradient(xy, axis=0).T)
@@ -823,7 +824,7 @@ def lift(H, hs, cv, checker, start, goal, step, spacing: float = 0.25, slack: fl
                 u = np.linspace(0.0, 1.0, len(S))[:, None]
                 Sk = hs.from_h(ha[None, :] + u * (hb - ha)[None, :])
                 Sk[:, :2] = S[:, :2]
-                yaw = a[2] + np.concatenate([[0.0], np.cumsum(shorter_arc(np.diff(S[:, 2])))])
+                yaw = a[2] + np.concatenate([[0.0], np.cumsum(wrap_angle(np.diff(S[:, 2])))])
                 if len(v.trailers):
                     Sk[:, 3:3 + len(v.trailers)] += (yaw - Sk[:, 2])[:, None]   # same hitch angles
                 Sk[:, 2] = yaw
@@ -1263,19 +1264,16 @@ def plan_chained(world, vehicle, start, goal, *, planner="auto", time_limit=5.0,
     from nhplan.result import PlanResult, PlanStatus
     warm = warm_up()
     t_start = time.perf_counter()
-    if not (resolution > 0 and math.isfinite(resolution)):
-        raise NhplanError(f"must be a positive number of metres, got {resolution!r}", entry="resolution")
-    if not (time_limit > 0):
-        raise NhplanError(f"must be positive, got {time_limit!r}", entry="time_limit")
+    # the arguments were checked by planning.plan (check_arguments)
     planner = "rrtconnect" if planner in (None, "auto") else planner
     _ompl.check_planner(planner, "real")
     cv = ChainedVehicle(vehicle)
     start, goal = cv.complete(start), cv.complete(goal)
     start[2] = math.remainder(start[2], 2 * math.pi)
-    goal[2] = start[2] + float(shorter_arc(goal[2] - start[2]))
+    goal[2] = start[2] + float(wrap_angle(goal[2] - start[2]))
     for P in (start, goal):             # trailer yaws continuous with the car's
         for i in range(len(vehicle.trailers)):
-            P[3 + i] = P[2 + i] + float(shorter_arc(P[3 + i] - P[2 + i]))
+            P[3 + i] = P[2 + i] + float(wrap_angle(P[3 + i] - P[2 + i]))
     steer = ChainedSteering(cv)
     times = {"global": 0.0, "approximate": 0.0, "optimize": 0.0, "certify": 0.0, "total": 0.0}
     stats = {"planner": planner, "seed": int(seed), "steering": steer.name, "locally_controllable": True,
