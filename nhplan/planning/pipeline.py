@@ -43,6 +43,27 @@ def steering_for(vehicle):
                       entry="vehicle")
 
 
+#: the holonomic path's clearance margin by default: this much (m), or less where the start or
+#: goal is closer than MARGIN_SHARE x its clearance (as the fast check sees it) to an obstacle
+DEFAULT_MARGIN, MARGIN_SHARE = 0.15, 0.8
+
+
+def ends_and_margin(world, vehicle, start, goal, checker, margin, stats, limits=None):
+    """:func:`check_ends`, then the margin rule: ``(checker, margin, None)``, or
+    ``(checker, None, (status, message))`` when the start or goal is refused. Records
+    ``invalid_reason``, ``margin`` and ``field_resolution`` in ``stats``."""
+    cc, lb, refusal = check_ends(world, vehicle, start, goal, checker, limits)
+    if refusal is not None:
+        status, message, reason = refusal
+        if reason:
+            stats["invalid_reason"] = reason
+        return cc, None, (status, message)
+    m = float(margin) if margin is not None else min(DEFAULT_MARGIN, MARGIN_SHARE * lb)
+    stats["margin"] = m
+    stats["field_resolution"] = cc.field.h
+    return cc, m, None
+
+
 #: the most points a refined clearance field may have (float64 values + float32 safe copy)
 MAX_FIELD_POINTS = 16_000_000
 
@@ -209,13 +230,11 @@ def _plan_in_place(world, vehicle, start, goal, checker, query, t0):
     """Start = goal: the zero-length path, certified like any other (the state valid by the exact
     check and within the vehicle's limits)."""
     from nhplan.export import path_metrics
-    cc, _, refusal = check_ends(world, vehicle, start, goal, checker)
     times = {"global": 0.0, "approximate": 0.0, "optimize": 0.0, "certify": 0.0}
     stats = {"method": "in-place", "seed": None}
+    cc, _, refusal = ends_and_margin(world, vehicle, start, goal, checker, 0.0, stats)
     if refusal is not None:
-        status, message, reason = refusal
-        if reason:
-            stats["invalid_reason"] = reason
+        status, message = refusal
         times["total"] = time.perf_counter() - t0
         return PlanResult(status, vehicle, world, start, goal, message=message, query=query,
                           metrics={"time_s": times}, stats=stats)
@@ -265,15 +284,9 @@ def _plan(world, vehicle, start, goal, *, planner: str = "auto", time_limit: flo
         metrics["time_s"] = times
         return PlanResult(status, message=message, metrics=metrics, **base, **kw)
 
-    cc, lb, refusal = check_ends(world, vehicle, start, goal, checker)
+    cc, m, refusal = ends_and_margin(world, vehicle, start, goal, checker, margin, stats)
     if refusal is not None:
-        status, message, reason = refusal
-        if reason:
-            stats["invalid_reason"] = reason
-        return finish(status, message)
-    m = float(margin) if margin is not None else min(0.15, 0.8 * lb)
-    stats["margin"] = m
-    stats["field_resolution"] = cc.field.h
+        return finish(*refusal)
 
     deadline = t_start + time_limit
     if steer.locally_controllable:

@@ -1260,7 +1260,7 @@ def plan_chained(world, vehicle, start, goal, *, planner="auto", time_limit=5.0,
     docstring); the arguments are those of :func:`nhplan.planning.plan`."""
     from nhplan.collision import warm_up
     from nhplan.export import path_metrics
-    from nhplan.planning.pipeline import check_ends
+    from nhplan.planning.pipeline import ends_and_margin
     from nhplan.result import PlanResult, PlanStatus
     warm = warm_up()
     t_start = time.perf_counter()
@@ -1292,16 +1292,10 @@ def plan_chained(world, vehicle, start, goal, *, planner="auto", time_limit=5.0,
     def steering_limit(which):
         q = start if which == "start" else goal
         return None if cv.within_steer(q) else f"steering angle beyond +-{math.degrees(cv.max_steer):.1f} deg"
-    cc, lb, refusal = check_ends(world, vehicle, cv.vehicle_states(start), cv.vehicle_states(goal), checker,
-                                 limits=steering_limit)
+    cc, m, refusal = ends_and_margin(world, vehicle, cv.vehicle_states(start), cv.vehicle_states(goal), checker,
+                                     margin, stats, limits=steering_limit)
     if refusal is not None:
-        status, message, reason = refusal
-        if reason:
-            stats["invalid_reason"] = reason
-        return finish(status, message)
-    m = float(margin) if margin is not None else min(0.15, 0.8 * lb)
-    stats["margin"] = m
-    stats["field_resolution"] = cc.field.h
+        return finish(*refusal)
     hs = HolonomicSpace(cv, world.bounds)
     for which, q in (("start", start), ("goal", goal)):
         h = hs.to_h(q)[0]
