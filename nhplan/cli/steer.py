@@ -132,7 +132,7 @@ MAX_SAMPLES = 2_000_000
 #: coordinates (m) a pose may have
 MAX_COORDINATE = 1.0e7
 #: how close (max over the state) a sinusoidal steering must end to its goal to be called solved
-SYSTEM_TOL = 1e-6
+from nhplan.steering.chained import TOL as SYSTEM_TOL  # noqa: E402
 
 
 def _pose(text, entry):
@@ -182,10 +182,10 @@ def _steer_system(ctx, system_name, method, from_, to, json_out, png, svg, time_
     try:
         with time_budget(time_limit + 1.0):      # a backstop: the rolling sphere stops on its own deadline
             if example:
-                doc, p, t, Q, U, describe = _example(system_name, sysm, q0, q1, t0 + time_limit)
+                doc, p, describe = _example(system_name, sysm, q0, q1, t0 + time_limit)
             else:
-                doc, p, t, Q, U, describe = _chained(system_name, sysm, method, q0, q1)
-            err = p.goal_error
+                doc, p, describe = _chained(system_name, sysm, method, q0, q1)
+            err = doc["goal_error"]
     except BudgetExceeded:
         msg = f"not done within --time {time_limit:g} s"
         if json_out:
@@ -194,7 +194,7 @@ def _steer_system(ctx, system_name, method, from_, to, json_out, png, svg, time_
                                                                                 "message": msg}), json_out)
         click.echo(f"Error: {sysm.name}: timeout: {msg}", err=True)
         ctx.exit(1)
-    ok = math.isfinite(err) and err <= tol and bool(np.all(np.isfinite(Q)))
+    ok = math.isfinite(err) and err <= tol and bool(np.all(np.isfinite(doc["samples"])))
     status = "solved" if ok else "not-converged"
     message = "" if ok else f"not converged: final error {err:.3g} > tolerance {tol:g}"
     if not ok and getattr(p, "notes", None) and "not converged" in p.notes[-1]:
@@ -202,8 +202,6 @@ def _steer_system(ctx, system_name, method, from_, to, json_out, png, svg, time_
     if json_out:
         doc["status"] = status
         doc["message"] = message
-        doc["metrics"]["goal_error"] = err
-        doc["goal_error"] = err
         dump_json(doc, json_out)
     if json_out != "-":
         echo(ctx, f"{sysm.name}, {method}: {fmt_pose(q0, ang)} -> {fmt_pose(q1, ang)}")
@@ -231,48 +229,26 @@ def _steer_system(ctx, system_name, method, from_, to, json_out, png, svg, time_
 
 
 def _chained(system_name, sysm, method, q0, q1):
-    """Chained-form steering: the JSON document (without status), the path, its samples and the
-    lines that describe its stages."""
-    from nhplan.export import path_json
+    """Chained-form steering: the JSON document, the path, and the lines that describe its stages."""
     from nhplan.steering.chained import SinusoidSteering, chain_for
     chain = chain_for(system_name)
     st = SinusoidSteering(chain, "onestep" if method == "sinusoid-onestep" else "sinusoid")
     p = st.path(q0, q1)
-    p._planar = getattr(chain, "planar", False)
-    t, Q, u, z = p.sample()
-    if p._planar:
-        ds = np.hypot(*np.diff(Q[:, :2], axis=0).T)
-    else:
-        ds = np.linalg.norm(np.diff(Q, axis=0), axis=1)
-    s = np.concatenate([[0.0], np.cumsum(ds)])
-    gear = np.where(u[:, 0] >= 0, 1, -1)
-    segs = [{"steer": method, "T": stg.T, "omega": stg.omega, "a0": stg.a0, "a1": stg.a1, "b0": stg.b0,
-             "b": [float(v) for v in stg.b]} for stg in p.chained.stages]
-    doc = path_json(Q, gear, s, segs, sysm.state_names, status="solved", metrics={"duration": p.duration},
-                    extra={"system": sysm.name, "method": method, "t": t.tolist(), "inputs": u.tolist(),
-                           "input_names": list(sysm.input_names), "angle_unit": "rad",
-                           "locally_controllable": st.locally_controllable})
+    p._planar = chain.planar
+    doc = p.to_json(sysm, method)
+    doc["locally_controllable"] = st.locally_controllable
     describe = [f"stage {i + 1}  {stg.describe()}" for i, stg in enumerate(p.chained.stages)]
-    return doc, p, t, Q, u, describe
+    return doc, p, describe
 
 
 def _example(system_name, sysm, q0, q1, deadline):
     """The thesis' free-space examples: hopper, rolling sphere (with correction), Brockett's
     system, chained canonical systems."""
-    from nhplan.export import path_json
     from nhplan.steering.examples import steer_example
     p = steer_example(system_name, q0, q1, deadline=deadline)
-    t, Q, U = p.simulate(per_stage=max(4, min(200, 20000 // max(1, len(p.stages)))))
-    s = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(Q, axis=0), axis=1))])
-    segs = [{"steer": "sinusoid", "T": st.T, "terms": [
-        {"input": sysm.input_names[i], "kind": k, "amplitude": a, "frequency": kk * 2 * np.pi / st.T,
-         "phase": ph} for i, k, a, kk, ph in st.terms]} for st in p.stages]
-    doc = path_json(Q, np.ones(len(Q), dtype=int), s, segs, sysm.state_names, status="solved",
-                    metrics={"duration": p.duration},
-                    extra={"system": sysm.name, "method": "sinusoid", "t": t.tolist(), "inputs": U.tolist(),
-                           "input_names": list(sysm.input_names), "notes": p.notes})
+    doc = p.to_json(per_stage=max(4, min(200, 20000 // max(1, len(p.stages)))))
     describe = [f"stage {i + 1}  {st.describe(sysm.input_names)}" for i, st in enumerate(p.stages)]
     if len(describe) > 12:
         describe = describe[:8] + [f"... ({len(describe) - 10} more stages)"] + describe[-2:]
     describe += [f"note     {n}" for n in p.notes]
-    return doc, p, t, Q, U, describe
+    return doc, p, describe

@@ -107,6 +107,10 @@ class IdentityChain:
         return out
 
 
+#: how close (max over the state) a steering must end to its goal to be called solved
+TOL = 1e-6
+
+
 @dataclass
 class SinusoidPath:
     """A steered trajectory of a chained vehicle, in the world frame.
@@ -164,6 +168,25 @@ class SinusoidPath:
     @property
     def duration(self) -> float:
         return self.chained.duration
+
+    def to_json(self, system, method: str = "sinusoid", per_stage: int = 200) -> dict:
+        """The ``nhplan-path/1`` dictionary of this steering (status ``solved`` only when the goal
+        error is at most ``TOL``; the caller may set a tighter status): states, arc length of the
+        reference point (of the axle for planar vehicles, else of the state), gear from the sign of
+        the speed, each stage's amplitudes, the times and the inputs."""
+        from nhplan.export import path_json
+        t, Q, u, _ = self.sample(per_stage)
+        d = np.diff(Q[:, :2] if self.chain.planar else Q, axis=0)
+        s = np.concatenate([[0.0], np.cumsum(np.linalg.norm(d, axis=1))])
+        segs = [{"steer": method, "T": stg.T, "omega": stg.omega, "a0": stg.a0, "a1": stg.a1, "b0": stg.b0,
+                 "b": [float(v) for v in stg.b]} for stg in self.chained.stages]
+        err = self.goal_error
+        return path_json(Q, np.where(u[:, 0] >= 0, 1, -1), s, segs, system.state_names,
+                         status="solved" if err <= TOL else "not-converged",
+                         metrics={"duration": self.duration, "goal_error": err},
+                         extra={"system": system.name, "method": method, "t": t.tolist(), "inputs": u.tolist(),
+                                "input_names": list(system.input_names), "angle_unit": "rad",
+                                "goal_error": err})
 
     def input_pieces(self, tol: float = 1e-11, max_depth: int = 10):
         """The vehicle's inputs as piecewise Chebyshev interpolants: a list of

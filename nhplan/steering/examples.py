@@ -100,6 +100,24 @@ class OpenLoopPath:
     def duration(self) -> float:
         return float(sum(st.T for st in self.stages))
 
+    def to_json(self, per_stage: int = 200, tol: float = 1e-6) -> dict:
+        """The ``nhplan-path/1`` dictionary: the true system integrated (``per_stage`` samples a
+        stage), its arc length in the state space, each stage's terms, the times, the inputs; status
+        ``solved`` only when the goal error is at most ``tol``."""
+        from nhplan.export import path_json
+        s_ = self.system
+        t, Q, U = self.simulate(per_stage=per_stage)
+        s = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(Q, axis=0), axis=1))])
+        segs = [{"steer": "sinusoid", "T": st.T, "terms": [
+            {"input": s_.input_names[i], "kind": k, "amplitude": a, "frequency": kk * 2 * np.pi / st.T,
+             "phase": ph} for i, k, a, kk, ph in st.terms]} for st in self.stages]
+        err = self.goal_error
+        return path_json(Q, np.ones(len(Q), dtype=int), s, segs, s_.state_names,
+                         status="solved" if err <= tol else "not-converged",
+                         metrics={"duration": self.duration, "goal_error": err},
+                         extra={"system": s_.name, "method": "sinusoid", "t": t.tolist(), "inputs": U.tolist(),
+                                "input_names": list(s_.input_names), "notes": self.notes, "goal_error": err})
+
 
 def _fields(system):
     """The input fields as one numeric function ``x -> (n, m)``, cached on the system itself
