@@ -302,7 +302,7 @@ class MapSpec:
             if q.name == name:
                 return q
         names = ", ".join(q.name for q in self.queries) or "none"
-        raise QueryError(f"no query named {name!r} in {self.path}; queries in this map: {names}", entry="query")
+        raise QueryError(f"no query named {name!r}; queries in this map: {names}", file=self.path, entry="query")
 
     def default_vehicle(self):
         from nhplan.vehicles import Vehicle, vehicle_from_spec

@@ -287,7 +287,7 @@ def test_unknown_query_name(write_map):
     spec = load_map(path)
     with pytest.raises(QueryError) as ei:
         spec.query("park")
-    assert ei.value.line() == f"{path}: --query: no query named 'park'; queries in this map: a"
+    assert ei.value.line() == f"{path}: query: no query named 'park'; queries in this map: a"
 
 
 def test_pose_length_for_trailers(write_map):

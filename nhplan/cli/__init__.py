@@ -71,11 +71,14 @@ OPTION_ALIASES = {"steer": {"start": "--from", "goal": "--to", "system": "--syst
 def as_option_error(e: NhplanError, cmd) -> NhplanError:
     """The library names what is wrong by its argument (``time_limit``, ``goal[2]``, ``system``);
     on the command line, say the option (``--time``, ``--to[2]``, ``--system``). Errors about a
-    file keep their entries (``queries[park].start``)."""
-    if cmd is None or e.file or not e.entry or e.entry.startswith("-"):
+    file keep their entries (``queries[park].start``), but for an argument that picked something
+    in it (``query``: ``map.yaml: --query: no query named ...``)."""
+    if cmd is None or not e.entry or e.entry.startswith("-"):
         return e
     head = e.entry.split(".")[0].split("[")[0]
     opt = OPTION_ALIASES.get(cmd.name, {}).get(head)
+    if e.file and (opt is None or head != e.entry):   # a file's own entries stay (queries[park].start)
+        return e
     if opt is None:
         opt = next((p.opts[-1] for p in cmd.params if p.name == head and getattr(p, "opts", None)), None)
     if opt is not None:
