@@ -80,13 +80,6 @@ class CollisionChecker:
         self._S = f.safe_flat
         return f
 
-    def __getattr__(self, name):
-        # the field's lookup constants appear once the field is built
-        if name in ("_x0", "_y0", "_inv", "_ny", "_nx", "_S"):
-            self.field
-            return self.__dict__[name]
-        raise AttributeError(name)
-
     # ------------------------------------------------------------ limits
     def within_limits(self, states) -> np.ndarray:
         """Hitch angles inside +-max_hitch_angle, steering inside +-max_steer."""
@@ -156,6 +149,7 @@ class CollisionChecker:
     def is_valid(self, state, margin: float | None = None) -> bool:
         """Scalar fast check of one state (for OMPL's callbacks); same answer as :meth:`valid`."""
         m = self.margin if margin is None else margin
+        self.field      # built on first use; it sets the lookup constants below
         S, nx, ny, inv, x0, y0 = self._S, self._nx, self._ny, self._inv, self._x0, self._y0
         v = self.vehicle
         px, py, th = float(state[0]), float(state[1]), float(state[2])

@@ -124,25 +124,9 @@ def read_text(path, err=NhplanError, max_bytes: int = MAX_FILE_BYTES) -> str:
 
 
 class _UniqueKeyLoader(yaml.SafeLoader):
-    """SafeLoader that refuses duplicate keys (a typo must not pass silently), aliases (an alias
-    "bomb" of a few lines expands to gigabytes), merge keys and nesting deeper than
-    :data:`MAX_YAML_DEPTH`; it reads ``1e-9`` and ``1e6`` as numbers (YAML 1.2 does, 1.1 does not)."""
-
-    _depth = 0
-
-    def compose_node(self, parent, index):
-        if self.check_event(yaml.events.AliasEvent):
-            ev = self.peek_event()
-            raise yaml.composer.ComposerError(None, None, f"YAML aliases (*{ev.anchor}) are not accepted",
-                                              ev.start_mark)
-        self._depth += 1
-        if self._depth > MAX_YAML_DEPTH:
-            raise yaml.composer.ComposerError(None, None, f"nested deeper than {MAX_YAML_DEPTH} levels",
-                                              self.peek_event().start_mark)
-        try:
-            return super().compose_node(parent, index)
-        finally:
-            self._depth -= 1
+    """SafeLoader that refuses duplicate keys (a typo must not pass silently), merge keys and huge
+    integers, and reads ``1e-9`` and ``1e6`` as numbers (YAML 1.2 does, 1.1 does not); aliases and
+    deep nesting are refused before it runs (:func:`_check_events`)."""
 
 
 def _construct_mapping(loader, node, deep=False):
@@ -199,10 +183,11 @@ if _CLoader is not None:
 
 
 def _check_events(text: str) -> None:
-    """Refuse aliases and nesting deeper than :data:`MAX_YAML_DEPTH`, streaming the events (no
-    recursion, nothing built)."""
+    """Refuse aliases (an alias "bomb" of a few lines expands to gigabytes once walked) and nesting
+    deeper than :data:`MAX_YAML_DEPTH` (the composers recurse), streaming the parser's events:
+    no recursion, nothing built."""
     depth = 0
-    for ev in yaml.parse(text, Loader=_CLoader):
+    for ev in yaml.parse(text, Loader=_CLoader or yaml.SafeLoader):
         if isinstance(ev, yaml.AliasEvent):
             raise yaml.composer.ComposerError(None, None, f"YAML aliases (*{ev.anchor}) are not accepted",
                                               ev.start_mark)
@@ -216,10 +201,8 @@ def _check_events(text: str) -> None:
 
 
 def _load(text: str):
-    if _CLoader is None:
-        return yaml.load(text, Loader=_UniqueKeyLoader)
     _check_events(text)
-    return yaml.load(text, Loader=_FastUniqueKeyLoader)
+    return yaml.load(text, Loader=_UniqueKeyLoader if _CLoader is None else _FastUniqueKeyLoader)
 
 
 def read_yaml(path, err=NhplanError) -> Any:

@@ -352,10 +352,15 @@ def _translated(world_args, queries, offset):
     o = np.array(offset)
     polys = [shapely.transform(p, lambda c: c - o) for p in polys]
     circles = [(cx - o[0], cy - o[1], r) for cx, cy, r in circles]
-    for q in queries:
-        q.start = to_file_frame(q.start, (-o[0], -o[1]))
-        q.goal = to_file_frame(q.goal, (-o[0], -o[1]))
+    _shift_queries(queries, offset)
     return polys, circles, queries
+
+
+def _shift_queries(queries, offset) -> None:
+    """Move the queries' poses from the file's frame into the world frame (by -offset)."""
+    for q in queries:
+        q.start = to_file_frame(q.start, (-offset[0], -offset[1]))
+        q.goal = to_file_frame(q.goal, (-offset[0], -offset[1]))
 
 
 # ------------------------------------------------------------------------ loaders
@@ -564,9 +569,7 @@ def _grid_world(grid: OccupancyGrid, name: str, queries=()) -> World:
     offset = local_offset(grid.extent)
     if any(offset):
         grid.origin = (grid.origin[0] - offset[0], grid.origin[1] - offset[1])
-        for q in queries:
-            q.start = to_file_frame(q.start, (-offset[0], -offset[1]))
-            q.goal = to_file_frame(q.goal, (-offset[0], -offset[1]))
+        _shift_queries(queries, offset)
     runs = grid.runs()
     if runs > MAX_GRID_PIECES * 10:
         raise MapError(f"the grid's occupied cells form {runs:,} row runs; nhplan checks at most "

@@ -91,7 +91,7 @@ def echo(ctx, text: str = "", **kw):
 def dump_json(obj, dest: str | None):
     """JSON to a file, or to stdout for ``-``."""
     from nhplan.export import plain
-    text = json.dumps(plain(obj), indent=1, default=_default, allow_nan=False)
+    text = json.dumps(plain(obj), indent=1, allow_nan=False)
     if dest in (None, "-"):
         sys.stdout.write(text + "\n")
     else:
@@ -100,16 +100,6 @@ def dump_json(obj, dest: str | None):
                 f.write(text + "\n")
         except OSError as e:
             raise NhplanError(f"cannot write {dest!r}: {e.strerror}", entry="--json") from None
-
-
-def _default(o):
-    if isinstance(o, np.ndarray):
-        return o.tolist()
-    if isinstance(o, (np.floating, np.integer)):
-        return o.item()
-    if isinstance(o, np.bool_):
-        return bool(o)
-    raise TypeError(type(o).__name__)
 
 
 # ------------------------------------------------------------------ validated numbers

@@ -9,8 +9,9 @@ system (DOP853, tolerances 1e-12) with them, and the goal error.
 * :func:`steer_brockett` — eq. 6.3 with m inputs, the two-step algorithm: constants
   for x_i, then one period of sinusoids at distinct frequencies 2 pi k per pair.
 * :func:`steer_rolling_sphere` — eq. 6.11 with sinusoids designed on the approximate
-  chained system 6.12, then Newton steps on the amplitudes against the true system
-  until the goal is reached (errors before and after reported).
+  chained system 6.12, in sub-steps with bounded amplitudes, the last corrected by Newton
+  with a line search on the true system (integrated by a compiled RK4, 1600 steps a stage)
+  until the goal is reached to 1e-8.
 * :func:`parallel_parking` — Figure 6.6: the same net sideways motion of the car by
   several manoeuvres (amplitude, phase, number of cycles).
 """
@@ -21,6 +22,7 @@ import math
 from dataclasses import dataclass, field
 
 import numpy as np
+from numba import njit
 
 from nhplan.analysis.systems import get_system
 
@@ -133,25 +135,6 @@ def _fields(system):
             return np.asarray(g(x), dtype=float).reshape(n, m)
         system._numeric_fields = f
     return f
-
-
-def _newton(F, p0, target, tol=1e-12, iters=30, h=1e-7):
-    """Solve F(p) = target by Newton's method with a finite-difference Jacobian."""
-    p = np.asarray(p0, dtype=float).copy()
-    best = math.inf
-    for _ in range(iters):
-        r = F(p) - target
-        err = float(np.max(np.abs(r)))
-        if err < tol or err > 0.5 * best:      # converged, or stalled at the integrator's noise
-            break
-        best = err
-        J = np.empty((len(r), len(p)))
-        for j in range(len(p)):
-            e = np.zeros(len(p))
-            e[j] = h * max(1.0, abs(p[j]))
-            J[:, j] = (F(p + e) - F(p - e)) / (2 * e[j])
-        p = p - np.linalg.lstsq(J, r, rcond=None)[0]
-    return p
 
 
 # ---------------------------------------------------------------- hopper
@@ -346,12 +329,8 @@ def _sphere_rk4_py(P, x0, true, rho, steps, a):
     return out
 
 
-try:
-    from numba import njit as _njit
-    _sphere_traj = _njit(cache=True)(_sphere_traj_py)
-    _sphere_rk4 = _njit(cache=True)(_sphere_rk4_py)
-except ImportError:  # pragma: no cover
-    _sphere_traj, _sphere_rk4 = _sphere_traj_py, _sphere_rk4_py
+_sphere_traj = njit(cache=True)(_sphere_traj_py)
+_sphere_rk4 = njit(cache=True)(_sphere_rk4_py)
 
 
 def _newton_batch(F, p0, target, tol, iters=20, h=1e-6, deadline=None):
