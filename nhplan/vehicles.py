@@ -35,6 +35,27 @@ from nhplan.geometry import rectangle_corners, rectangle_disk_cover
 from nhplan.spec import mapping, positive, non_negative, read_yaml
 
 MODELS = ("car", "dubins", "car-steer", "trailers")
+
+def trailer_yaw_rates(yaws, hitches, sincos=None, mul=None) -> list:
+    """The trailers' yaw rates per unit speed of the car, for any arithmetic (floats, numpy
+    arrays, sympy, Taylor jets): with the car's yaw ``yaws[0]`` and trailer ``i``'s ``yaws[i]``,
+    ``theta_i' = sin(theta_(i-1) - theta_i) v_(i-1) / d_i`` and
+    ``v_i = cos(theta_(i-1) - theta_i) v_(i-1)`` (trailer ``i`` turns with the component of the
+    previous axle's velocity across it; thesis §5.2 and eq. 5.10). The one place these
+    equations are written: the vehicle's fields, the analysis systems and the chained forms
+    take them from here.
+
+    ``sincos(a) -> (sin a, cos a)`` and ``mul(a, b)`` default to numpy's.
+    """
+    sincos = sincos or (lambda a: (np.sin(a), np.cos(a)))
+    mul = mul or (lambda a, b: a * b)
+    rates, v = [], None
+    for i, d in enumerate(hitches):
+        s, c = sincos(yaws[i] - yaws[i + 1])
+        rates.append((s if v is None else mul(s, v)) / d)
+        v = c if v is None else mul(c, v)
+    return rates
+
 _MODEL_ALIASES = {"reeds-shepp": "car", "forward": "dubins", "car_steer": "car-steer", "trailer": "trailers"}
 
 
@@ -169,14 +190,78 @@ class Vehicle:
             return g
         g[2, 1] = 1.0
         if self.model == "trailers":
-            v = 1.0  # speed of the previous axle per unit car speed
-            prev = th
-            for i, tr in enumerate(self.trailers):
-                ti = q[3 + i]
-                g[3 + i, 0] = math.sin(prev - ti) * v / tr.hitch
-                v *= math.cos(prev - ti)
-                prev = ti
+            g[3:, 0] = trailer_yaw_rates(q[2:], self.hitches)
         return g
+
+    @property
+    def hitches(self) -> tuple[float, ...]:
+        """Axle-to-axle distance of each trailer (m)."""
+        return tuple(t.hitch for t in self.trailers)
+
+    # ---- the configuration the planner steers -------------------------
+    @property
+    def configuration_names(self) -> tuple[str, ...]:
+        """The planner's state: the vehicle's state, plus the steering angle (``steer``, last) for
+        trailers, which are planned with it so that the curvature limit holds exactly
+        (``|steer| <= max_steer``; the thesis' eq. 5.10, with the steering angle moved last)."""
+        return self.state_names + (("steer",) if self.model == "trailers" else ())
+
+    @property
+    def steer_column(self) -> int | None:
+        """Index of the steering angle in :attr:`configuration_names` (None: no steering state)."""
+        return self.configuration_names.index("steer") if "steer" in self.configuration_names else None
+
+    def configuration(self, q) -> np.ndarray:
+        """A planner state from a pose (x, y, yaw), a vehicle state or a planner state (trailers
+        aligned, steering straight where not given)."""
+        q = np.asarray(q, dtype=float).ravel()
+        m = len(self.configuration_names)
+        if len(q) >= m:
+            return q[:m].copy()
+        v = self.complete_state(q)
+        return np.r_[v, np.zeros(m - self.n)]
+
+    def pose_states(self, P) -> np.ndarray:
+        """The vehicle states (what the footprint depends on) of planner states ``(..., m)``."""
+        return np.asarray(P, dtype=float)[..., :self.n]
+
+    def chained_form(self):
+        """The chained form the planner steers this vehicle in (``car-steer``, ``trailers``), in
+        the layout of :attr:`configuration_names`."""
+        from nhplan.steering.chained import CarSteerChain, TrailerChain
+        if self.model == "car-steer":
+            return CarSteerChain(self.wheelbase)
+        if self.model == "trailers":
+            return TrailerChain(len(self.trailers), list(self.hitches), steer=True, wheelbase=self.wheelbase,
+                                steer_last=True)
+        raise VehicleError(f"no chained form for model {self.model!r}", entry="vehicle")
+
+    @property
+    def reach(self) -> float:
+        """Farthest distance of any footprint point from the reference point (m), all bodies
+        straight behind the car."""
+        best = 0.0
+        for body, pose in zip(self.bodies, self.body_poses(np.zeros(self.n))):
+            if body.radius is not None:
+                r = math.hypot(pose[0], pose[1]) + body.radius
+            else:
+                r = float(np.hypot(*body.corners(pose).T).max())
+            best = max(best, r)
+        return best
+
+    @property
+    def body_radii(self) -> np.ndarray:
+        """Farthest footprint point of each body from its own axle centre (m)."""
+        return np.array([b.radius if b.radius is not None else
+                         math.hypot(max(abs(b.x_back), abs(b.x_front)), 0.5 * b.width) for b in self.bodies])
+
+    def motion_bound(self, P) -> np.ndarray:
+        """For consecutive planner states ``(K, m)``: the farthest any footprint point can have
+        moved between two of them, ``(K - 1,)``: per body, |axle displacement| + its radius x
+        |yaw change| (the chord: for the samples of a curve, see the certificate's arc bound)."""
+        poses = self.body_poses(self.pose_states(P))
+        d = np.diff(poses, axis=0)
+        return (np.hypot(d[..., 0], d[..., 1]) + self.body_radii * np.abs(d[..., 2])).max(axis=1)
 
     # ---- geometry ------------------------------------------------------
     @property

@@ -112,10 +112,10 @@ def test_jackknife_limit():
 
 
 def test_segment_free_agrees_with_checking_every_state(world50):
-    from nhplan.planning.holonomic import body_reach, segment_states
+    from nhplan.planning.space import segment_states
     car = Vehicle.preset("car")
     cc = CollisionChecker(world50, car)
-    reach = body_reach(car)
+    reach = car.reach
     rng = np.random.default_rng(4)
     A = np.column_stack([rng.uniform(0, 40, 800), rng.uniform(0, 40, 800), rng.uniform(-4, 4, 800)])
     B = A + np.column_stack([rng.normal(0, 2, 800), rng.normal(0, 2, 800), rng.normal(0, 1.5, 800)])
@@ -127,10 +127,10 @@ def test_segment_free_agrees_with_checking_every_state(world50):
 def test_half_turn_is_checked_the_way_it_is_interpolated():
     # a yaw step of exactly pi is ambiguous; the check and the interpolation must agree on it
     from nhplan.geometry import wrap_angle as shorter_arc
-    from nhplan.planning.holonomic import body_reach, segment_states
+    from nhplan.planning.space import segment_states
     w = World((0, 0, 20, 20), circles=[(10.0, 12.6, 0.4)])
     cc = CollisionChecker(w, Vehicle.preset("car"))
     a, b = np.array([9.0, 10.0, np.pi / 2]), np.array([9.0, 10.0, 3 * np.pi / 2])
-    S = segment_states(a, b, body_reach(cc.vehicle), 0.05)
+    S = segment_states(a, b, cc.vehicle.reach, 0.05)
     assert S[-1, 2] - S[0, 2] == pytest.approx(float(shorter_arc(np.pi)))
-    assert cc.segment_free(a, b, body_reach(cc.vehicle), 0.05, 0.0) == bool(cc.valid(S, 0.0).all())
+    assert cc.segment_free(a, b, cc.vehicle.reach, 0.05, 0.0) == bool(cc.valid(S, 0.0).all())

@@ -106,13 +106,9 @@ def trailers(N: int, steer: bool = False, l: float = 1.0, d: float = 1.0):
         raise NhplanError(f"needs at least one trailer, got {N}", entry="system")
     x, y = sp.symbols("x y")
     th = (sp.Symbol("yaw"),) + tuple(sp.Symbol(f"trailer{i}_yaw") for i in range(1, N + 1))
-    # trailer i turns with the component of the previous body's velocity across it
-    v = sp.Integer(1)
-    rates = []
-    for i in range(1, N + 1):
-        di = d[i - 1] if isinstance(d, (list, tuple)) else d
-        rates.append(sp.sin(th[i - 1] - th[i]) * v / di)
-        v = v * sp.cos(th[i - 1] - th[i])
+    from nhplan.vehicles import trailer_yaw_rates
+    hitches = list(d) if isinstance(d, (list, tuple)) else [d] * N
+    rates = trailer_yaw_rates(th, hitches, lambda a: (sp.sin(a), sp.cos(a)))
     point_tr = tuple(0.1 * ((-1) ** i) * (i + 1) for i in range(N))
     if steer:
         phi = sp.Symbol("steer")

@@ -93,14 +93,16 @@ def solve(kind: str, bounds, start, goal, is_valid, *, radius: float = 1.0, moti
 
     Parameters
     ----------
-    kind : {"se2", "reeds-shepp", "dubins"}
-        The state space (SE(2) ignores the rolling constraint).
-    bounds : (xmin, ymin, xmax, ymax)
-    start, goal : array_like (3,)
-    is_valid : callable (x, y, yaw) -> bool
+    kind : {"se2", "reeds-shepp", "dubins", "real"}
+        The state space: SE(2) (ignores the rolling constraint), OMPL's Reeds-Shepp or Dubins
+        space, or a ``RealVectorStateSpace`` (the articulated vehicles' holonomic coordinates).
+    bounds : (xmin, ymin, xmax, ymax), or (low, high) per dimension for ``"real"``
+    start, goal : array_like (3,) or (n,)
+    is_valid : callable (*coordinates) -> bool
+        E.g. ``f(x, y, yaw)``; must return something ``bool()`` takes.
     radius : float
         Turning radius for the Reeds-Shepp and Dubins spaces.
-    motion_check : callable ((3,), (3,)) -> bool, optional
+    motion_check : callable (tuple, tuple) -> bool, optional
         Vectorised motion validator; default: OMPL's discrete validator calling
         ``is_valid`` every ``resolution`` metres of the space's distance.
     planner : str
@@ -109,17 +111,65 @@ def solve(kind: str, bounds, start, goal, is_valid, *, radius: float = 1.0, moti
         Hard cap in seconds.
     iterations : int, optional
         For anytime planners: stop after this many iterations (deterministic);
-        default 4000.
+        default :data:`ANYTIME_ITERATIONS`.
     rotation_weight : float, optional
         SE(2) only: metres per radian in the distance (OMPL's default is 0.5).
     simplify : bool
         Run OMPL's simplifier on the result (the peer's usual post-processing).
     """
-    from ompl import base as ob, geometric as og
+    from ompl import geometric as og
 
     key = check_planner(planner, kind)
     seed_rng(seed)
-    xmin, ymin, xmax, ymax = (float(v) for v in bounds)
+    space, read, write = _space(kind, bounds, radius, rotation_weight)
+    ss = og.SimpleSetup(space)
+
+    def valid(s):
+        return bool(is_valid(*read(s)))
+
+    ss.setStateValidityChecker(valid)
+    si = ss.getSpaceInformation()
+    si.setStateValidityCheckingResolution(min(0.5, max(1e-5, resolution / space.getMaximumExtent())))
+    if motion_check is not None:
+        si.setMotionValidator(_MotionValidator(si, motion_check, read))
+    a, g = space.allocState(), space.allocState()
+    write(a, start)
+    write(g, goal)
+    ss.setStartAndGoalStates(a, g)
+    pl, ok, elapsed, count, timed_out = _run(ss, si, key, time_limit, iterations)
+    if ok:
+        if simplify:
+            ss.simplifySolution(min(1.0, max(0.05, 0.1 * time_limit)))
+        path = og.PathGeometric(ss.getSolutionPath())
+        out = OmplOutcome(np.array([read(p) for p in path.getStates()], dtype=float), "solved", elapsed, count)
+    else:
+        out = _failure(key, elapsed, count, timed_out)
+    del ss, si, pl
+    return out
+
+
+def _space(kind, bounds, radius, rotation_weight):
+    """OMPL's state space for ``kind``, and functions reading a state into a tuple of floats and
+    writing an array into a state."""
+    from ompl import base as ob
+    if kind == "real":
+        low, high = (np.asarray(v, dtype=float) for v in bounds)
+        n = len(low)
+        space = ob.RealVectorStateSpace(n)
+        b = ob.RealVectorBounds(n)
+        for i in range(n):
+            b.setLow(i, float(low[i]))
+            b.setHigh(i, float(high[i]))
+        space.setBounds(b)
+        idx = range(n)
+
+        def read(s):
+            return tuple(s[i] for i in idx)
+
+        def write(s, q):
+            for i in idx:
+                s[i] = float(q[i])
+        return space, read, write
     if kind == "se2":
         space = ob.SE2StateSpace()
         if rotation_weight is not None:
@@ -130,45 +180,31 @@ def solve(kind: str, bounds, start, goal, is_valid, *, radius: float = 1.0, moti
         space = ob.DubinsStateSpace(float(radius))
     else:  # pragma: no cover - programming error
         raise ValueError(kind)
+    xmin, ymin, xmax, ymax = (float(v) for v in bounds)
     b = ob.RealVectorBounds(2)
     b.setLow(0, xmin)
     b.setLow(1, ymin)
     b.setHigh(0, xmax)
     b.setHigh(1, ymax)
     space.setBounds(b)
-    ss = og.SimpleSetup(space)
 
-    def valid(s):
-        return bool(is_valid(s.getX(), s.getY(), s.getYaw()))
+    def read(s):
+        return s.getX(), s.getY(), s.getYaw()
 
-    ss.setStateValidityChecker(valid)
-    si = ss.getSpaceInformation()
-    si.setStateValidityCheckingResolution(min(0.5, max(1e-5, resolution / space.getMaximumExtent())))
-    if motion_check is not None:
-        si.setMotionValidator(_MotionValidator(si, motion_check))
-    a, g = space.allocState(), space.allocState()
-    a.setXY(float(start[0]), float(start[1]))
-    # SO(2) bounds are [-pi, pi): a yaw of exactly pi is "invalid bounds" to OMPL
-    a.setYaw((float(start[2]) + math.pi) % (2 * math.pi) - math.pi)
-    g.setXY(float(goal[0]), float(goal[1]))
-    g.setYaw((float(goal[2]) + math.pi) % (2 * math.pi) - math.pi)
-    ss.setStartAndGoalStates(a, g)
-    pl, ok, elapsed, count, timed_out = _run(ss, si, key, time_limit, iterations)
-    if ok:
-        if simplify:
-            ss.simplifySolution(min(1.0, max(0.05, 0.1 * time_limit)))
-        path = og.PathGeometric(ss.getSolutionPath())
-        states = np.array([(p.getX(), p.getY(), p.getYaw()) for p in path.getStates()])
-        out = OmplOutcome(states, "solved", elapsed, count)
-    else:
-        out = _failure(key, elapsed, count, timed_out)
-    del ss, si, pl
-    return out
+    def write(s, q):
+        s.setXY(float(q[0]), float(q[1]))
+        # SO(2) bounds are [-pi, pi): a yaw of exactly pi is "invalid bounds" to OMPL
+        s.setYaw((float(q[2]) + math.pi) % (2 * math.pi) - math.pi)
+    return space, read, write
+
+
+#: anytime planners stop after this many iterations unless told otherwise (so that a seed decides)
+ANYTIME_ITERATIONS = 4000
 
 
 def _run(ss, si, key, time_limit, iterations):
     """Set up planner ``key`` on ``ss`` and solve: anytime planners stop after ``iterations``
-    (default 4000) so that a seed decides, every planner at ``time_limit``. Returns the planner
+    (default :data:`ANYTIME_ITERATIONS`), every planner at ``time_limit``. Returns the planner
     (keep it alive until ``ss`` goes), whether an exact path came back, the time, the iterations
     and whether the time ran out."""
     from ompl import base as ob, geometric as og
@@ -178,7 +214,7 @@ def _run(ss, si, key, time_limit, iterations):
         pl.setup()   # destroying an AORRTC that was never set up segfaults
     ss.setPlanner(pl)
     anytime = PLANNERS[key][1]
-    cap = float(iterations if iterations is not None else 4000) if anytime else math.inf
+    cap = float(iterations if iterations is not None else ANYTIME_ITERATIONS) if anytime else math.inf
     count = [0]
     t0 = time.perf_counter()
     deadline = t0 + float(time_limit)
@@ -206,91 +242,22 @@ def _failure(key, elapsed, count, timed_out) -> OmplOutcome:
                        + ("" if timed_out else f" ({count} iterations)"))
 
 
-def _motion_validator_class():
-    from ompl import base as ob
-
-    class MV(ob.MotionValidator):
-        def __init__(self, si, check):
-            super().__init__(si)      # do not keep `si` on self (a reference cycle that keeps OMPL objects alive)
-            self._check = check
-
-        def checkMotion(self, s1, s2):
-            return bool(self._check((s1.getX(), s1.getY(), s1.getYaw()), (s2.getX(), s2.getY(), s2.getYaw())))
-    return MV
-
-
 _MV = None
 
 
-def _MotionValidator(si, check):
+def _MotionValidator(si, check, read):
+    """An OMPL motion validator calling ``check(read(s1), read(s2))`` (the class is made once,
+    on first use, so that importing this module does not import OMPL)."""
     global _MV
     if _MV is None:
-        _MV = _motion_validator_class()
-    return _MV(si, check)
-
-
-def solve_real(low, high, start, goal, is_valid, *, motion_check=None, planner: str = "rrtconnect",
-               time_limit: float = 5.0, iterations: int | None = None, seed: int = 0,
-               resolution: float = 0.05) -> OmplOutcome:
-    """Plan once in a ``RealVectorStateSpace`` with per-dimension bounds ``low``, ``high``.
-
-    ``is_valid`` takes a tuple of floats; ``motion_check(a, b)`` tuples too. Used for the
-    holonomic path of articulated vehicles, whose coordinates (position, heading, hitch and
-    steering angles, each scaled to metres) are all bounded intervals.
-    """
-    from ompl import base as ob, geometric as og
-
-    key = check_planner(planner, "real")
-    seed_rng(seed)
-    n = len(low)
-    space = ob.RealVectorStateSpace(n)
-    b = ob.RealVectorBounds(n)
-    for i in range(n):
-        b.setLow(i, float(low[i]))
-        b.setHigh(i, float(high[i]))
-    space.setBounds(b)
-    ss = og.SimpleSetup(space)
-    rng_n = range(n)
-
-    def valid(s):
-        return bool(is_valid(tuple(s[i] for i in rng_n)))
-
-    ss.setStateValidityChecker(valid)
-    si = ss.getSpaceInformation()
-    si.setStateValidityCheckingResolution(min(0.5, max(1e-5, resolution / space.getMaximumExtent())))
-    if motion_check is not None:
-        si.setMotionValidator(_RealMotionValidator(si, motion_check, n))
-    a, g = space.allocState(), space.allocState()
-    for i in range(n):
-        a[i] = float(start[i])
-        g[i] = float(goal[i])
-    ss.setStartAndGoalStates(a, g)
-    pl, ok, elapsed, count, timed_out = _run(ss, si, key, time_limit, iterations)
-    if ok:
-        path = og.PathGeometric(ss.getSolutionPath())
-        states = np.array([[p[i] for i in rng_n] for p in path.getStates()], dtype=float)
-        out = OmplOutcome(states, "solved", elapsed, count)
-    else:
-        out = _failure(key, elapsed, count, timed_out)
-    del ss, si, pl
-    return out
-
-
-_RMV = None
-
-
-def _RealMotionValidator(si, check, n):
-    global _RMV
-    if _RMV is None:
         from ompl import base as ob
 
-        class RMV(ob.MotionValidator):
-            def __init__(self, si, check, n):
-                super().__init__(si)
-                self._check = check
-                self._r = range(n)
+        class MV(ob.MotionValidator):
+            def __init__(self, si, check, read):
+                super().__init__(si)      # do not keep `si` on self (a reference cycle that keeps OMPL objects alive)
+                self._check, self._read = check, read
 
             def checkMotion(self, s1, s2):
-                return bool(self._check(tuple(s1[i] for i in self._r), tuple(s2[i] for i in self._r)))
-        _RMV = RMV
-    return _RMV(si, check, n)
+                return bool(self._check(self._read(s1), self._read(s2)))
+        _MV = MV
+    return _MV(si, check, read)

@@ -1,129 +1,273 @@
 """Step 4: certify a feasible path before anyone calls it solved.
 
-Checked on the dense samples of the chain (spacing at most ``step`` in arc
-length, hence in x, y):
+One certificate for every vehicle; only where the samples come from differs:
 
-* every sample is collision-free by the **exact** check (shapely; circles
-  analytic) and inside the vehicle's limits;
-* the rolling constraint holds: each chord between samples is parallel to the
-  mean heading (no sideways motion; exact for arcs and straights), its
-  direction matches the gear, the curvature ``|dyaw| / ds`` is at most ``1/r``,
-  and a forward-only vehicle never reverses;
-* the ends are the start and the goal to ``tol`` (1e-6), the pieces join to
-  ``tol``, integrating each piece's controls in closed form;
-* **between** samples (single-body vehicles): every body point moves at most
-  ``ds + reach |dyaw|`` from one sample to the next, so the motion is free if
-  the exact clearances satisfy ``c_i + c_{i+1} > ds + reach |dyaw|``; intervals
-  where this cannot be shown yet are resampled finer (up to 4 levels). A path
-  that passes is collision-free continuously, not only at the samples.
+* **curves** (Reeds-Shepp, Dubins: :func:`_closed_form`): each piece is sampled in closed form
+  (spacing at most ``step`` in arc length, hence in x, y) and integrated in closed form from its
+  own start, so the ends are the start and the goal and the pieces join, to ``tol`` (1e-6);
+* **sinusoids** (``car-steer``, ``trailers``: :func:`_integrated`): the pieces' inputs (speed,
+  steering rate), as functions of time, are integrated by the *true* kinematics from the start
+  through the whole path (Picard iteration on Chebyshev nodes, exact to rounding), so the end is
+  where the vehicle really arrives; it must be the goal to ``tol``.
+
+Then, on the dense samples, the same checks:
+
+* every sample is collision-free by the **exact** check (shapely; circles analytic) and inside
+  the vehicle's limits (hitch angles; the steering angle);
+* the rolling constraint of every axle: each chord between samples lies along the mean heading
+  (no sideways motion: exact for arcs and straights, within the heading change for integrated
+  curves), its direction matches the gear; for the car the curvature ``|dyaw| / ds`` is at most
+  ``1/r`` and a forward-only vehicle never reverses;
+* **between** samples: no footprint point moves more than the motion bound ``delta`` from one
+  sample to the next (curves: ``ds + reach |dyaw|``, ``ds`` the arc; integrated: per body
+  ``|axle chord| + radius |dyaw|``), so the motion is free if the exact clearances satisfy
+  ``c_i + c_(i+1) > delta``; intervals where this cannot be shown yet are resampled finer (up to
+  ``levels`` levels). A path that passes is collision-free continuously, not only at the samples.
 """
 
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from typing import Callable
 
 import numpy as np
 
-from nhplan.planning.holonomic import body_reach
+from nhplan.geometry import wrap_angle
 
 
 @dataclass
 class Certificate:
+    """Outcome of :func:`certify`: ``ok``, and ``problems`` in words when not.
+
+    ``samples`` ``(K, n)`` (configurations), ``gear`` ``(K,)``, arc length ``s`` ``(K,)``; for
+    integrated paths also the times ``t`` and inputs ``inputs`` ``(K, 2)`` at the samples."""
+
     ok: bool
     problems: list = field(default_factory=list)
     samples: np.ndarray | None = None
     gear: np.ndarray | None = None
     s: np.ndarray | None = None
+    t: np.ndarray | None = None
+    inputs: np.ndarray | None = None
     min_clearance: float = 0.0
     end_error: float = 0.0
     max_lateral: float = 0.0
     max_curvature: float = 0.0
+    max_steer: float = 0.0
+    max_hitch: float = 0.0
     continuous: bool | None = None
     refined: int = 0
 
+    def summary(self) -> dict:
+        """The JSON form of ``stats["certificate"]``."""
+        out = {"ok": self.ok, "end_error": self.end_error, "max_lateral": self.max_lateral,
+               "continuous": self.continuous, "refined": self.refined, "problems": list(self.problems)}
+        if self.t is not None:
+            out.update(max_steer_deg=math.degrees(self.max_steer), max_hitch_deg=math.degrees(self.max_hitch))
+        return out
 
-def _angle_err(a, b):
-    return abs(math.remainder(float(a) - float(b), 2 * math.pi))
+
+@dataclass
+class _Trace:
+    """Dense samples of a path and how to look between them."""
+
+    P: np.ndarray                 # configurations (K, n)
+    gear: np.ndarray              # (K,); gear[k] is the gear from sample k to k + 1
+    s: np.ndarray                 # arc length of the reference point (K,)
+    T: np.ndarray                 # the samples' parameter: arc length (curves) or time (K,)
+    state_at: Callable            # parameters (M,) -> configurations (M, n)
+    bound: Callable               # (configurations (M, n), parameters (M,)) -> motion bound (M - 1,)
+    exact: bool                   # samples of exact arcs and straights (closed form)
+    misses: str = "the path misses the goal by"
+    end_error: float = 0.0
+    problems: list = field(default_factory=list)
+    inputs: np.ndarray | None = None
 
 
-def certify(chain, checker, start, goal, *, radius: float, step: float = 0.05, tol: float = 1e-6,
-            forward_only: bool = False) -> Certificate:
+def certify(chain, checker, start, goal, *, space=None, radius: float | None = None, step: float = 0.05,
+            tol: float = 1e-6, forward_only: bool = False, levels: int = 4) -> Certificate:
     """Check a :class:`~nhplan.planning.chain.PathChain`; see the module docstring.
+
+    Parameters
+    ----------
+    chain : PathChain
+    checker : CollisionChecker
+    start, goal : array_like (n,)
+        Configurations of ``space``.
+    space : SE2Space or ArticulatedSpace, optional
+        Default: the configuration space of the checker's vehicle.
+    radius : float, optional
+        The car's turning radius (curves): the curvature bound.
+    step : float
+        Sample spacing (m).
+    forward_only : bool
+        The vehicle may not reverse.
 
     Returns
     -------
     Certificate
-        ``ok`` and, when not ok, ``problems`` in words.
     """
-    problems = []
-    S, gear, s = chain.sample(step)
-    cert = Certificate(False, problems, S, gear, s)
-    if len(S) == 0:
-        problems.append("the path is empty")
-        return cert
-    start = np.asarray(start, dtype=float)
-    goal = np.asarray(goal, dtype=float)
-    # ends and joints, by closed-form integration of every piece from its own start
-    errs = [float(np.hypot(*(chain.pieces[0].q0[:2] - start[:2]))), _angle_err(chain.pieces[0].q0[2], start[2])]
-    for p, nxt in zip(chain.pieces[:-1], chain.pieces[1:]):
-        e = p.end()
-        errs += [float(np.hypot(*(e[:2] - nxt.q0[:2]))), _angle_err(e[2], nxt.q0[2])]
-    e = chain.pieces[-1].end()
-    errs += [float(np.hypot(*(e[:2] - goal[:2]))), _angle_err(e[2], goal[2])]
-    cert.end_error = max(errs)
-    if cert.end_error > tol:
-        problems.append(f"the pieces miss the start, each other or the goal by {cert.end_error:.2e} (> {tol:g})")
-    # spacing
-    d = np.diff(S[:, :2], axis=0)
-    chord = np.hypot(d[:, 0], d[:, 1])
-    ds = np.diff(s)
-    if len(chord) and chord.max() > step * (1 + 1e-9):
-        problems.append(f"samples {chord.max():.3f} m apart (> {step:g})")
-    # rolling constraint
-    if len(chord):
-        dth = np.diff(S[:, 2])
-        mid = S[:-1, 2] + 0.5 * dth
-        c, sn = np.cos(mid), np.sin(mid)
-        lat = np.abs(-sn * d[:, 0] + c * d[:, 1])
-        lon = c * d[:, 0] + sn * d[:, 1]
-        cert.max_lateral = float(lat.max())
-        if cert.max_lateral > tol:
-            problems.append(f"sideways motion of {cert.max_lateral:.2e} m between samples (the wheels would slip)")
-        moving = chord > 1e-9
-        wrong = moving & (np.sign(lon) != gear[:-1])
-        if wrong.any():
-            k = int(np.argmax(wrong))
-            problems.append(f"motion against the gear at s = {s[k]:.2f} m")
-        if forward_only and (gear < 0).any():
-            problems.append("a forward-only vehicle reverses")
-        # |dyaw| <= ds / r, with an absolute slack for intervals of 1e-9 m and less
-        over = np.abs(dth) - ds / radius * (1 + 1e-6) - 1e-9
-        nz = ds > 1e-6
-        kappa = np.abs(dth[nz]) / ds[nz]
-        cert.max_curvature = float(kappa.max()) if kappa.size else 0.0
-        if (over > 0).any():
-            k = int(np.argmax(over))
-            problems.append(f"curvature {abs(dth[k]) / max(ds[k], 1e-300):.4f} 1/m beyond 1/r = "
-                            f"{1 / radius:.4f} at s = {s[k]:.2f} m")
-        if (chord > ds + 1e-9).any():
-            problems.append("a chord longer than its arc")
-    # exact collision check of every sample
-    ok = checker.exact_valid(S)
+    from nhplan.planning.space import configuration_space
+    space = space or configuration_space(checker.vehicle, checker.world.bounds)
+    if len(chain) == 0:
+        return Certificate(False, ["the path is empty"])
+    start, goal = np.asarray(start, dtype=float), np.asarray(goal, dtype=float)
+    tr = _integrated(chain, space, start, goal, step) if space.kind == "real" else \
+        _closed_form(chain, space, start, goal, step)
+    problems = list(tr.problems)
+    cert = Certificate(False, problems, tr.P, tr.gear, tr.s, inputs=tr.inputs,
+                       t=tr.T if tr.inputs is not None else None, end_error=tr.end_error)
+    if not cert.end_error <= tol:
+        problems.append(f"{tr.misses} {cert.end_error:.2e} (> {tol:g})")
+    V = space.pose_states(tr.P) if space.kind == "real" else tr.P
+    _rolling(cert, space.vehicle, V, tr, tol, forward_only, radius if space.kind == "se2" else None)
+    if space.kind == "real":
+        cert.max_steer = float(np.abs(tr.P[:, space.steer_column]).max())
+        if not space.within_steer(tr.P).all():
+            problems.append(f"steering angle {math.degrees(cert.max_steer):.1f} deg beyond the limit "
+                            f"{math.degrees(space.max_steer):.1f} deg")
+        hitch = space.vehicle.hitch_angles(V)
+        cert.max_hitch = float(np.abs(hitch).max()) if hitch.size else 0.0
+    # every sample, exactly
+    ok = checker.exact_valid(V)
     if not ok.all():
         k = int(np.argmin(ok))
-        problems.append(f"sample {k} (s = {s[k]:.2f} m) collides: {checker.describe_collision(S[k])}")
-        cert.min_clearance = 0.0
+        problems.append(f"sample {k} (s = {tr.s[k]:.2f} m, x = {tr.P[k, 0]:.2f}, y = {tr.P[k, 1]:.2f}) collides "
+                        f"or breaks a hitch limit: {checker.describe_collision(V[k])}")
         return cert
-    clr = _Clearance(checker, S)
-    cert.min_clearance = clr.min()
-    if len(checker.vehicle.bodies) == 1 and len(S) > 1:
-        cert.continuous, cert.refined = _swept_free(chain, checker, S, s, clr, body_reach(checker.vehicle))
+    clr = _Clearance(checker, V)
+    if len(V) > 1:
+        cert.continuous, cert.refined = _swept_free(tr, space, checker, clr, levels)
         if not cert.continuous:
             problems.append("the motion between two samples could not be shown collision-free "
                             "(it grazes an obstacle within the sampling step)")
+    cert.min_clearance = clr.min()
     cert.ok = not problems
     return cert
+
+
+def _closed_form(chain, space, start, goal, step) -> _Trace:
+    """Samples of curves in closed form; ends and joints by closed-form integration of every
+    piece from its own start."""
+    S, gear, s = chain.sample(step)
+    tr = _Trace(S, gear, s, s, lambda ts: np.array([chain.state(t) for t in ts]),
+                lambda P, T: np.diff(T) + space.reach * np.abs(wrap_angle(np.diff(P[:, 2]))), exact=True,
+                misses="the pieces miss the start, each other or the goal by")
+
+    def err(a, b):
+        return [float(np.hypot(*(a[:2] - b[:2]))), abs(math.remainder(float(a[2]) - float(b[2]), 2 * math.pi))]
+    errs = err(chain.pieces[0].q0, start)
+    for p, nxt in zip(chain.pieces[:-1], chain.pieces[1:]):
+        errs += err(p.end(), nxt.q0)
+    errs += err(chain.pieces[-1].end(), goal)
+    tr.end_error = max(errs)
+    chord = np.hypot(*np.diff(S[:, :2], axis=0).T)
+    if len(chord) and chord.max() > step * (1 + 1e-9):
+        tr.problems.append(f"samples {chord.max():.3f} m apart (> {step:g})")
+    if (chord > np.diff(s) + 1e-9).any():
+        tr.problems.append("a chord longer than its arc")
+    return tr
+
+
+def _integrated(chain, space, start, goal, step) -> _Trace:
+    """The true kinematics integrated from ``start`` with every piece's inputs in turn."""
+    from numpy.polynomial import chebyshev as C
+    from nhplan.steering.chained import _picard
+    rhs = space.chain.rhs
+    q = np.asarray(start, dtype=float)
+    segs = []                      # (t0, t1, state coefficients, input (a, b, coefficients)), absolute times
+    off = 0.0
+    for piece in chain.pieces:
+        for a, b, coef in piece.path.input_pieces():
+            sol, q = _picard(rhs, q, a, b, coef)
+            segs += [(qa + off, qb + off, cc, (a + off, b + off, coef)) for qa, qb, cc in sol]
+        off += piece.duration
+
+    def evaluate(cc, a, b, t):
+        return C.chebval(np.clip(2 * (np.asarray(t) - a) / (b - a) - 1, -1, 1), cc).T    # (K, n)
+
+    def state_at(ts):
+        ts = np.asarray(ts, dtype=float)
+        out = np.empty((len(ts), space.n))
+        for qa, qb, cc, _ in segs:
+            m = (ts >= qa) & (ts <= qb)
+            out[m] = evaluate(cc, qa, qb, ts[m])
+        return out
+
+    def inputs_at(ts):             # at a joint of two segments, the later one's
+        out = np.zeros((len(ts), 2))
+        for qa, qb, _, (a, b, coef) in segs:
+            m = (ts >= qa) & (ts <= qb)
+            out[m] = C.chebval(np.clip(2 * (ts[m] - a) / (b - a) - 1, -1, 1), coef).T
+        return out
+
+    T, P = [], []
+    for k, (qa, qb, cc, _) in enumerate(segs):
+        Pk = evaluate(cc, qa, qb, np.linspace(qa, qb, 17))
+        K = int(min(4000, math.ceil(1.3 * space.vehicle.motion_bound(Pk).sum() / step))) + 2
+        tt = np.linspace(qa, qb, K)
+        Pk = evaluate(cc, qa, qb, tt)
+        if k:
+            tt, Pk = tt[1:], Pk[1:]
+        T.append(tt)
+        P.append(Pk)
+    T, P = np.concatenate(T), np.concatenate(P)
+    U = inputs_at(0.5 * (T[1:] + T[:-1]))
+    gear_i = np.where(U[:, 0] >= 0, 1, -1)
+    # standing still (wheels turning in place) keeps the gear it had: no cusp there
+    for k in np.nonzero(np.abs(U[:, 0]) < 1e-12)[0]:
+        gear_i[k] = gear_i[k - 1] if k else gear_i[min(k + 1, len(gear_i) - 1)]
+    s = np.r_[0.0, np.cumsum(np.hypot(*np.diff(P[:, :2], axis=0).T))]
+    tr = _Trace(P, np.r_[gear_i, gear_i[-1]], s, T, state_at, lambda Q, _T: space.vehicle.motion_bound(Q),
+                exact=False, inputs=inputs_at(T), misses="the integrated path ends this far from the goal:")       # inputs at the samples (at a joint: the one leaving it)
+    e = P[-1] - goal
+    e[2:] = wrap_angle(e[2:])
+    tr.end_error = float(np.abs(e).max())
+    if np.abs(P[0] - start).max() > 1e-12:
+        tr.problems.append("the path does not start at the start")
+    return tr
+
+
+def _rolling(cert, vehicle, V, tr, tol, forward_only, radius):
+    """The rolling constraint of every axle, the gear, the curvature (see the module docstring)."""
+    if len(V) < 2:
+        return
+    poses = vehicle.body_poses(V)
+    d = np.diff(poses, axis=0)
+    mean = poses[:-1, :, 2] + 0.5 * d[..., 2]
+    lateral = np.abs(-d[..., 0] * np.sin(mean) + d[..., 1] * np.cos(mean))
+    chord = np.hypot(d[..., 0], d[..., 1])
+    g = tr.gear[:-1]
+    if tr.exact:
+        allowed = np.full_like(lateral, tol)
+    else:
+        # an integrated curve's heading may wander inside an interval; through a cusp inside an
+        # interval the chord need not follow it at all
+        allowed = chord * (np.abs(d[..., 2]) + 1e-4) + 1e-8
+        allowed[np.r_[False, g[1:] != g[:-1]] | np.r_[g[1:] != g[:-1], False]] = np.inf
+    cert.max_lateral = float(lateral.max())
+    if np.any(lateral > allowed):
+        k = int(np.argmax((lateral - allowed).max(axis=1)))
+        cert.problems.append(f"sideways motion of {lateral[k].max():.2e} m between samples {k} and {k + 1} "
+                             f"(s = {tr.s[k]:.2f} m): the wheels would slip")
+    along = d[:, 0, 0] * np.cos(mean[:, 0]) + d[:, 0, 1] * np.sin(mean[:, 0])
+    wrong = (np.sign(along) != g) & (np.abs(along) > (1e-9 if tr.exact else 1e-7))
+    if wrong.any():
+        k = int(np.argmax(wrong))
+        cert.problems.append(f"motion against the gear at s = {tr.s[k]:.2f} m")
+    if forward_only and (tr.gear < 0).any():
+        cert.problems.append("a forward-only vehicle reverses")
+    if radius is not None:
+        # |dyaw| <= ds / r, with an absolute slack for intervals of 1e-9 m and less
+        dth, ds = np.diff(V[:, 2]), np.diff(tr.s)
+        over = np.abs(dth) - ds / radius * (1 + 1e-6) - 1e-9
+        nz = ds > 1e-6
+        cert.max_curvature = float((np.abs(dth[nz]) / ds[nz]).max()) if nz.any() else 0.0
+        if (over > 0).any():
+            k = int(np.argmax(over))
+            cert.problems.append(f"curvature {abs(dth[k]) / max(ds[k], 1e-300):.4f} 1/m beyond 1/r = "
+                                 f"{1 / radius:.4f} at s = {tr.s[k]:.2f} m")
 
 
 class _Clearance:
@@ -157,29 +301,30 @@ class _Clearance:
         return np.where(np.isnan(self.exact[idx]), self.lb[idx], self.exact[idx])
 
 
-def _swept_free(chain, checker, S, s, clr, reach, levels: int = 4, split: int = 8):
-    """Prove every interval between samples free (see module docstring); refine where needed."""
-    # use the arc length (not the chord) for the point travel on arcs
-    ell = np.diff(s) + reach * np.abs(np.diff(S[:, 2]))
-    c = clr.best(np.arange(len(S)))
+def _swept_free(tr, space, checker, clr, levels: int = 4, split: int = 8):
+    """Prove every interval between samples free (see the module docstring); refine where needed.
+    Returns (free, states looked at in the refinement)."""
+    ell = tr.bound(tr.P, tr.T)
+    idx = np.arange(len(tr.P))
+    c = clr.best(idx)
     bad = np.flatnonzero(c[:-1] + c[1:] <= ell)
     if len(bad):                      # the bound was not enough: use the exact clearances there
         clr._fill(np.unique(np.concatenate([bad, bad + 1])))
-        c = clr.best(np.arange(len(S)))
+        c = clr.best(idx)
         bad = np.flatnonzero(c[:-1] + c[1:] <= ell)
     refined = 0
     for k in bad:
-        todo = [(s[k], s[k + 1], 0)]
+        todo = [(tr.T[k], tr.T[k + 1], 0)]
         while todo:
             a, b, lev = todo.pop()
             ts = np.linspace(a, b, split + 1)
-            Sa = np.array([chain.state(t) for t in ts])
+            Sa = tr.state_at(ts)
+            Va = space.pose_states(Sa) if space.kind == "real" else Sa
             refined += len(ts)
-            if not checker.exact_valid(Sa).all():
+            if not checker.exact_valid(Va).all():
                 return False, refined
-            ca = checker.clearance(Sa)
-            dth = np.remainder(np.diff(Sa[:, 2]) + math.pi, 2 * math.pi) - math.pi
-            ella = np.diff(ts) + reach * np.abs(dth)
+            ca = checker.clearance(Va)
+            ella = tr.bound(Sa, ts)
             for j in np.flatnonzero(ca[:-1] + ca[1:] <= ella):
                 if lev + 1 >= levels:
                     return False, refined

@@ -8,14 +8,20 @@ import numpy as np
 class PathChain:
     """Local paths ``pieces[k].q1 == pieces[k + 1].q0`` followed one after the other.
 
+    Any local path will do (the steering's local path interface: ``q0``, ``q1``, ``length``,
+    signed run ``lengths``, ``empty``, ``sample``, ``end``, ``segments``, ``word``); cutting a chain
+    at an arc length (:meth:`state`, :meth:`replace`, :meth:`subchain`) needs pieces that
+    ``split`` (the curves).
+
     Parameters
     ----------
     pieces : list of LocalPath
+        Pieces that do nothing (``empty``) are dropped.
     """
 
     def __init__(self, pieces, _lengths=None):
         if _lengths is None:
-            pieces = [p for p in pieces if p.length > 0]
+            pieces = [p for p in pieces if not p.empty]
             _lengths = [p.length for p in pieces]
         self.pieces = list(pieces)
         self._lengths = list(_lengths)
@@ -25,6 +31,10 @@ class PathChain:
     @property
     def length(self) -> float:
         return float(self.offsets[-1])
+
+    def cost(self, cusp_cost: float) -> float:
+        """What the optimisation lowers: length + ``cusp_cost`` x cusps."""
+        return self.length + cusp_cost * self.cusps
 
     def gears(self) -> list[int]:
         """The gear of every segment, in order."""
@@ -101,7 +111,7 @@ class PathChain:
         return [p for p in out if p.length > 0]
 
     def sample(self, step: float = 0.05):
-        """Dense samples of the whole chain: states ``(M, 3)``, gear ``(M,)``, arc length ``(M,)``.
+        """Dense samples of the whole chain: states ``(M, n)``, gear ``(M,)``, arc length ``(M,)``.
 
         Consecutive samples are at most ``step`` apart in arc length (hence in x, y);
         yaw is continuous (unwrapped).
@@ -133,8 +143,4 @@ class PathChain:
         return len(self.pieces)
 
 
-def cost(length: float, cusps: int, cusp_cost: float) -> float:
-    return length + cusp_cost * cusps
-
-
-__all__ = ["PathChain", "cost"]
+__all__ = ["PathChain"]

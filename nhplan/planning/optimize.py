@@ -1,9 +1,13 @@
-"""Step 3: shorten a feasible path by random shortcuts with the same steering method.
+"""Step 3: shorten a feasible path by shortcuts with the same steering method.
 
 Two configurations on the path are joined by the steering method; when the new
 local path is collision-free and cheaper (length plus ``cusp_cost`` per cusp),
 it replaces the stretch between them. This removes the useless manoeuvres the
 subdivision leaves behind. Seeded numpy randomness, so a seed gives one result.
+
+:func:`optimize` runs the stages a steering allows: for curves (pieces cut anywhere, a
+distance) :func:`vertex_shortcut`, :func:`roadmap_shortcut` and :func:`shortcut`; for the
+chained-form steering :func:`shortcut_ends` (joins between piece ends only).
 """
 
 from __future__ import annotations
@@ -14,7 +18,61 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from nhplan.planning.chain import PathChain, cost
+from nhplan.planning.chain import PathChain
+
+
+#: the roadmap's sampler draws from its own stream (seed + a prime), apart from the random shortcuts'
+ROADMAP_SEED_OFFSET = 7919
+
+
+def optimize(chain: PathChain, steering, space, checker, *, seed: int = 0, step: float = 0.05,
+             cusp_cost: float = 1.0, rounds: int = 1500, patience: int = 300, deadline: float = math.inf):
+    """Every optimisation stage ``steering`` allows, in turn (see the module docstring).
+
+    Returns the chain and a dict of what each stage did."""
+    if not steering.splittable:
+        return shortcut_ends(chain, steering, space, checker, step=step, cusp_cost=cusp_cost, seed=seed,
+                             deadline=deadline)
+    o, vinfo = vertex_shortcut(chain, steering, checker, step=step, cusp_cost=cusp_cost, deadline=deadline)
+    o, rinfo = roadmap_shortcut(o, steering, checker, seed=seed, step=step, cusp_cost=cusp_cost, deadline=deadline)
+    o, sst = shortcut(o, steering, checker, seed=seed, step=step, rounds=rounds, patience=patience,
+                      cusp_cost=cusp_cost, deadline=deadline)
+    return o, {"vertex": vinfo, "roadmap": rinfo,
+               "random": {"attempts": sst.attempts, "accepted": sst.accepted, "stopped": sst.stopped}}
+
+
+def shortcut_ends(chain: PathChain, steering, space, checker, *, step, cusp_cost, seed, rounds: int = 60,
+                  patience: int = 20, deadline: float = math.inf):
+    """Random shortcuts between the path's vertices (piece ends), each pair tried once, kept when
+    one of the steering's candidates is valid and lowers length + cusp_cost x cusps.
+    Deterministic for a seed (numpy's generator)."""
+    rng = np.random.default_rng(seed)
+    pieces = list(chain.pieces)
+    fails = attempts = accepted = 0
+    cur = PathChain(pieces).cost(cusp_cost)
+    tried = set()
+    while attempts < rounds and fails < patience and time.perf_counter() < deadline and len(pieces) > 1:
+        attempts += 1
+        pairs = [(i, j) for i in range(len(pieces)) for j in range(i + 2, len(pieces) + 1)
+                 if (id(pieces[i]), id(pieces[j - 1])) not in tried]
+        if not pairs:
+            break
+        i, j = pairs[int(rng.integers(len(pairs)))]
+        tried.add((id(pieces[i]), id(pieces[j - 1])))
+        best = None
+        for p in steering.candidates(pieces[i].q0, pieces[j - 1].q1):
+            trial = pieces[:i] + [p] + pieces[j:]
+            c = PathChain(trial).cost(cusp_cost)
+            if c < cur - 1e-9 and space.valid(checker, p.sample(step)[0]).all():
+                best = (trial, c)
+                break
+        if best is None:
+            fails += 1
+            continue
+        pieces, cur = best
+        accepted += 1
+        fails = 0
+    return PathChain(pieces), {"attempts": attempts, "accepted": accepted}
 
 
 @dataclass
@@ -41,7 +99,7 @@ def shortcut(chain: PathChain, steering, checker, *, seed: int = 0, step: float 
     rng = np.random.default_rng(seed)
     span = float(local_span or 6.0 * getattr(steering, "radius", 1.0))
     st = ShortcutStats(length_before=chain.length, cusps_before=chain.cusps)
-    best = cost(chain.length, chain.cusps, cusp_cost)
+    best = chain.cost(cusp_cost)
     fails = 0
     while True:
         if st.attempts >= rounds:
@@ -84,7 +142,7 @@ def shortcut(chain: PathChain, steering, checker, *, seed: int = 0, step: float 
             fails += 1
             continue
         cand = chain.replace(s0, s1, p)
-        c = cost(cand.length, cand.cusps, cusp_cost)
+        c = cand.cost(cusp_cost)
         if c >= best - 1e-9:
             fails += 1
             continue
@@ -125,13 +183,13 @@ def vertex_shortcut(chain: PathChain, steering, checker, *, step: float = 0.05, 
 def _improve(chain, one_round, rounds, cusp_cost, deadline):
     """Repeat ``one_round(chain, info) -> chain`` while it lowers the cost (and time remains)."""
     info = {"rounds": 0, "edges_checked": 0, "edges_free": 0}
-    c_old = cost(chain.length, chain.cusps, cusp_cost)
+    c_old = chain.cost(cusp_cost)
     for _ in range(rounds):
         if time.perf_counter() > deadline or chain.length <= 0:
             break
         new = one_round(chain, info)
         info["rounds"] += 1
-        c_new = cost(new.length, new.cusps, cusp_cost)
+        c_new = new.cost(cusp_cost)
         if c_new < c_old - 1e-9:
             chain, c_old = new, c_new
         else:
@@ -228,7 +286,7 @@ def roadmap_shortcut(chain: PathChain, steering, checker, *, seed: int = 0, step
     ``rounds`` while it improves. This is what finds a three-point turn where the
     holonomic path turned on the spot.
     """
-    rng = np.random.default_rng(seed + 7919)
+    rng = np.random.default_rng(seed + ROADMAP_SEED_OFFSET)
     spread = float(spread or 2.0 * getattr(steering, "radius", 1.0))
     return _improve(chain, lambda ch, info: _roadmap_round(ch, steering, checker, rng, step, vertices, samples,
                                                              neighbours, spread, cusp_cost, info, deadline),

@@ -1,6 +1,17 @@
-"""The planner: holonomic path -> subdivision -> shortcuts -> certified path.
+"""The planner: one pipeline for every vehicle (docs/design.md, "The stages").
 
-:func:`plan` is the library's entry point (``nhplan plan`` calls it).
+:func:`plan` is the library's entry point (``nhplan plan`` calls it)::
+
+    validate -> holonomic path -> lift -> subdivide -> certify (the first path)
+             -> optimize -> certify -> result
+
+Each stage is a module that serves every vehicle through the configuration space
+(:mod:`~nhplan.planning.space`) and the steering's local path interface
+(:mod:`~nhplan.steering.base`): :mod:`~nhplan.planning.holonomic`, :mod:`~nhplan.planning.lift`
+(the only vehicle-specific stage), :mod:`~nhplan.planning.subdivide`,
+:mod:`~nhplan.planning.optimize`, :mod:`~nhplan.planning.certify`. Forward-only cars (Dubins),
+whose steering is not locally controllable, replace the first three stages by planning in
+OMPL's Dubins space (:mod:`~nhplan.planning.direct`).
 """
 
 from __future__ import annotations
@@ -10,13 +21,17 @@ import time
 
 import numpy as np
 
+from dataclasses import dataclass, replace
+
 from nhplan.collision import CollisionChecker
 from nhplan.errors import NhplanError
 from nhplan.planning import _ompl
 from nhplan.planning.certify import certify
-from nhplan.planning.chain import PathChain, cost
-from nhplan.planning.holonomic import body_reach, holonomic_path
-from nhplan.planning.optimize import roadmap_shortcut, shortcut, vertex_shortcut
+from nhplan.planning.chain import PathChain
+from nhplan.planning.holonomic import holonomic_path
+from nhplan.planning.lift import lift, reeds_shepp_runs
+from nhplan.planning.optimize import optimize as optimize_chain
+from nhplan.planning.space import configuration_space
 from nhplan.planning.subdivide import approximate
 from nhplan.result import PlanResult, PlanStatus
 from nhplan.steering import Dubins, ReedsShepp
@@ -37,8 +52,8 @@ def steering_for(vehicle):
     if vehicle.model == "dubins":
         return Dubins(vehicle.min_turning_radius)
     if vehicle.model in ("car-steer", "trailers"):
-        from nhplan.planning.sinusoidal import ChainedSteering, ChainedVehicle
-        return ChainedSteering(ChainedVehicle(vehicle))
+        from nhplan.steering.vehicle import ChainedSteering
+        return ChainedSteering(vehicle)
     raise NhplanError(f"no planner for model {vehicle.model!r}; plannable models: {', '.join(PLANNABLE)}",
                       entry="vehicle")
 
@@ -101,23 +116,24 @@ def check_ends(world, vehicle, start, goal, checker=None, limits=None):
 def plan(world, vehicle, start, goal, *, planner: str = "auto", time_limit: float = 5.0,
          seed: int = 0, resolution: float = 0.05, margin: float | None = None,
          optimize: bool = True, rounds: int = 1500, patience: int = 300, cusp_cost: float = 1.0,
-         optimize_time: float = 1.5, restarts: int = 2, max_depth: int = 18, checker: CollisionChecker | None = None,
-         query: str = "") -> PlanResult:
+         optimize_time: float = 1.5, restarts: int = 2, max_depth: int | None = None,
+         checker: CollisionChecker | None = None, query: str = "") -> PlanResult:
     """Plan a certified feasible path from ``start`` to ``goal``.
 
     Parameters
     ----------
     world : World
     vehicle : Vehicle
-        ``car`` models use Reeds-Shepp steering and the decomposition; ``dubins``
-        is planned directly in OMPL's Dubins space (no completeness guarantee).
-    start, goal : array_like (3,)
-        Poses in radians.
+        ``car`` models use Reeds-Shepp steering, ``car-steer`` and ``trailers`` sinusoids on
+        their chained form, both through the decomposition; ``dubins`` is planned directly in
+        OMPL's Dubins space (no completeness guarantee).
+    start, goal : array_like (3,) or (n,)
+        Poses or states in radians (trailers aligned, steering straight where not given).
     planner : str
-        OMPL planner for the global step (``rrtconnect``, ``rrtstar``, ``bitstar``, ...);
-        ``"auto"``: RRTConnect in SE(2), RRT in the Dubins space.
+        OMPL planner for the holonomic path (``rrtconnect``, ``rrtstar``, ``bitstar``, ...);
+        ``"auto"``: RRTConnect, RRT in the Dubins space.
     time_limit : float
-        Budget (s) for the global step and for the subdivision (each a hard cap).
+        Budget (s) for the whole query; a hard cap on every stage.
     seed : int
         Seeds OMPL (once per process: see :func:`nhplan.planning._ompl.seed_rng`) and the shortcuts.
     resolution : float
@@ -136,8 +152,9 @@ def plan(world, vehicle, start, goal, *, planner: str = "auto", time_limit: floa
     restarts : int
         Further holonomic paths, each approximated and optimised; the cheapest
         certified result is kept (local optima differ from path to path).
-    max_depth : int
-        Subdivision depth bound.
+    max_depth : int, optional
+        Subdivision depth bound; default the vehicle's :class:`Budget` (18 for the car, 14 for
+        articulated vehicles).
 
     Returns
     -------
@@ -181,6 +198,46 @@ def plan(world, vehicle, start, goal, *, planner: str = "auto", time_limit: floa
 #: the clock cap of one optimisation, in multiples of ``optimize_time`` (a safety net: the stages
 #: stop on counted work first)
 OPTIMIZE_CAP = 4.0
+
+
+@dataclass(frozen=True)
+class Budget:
+    """How :func:`plan` shares its time and work between attempts and stages.
+
+    Attributes
+    ----------
+    max_depth : int
+        Subdivision depth bound (thesis Lemma 5.7 makes the depth finite; the bound only stops a
+        holonomic path that hugs the obstacles).
+    max_steers : int
+        Steering calls one subdivision may make.
+    extra_attempts : int
+        Holonomic paths tried beyond ``restarts`` while none has given a certified path.
+    first_share : float
+        While nothing has succeeded, the share of the time left that one attempt's subdivision
+        may use, so that a stuck attempt leaves time for another holonomic path.
+    min_subdivision : float
+        Seconds a subdivision may always use, even past the time limit (a subdivision cut short
+        wastes the attempt).
+    min_attempt : float
+        Seconds that must be left to start a further attempt.
+    """
+
+    max_depth: int
+    max_steers: int
+    extra_attempts: int
+    first_share: float
+    min_subdivision: float = 1.0
+    min_attempt: float = 0.3
+
+
+#: the car's pipeline is quick and its subdivision rarely stuck: one attempt takes what it needs
+CAR_BUDGET = Budget(max_depth=18, max_steers=20000, extra_attempts=0, first_share=1.0)
+#: articulated vehicles: a sinusoid costs ~100 x a Reeds-Shepp curve, and a holonomic path whose
+#: lift is poor is better replaced than subdivided deeply
+ARTICULATED_BUDGET = Budget(max_depth=14, max_steers=6000, extra_attempts=4, first_share=0.35)
+#: a car-steer's holonomic path is the Reeds-Shepp car's path with this x its turning radius
+CAR_STEER_SLACK = 1.3
 
 #: states closer than this (m or rad, in every coordinate) are the same state: the path is empty
 SAME_STATE_TOL = 1e-9
@@ -253,30 +310,35 @@ def _plan_in_place(world, vehicle, start, goal, checker, query, t0):
 def _plan(world, vehicle, start, goal, *, planner: str = "auto", time_limit: float = 5.0,
           seed: int = 0, resolution: float = 0.05, margin: float | None = None,
           optimize: bool = True, rounds: int = 1500, patience: int = 300, cusp_cost: float = 1.0,
-          optimize_time: float = 1.5, restarts: int = 2, max_depth: int = 18, checker: CollisionChecker | None = None,
-          query: str = "") -> PlanResult:
-    """:func:`plan` after its arguments are checked."""
-    if vehicle.model in ("car-steer", "trailers"):
-        from nhplan.planning.sinusoidal import plan_chained
-        return plan_chained(world, vehicle, start, goal, planner=planner, time_limit=time_limit, seed=seed,
-                            resolution=resolution, margin=margin, optimize=optimize, cusp_cost=cusp_cost,
-                            optimize_time=optimize_time, restarts=restarts, checker=checker, query=query)
+          optimize_time: float = 1.5, restarts: int = 2, max_depth: int | None = None,
+          checker: CollisionChecker | None = None, query: str = "") -> PlanResult:
+    """:func:`plan` after its arguments are checked: the stages, in order."""
     from nhplan.collision import warm_up
     warm = warm_up()      # numba compiles on a fresh install: not part of any time budget
     t_start = time.perf_counter()
+    hard = t_start + time_limit
+    space = configuration_space(vehicle, world.bounds)
     steer = steering_for(vehicle)
+    articulated = space.kind == "real"
+    budget = ARTICULATED_BUDGET if articulated else CAR_BUDGET
+    if max_depth is not None:
+        budget = replace(budget, max_depth=max_depth)
     if planner in (None, "auto"):
         # RRTConnect's second tree grows backwards, which a forward-only (asymmetric)
         # space makes slow; one tree with goal bias does much better there
-        planner = "rrt" if not steer.locally_controllable else "rrtconnect"
-    _ompl.check_planner(planner, "dubins" if vehicle.model == "dubins" else "se2")
-    start = np.asarray(start, dtype=float)[:3]
-    goal = np.asarray(goal, dtype=float)[:3]
+        planner = "rrtconnect" if steer.locally_controllable else "rrt"
+    _ompl.check_planner(planner, space.kind if steer.locally_controllable else "dubins")
+    start, goal = _ends(space, start, goal)
     times = {"global": 0.0, "approximate": 0.0, "optimize": 0.0, "certify": 0.0, "total": 0.0}
-    stats = {"planner": planner, "seed": int(seed), "steering": steer.name, "radius": steer.radius,
+    stats = {"planner": planner, "seed": int(seed), "steering": steer.name,
              "locally_controllable": steer.locally_controllable, "resolution": resolution,
              "method": "decomposition" if steer.locally_controllable else "direct", "warm_up_s": warm}
-    base = dict(vehicle=vehicle, world=world, start=start, goal=goal, query=query, stats=stats)
+    if articulated:
+        stats["chained_form"] = type(space.chain).__name__ + (f"(N={space.N}, steer)" if space.N else "")
+    else:
+        stats["radius"] = steer.radius
+    base = dict(vehicle=vehicle, world=world, start=start, goal=goal, query=query, stats=stats,
+                state_names=space.names if articulated else None)
 
     def finish(status, message="", **kw):
         times["total"] = time.perf_counter() - t_start
@@ -284,115 +346,166 @@ def _plan(world, vehicle, start, goal, *, planner: str = "auto", time_limit: flo
         metrics["time_s"] = times
         return PlanResult(status, message=message, metrics=metrics, **base, **kw)
 
-    cc, m, refusal = ends_and_margin(world, vehicle, start, goal, checker, margin, stats)
+    # validate: the ends free and within the limits, and the margin of the holonomic path
+    cc, m, refusal = ends_and_margin(world, vehicle, _poses(space, start), _poses(space, goal), checker, margin,
+                                     stats, limits=lambda which: space.limit_problem(start if which == "start"
+                                                                                     else goal))
     if refusal is not None:
         return finish(*refusal)
+    if articulated:
+        for which, q in (("start", start), ("goal", goal)):
+            if not space.in_bounds(q):
+                return finish(PlanStatus.INVALID_START if which == "start" else PlanStatus.INVALID_GOAL,
+                              f"the {which}'s hitch or steering angle is beyond {space.limit_fraction:.0%} of "
+                              f"its limit, where the planner keeps its holonomic path")
 
-    deadline = t_start + time_limit
-    if steer.locally_controllable:
-        hp = holonomic_path(cc, start, goal, margin=m, planner=planner, time_limit=time_limit, seed=seed)
-        times["global"] = hp.time
-        stats["ompl_iterations"] = hp.iterations
-        if hp.states is None:
-            return finish(PlanStatus.TIMEOUT if hp.status == "timeout" else PlanStatus.NO_PATH,
-                          f"no holonomic path: {hp.message}")
-        stats["holonomic_vertices"] = [hp.raw_vertices, len(hp.states)]
+    def certified(chain):
         t0 = time.perf_counter()
-        ap = approximate(hp.states, steer, cc, reach=body_reach(vehicle), step=resolution,
-                         max_depth=max_depth, deadline=max(deadline, t0 + 1.0))
-        times["approximate"] = time.perf_counter() - t0
-        stats["depth"] = ap.depth
-        stats["steering_calls"] = ap.steers
-        if not ap.ok:
-            stats["stuck"] = None if ap.stuck is None else [float(v) for v in ap.stuck]
-            return finish(PlanStatus.TIMEOUT if ap.timeout else PlanStatus.NO_PATH, ap.message,
-                          holonomic=hp.states)
-        chain = PathChain(ap.pieces)
-        holo = hp.states
-    else:
-        from nhplan.planning.direct import direct_path
-        dp = direct_path(cc, start, goal, steer, planner=planner, time_limit=time_limit, seed=seed,
-                         step=resolution)
-        times["global"] = dp.time
-        stats["ompl_iterations"] = dp.iterations
-        if dp.chain is None:
-            return finish(PlanStatus.TIMEOUT if dp.status == "timeout" else PlanStatus.NO_PATH,
-                          f"{dp.message}; {DUBINS_NOTE}")
-        chain = dp.chain
-        holo = None
-    stats["cusps_before"] = chain.cusps
-    stats["length_before"] = chain.length
-    stats["pieces_before"] = len(chain)
+        c = certify(chain, cc, start, goal, space=space, radius=None if articulated else steer.radius,
+                    step=resolution, forward_only=not steer.reversible)
+        times["certify"] += time.perf_counter() - t0
+        return c
 
-    t0 = time.perf_counter()
-    cert = certify(chain, cc, start, goal, radius=steer.radius, step=resolution,
-                   forward_only=not steer.reversible)
-    times["certify"] += time.perf_counter() - t0
-    times["first_path"] = time.perf_counter() - t_start
-    first_ok = cert.ok
-    if optimize:
-        # Each stage stops on counted work (rounds, attempts, patience), so the seed alone decides
-        # the result; the clock is only a safety net (--time, and OPTIMIZE_CAP x optimize_time per
-        # optimisation), and stats["time_capped"] says when it was the clock that stopped a stage.
-        hard = t_start + time_limit
-
-        def optimise(ch, sd):
-            t1 = time.perf_counter()
-            cap = min(hard, t1 + OPTIMIZE_CAP * optimize_time)
-            o, vinfo = vertex_shortcut(ch, steer, cc, step=resolution, cusp_cost=cusp_cost, deadline=cap)
-            o, rinfo = roadmap_shortcut(o, steer, cc, seed=sd, step=resolution, cusp_cost=cusp_cost, deadline=cap)
-            o, sst = shortcut(o, steer, cc, seed=sd, step=resolution, rounds=rounds, patience=patience,
-                              cusp_cost=cusp_cost, deadline=cap)
+    best = first = failure = None        # best: (chain, certificate, holonomic path)
+    tries = []
+    attempts = restarts + 1 + budget.extra_attempts if (optimize and steer.locally_controllable) else \
+        1 + budget.extra_attempts
+    for k in range(attempts):
+        left = hard - time.perf_counter()
+        if best is not None and (k > restarts or not optimize):
+            break
+        if k and left < budget.min_attempt:
+            stats["restarts_skipped"] = max(0, restarts - k + 1)
+            stats["time_capped"] = True
+            break
+        # holonomic path -> lift -> subdivide (or, forward only, OMPL's Dubins space)
+        chain, holo, why = _feasible_path(k, world, space, steer, cc, start, goal, m, planner, seed, resolution,
+                                          budget, hard, best is None, k == attempts - 1, times,
+                                          stats if first is None else {})
+        if chain is None:
+            failure = failure or why
+            continue
+        is_first = first is None
+        if is_first:
+            stats["cusps_before"], stats["length_before"], stats["pieces_before"] = \
+                chain.cusps, chain.length, len(chain)
+            first = certified(chain)
+            times["first_path"] = time.perf_counter() - t_start
+            if first.ok:
+                best = (chain, first, holo)
+        if optimize:
+            # each stage stops on counted work (rounds, attempts, patience), so the seed alone decides
+            # the result; the clock is only a safety net, and stats["time_capped"] says when it stopped one
+            t0 = time.perf_counter()
+            cap = min(hard, t0 + OPTIMIZE_CAP * optimize_time)
+            chain, info = optimize_chain(chain, steer, space, cc, seed=seed + k, step=resolution,
+                                         cusp_cost=cusp_cost, rounds=rounds, patience=patience, deadline=cap)
             if time.perf_counter() > cap:
                 stats["time_capped"] = True
-            return o, {"vertex": vinfo, "roadmap": rinfo,
-                       "random": {"attempts": sst.attempts, "accepted": sst.accepted, "stopped": sst.stopped}}
-
-        t0 = time.perf_counter()
-        opt, info = optimise(chain, seed)
-        stats["optimization"] = info
-        best_cost = cost(opt.length, opt.cusps, cusp_cost)
-        tries = [round(best_cost, 3)]
-        # restarts: other holonomic paths lead to other local optima; keep the cheapest
-        for k in range(1, restarts + 1 if steer.locally_controllable else 1):
-            left = hard - time.perf_counter()
-            if left <= 0:
-                stats["restarts_skipped"] = restarts - k + 1
-                stats["time_capped"] = True
-                break
-            hk = holonomic_path(cc, start, goal, margin=m, planner=planner, time_limit=left, seed=seed + k)
-            if hk.states is None:
-                continue
-            ak = approximate(hk.states, steer, cc, reach=body_reach(vehicle), step=resolution,
-                             max_depth=max_depth, deadline=hard)
-            if not ak.ok:
-                continue
-            ok_, _ = optimise(PathChain(ak.pieces), seed + k)
-            c = cost(ok_.length, ok_.cusps, cusp_cost)
-            tries.append(round(c, 3))
-            if c < best_cost - 1e-9:
-                ck = certify(ok_, cc, start, goal, radius=steer.radius, step=resolution,
-                             forward_only=not steer.reversible)
-                if ck.ok:
-                    opt, best_cost, holo = ok_, c, hk.states
-        stats["restart_costs"] = tries
-        times["optimize"] = time.perf_counter() - t0
-        t0 = time.perf_counter()
-        cert2 = certify(opt, cc, start, goal, radius=steer.radius, step=resolution,
-                        forward_only=not steer.reversible)
-        times["certify"] += time.perf_counter() - t0
-        if cert2.ok or not first_ok:
-            chain, cert = opt, cert2
-        else:   # keep the certified first path; say why the optimised one was refused
-            stats["optimized_rejected"] = list(cert2.problems)
-    stats["certificate"] = {"ok": cert.ok, "end_error": cert.end_error, "max_lateral": cert.max_lateral,
-                            "continuous": cert.continuous, "problems": list(cert.problems)}
-    if not cert.ok:
-        return finish(PlanStatus.NO_PATH, "the path failed certification: " + "; ".join(cert.problems),
-                      holonomic=holo)
+            times["optimize"] += time.perf_counter() - t0
+            if is_first:
+                stats["optimization"] = info
+        c = chain.cost(cusp_cost)
+        tries.append(round(c, 3))
+        if best is None or c < best[0].cost(cusp_cost) - 1e-9:
+            ck = certified(chain)
+            if ck.ok:
+                best = (chain, ck, holo)
+            elif best is not None:     # keep the certified path; say why the optimised one was refused
+                stats["optimized_rejected"] = list(ck.problems)
+            elif is_first:
+                stats["first_rejected"] = list(ck.problems)
+    stats["restart_costs"] = tries
+    stats["attempts"] = k + 1
+    # result
+    if best is None:
+        if first is None and failure is not None:
+            status, message, holo = failure
+            return finish(status, message, holonomic=holo)
+        why = stats.get("first_rejected", first.problems if first is not None else [])
+        return finish(PlanStatus.NO_PATH, "the path failed certification: " + "; ".join(why))
+    chain, cert, holo = best
+    stats["certificate"] = cert.summary()
     from nhplan.export import path_metrics
     metrics = path_metrics(cert.samples, cert.gear, cert.s)
     metrics["min_clearance"] = cert.min_clearance
     metrics["pieces"] = len(chain)
-    return finish(PlanStatus.SOLVED, "" if steer.locally_controllable else DUBINS_NOTE,
-                  samples=cert.samples, gear=cert.gear, s=cert.s, chain=chain, holonomic=holo, metrics=metrics)
+    extra = {}
+    if articulated:
+        metrics.update(duration=float(cert.t[-1]), max_hitch_deg=math.degrees(cert.max_hitch),
+                       max_steer_deg=math.degrees(cert.max_steer))
+        extra = dict(times=cert.t, inputs=cert.inputs)
+    return finish(PlanStatus.SOLVED, "" if steer.locally_controllable else DUBINS_NOTE, samples=cert.samples,
+                  gear=cert.gear, s=cert.s, chain=chain, holonomic=holo, metrics=metrics, **extra)
+
+
+def _ends(space, start, goal):
+    """The start and goal as configurations; for articulated vehicles the start's heading in
+    [-pi, pi) and every other heading continuous with it (the path's turn count is the goal's
+    minus the start's)."""
+    start, goal = space.configuration(start), space.configuration(goal)
+    if space.kind == "real":
+        start[2] = math.remainder(start[2], 2 * math.pi)
+        goal[2] = start[2] + math.remainder(goal[2] - start[2], 2 * math.pi)
+        for P in (start, goal):             # trailer yaws continuous with the car's
+            for i in range(space.N):
+                P[3 + i] = P[2 + i] + math.remainder(P[3 + i] - P[2 + i], 2 * math.pi)
+    return start, goal
+
+
+def _poses(space, q):
+    return space.pose_states(q) if space.kind == "real" else q
+
+
+def _feasible_path(k, world, space, steer, cc, start, goal, margin, planner, seed, resolution, budget, hard,
+                   searching, last, times, stats):
+    """Attempt ``k``: holonomic path -> lift -> subdivide; or, for a steering that is not locally
+    controllable, OMPL in its own space. ``searching``: no attempt has succeeded yet; ``last``:
+    this is the last attempt. Returns ``(chain, holonomic states, None)`` or
+    ``(None, None, (status, message, holonomic states))``; records the attempt's figures in
+    ``stats``."""
+    t0 = time.perf_counter()
+    if not steer.locally_controllable:
+        from nhplan.planning.direct import direct_path
+        dp = direct_path(cc, start, goal, steer, planner=planner, time_limit=hard - t0, seed=seed + k,
+                         step=resolution)
+        times["global"] += dp.time
+        stats["ompl_iterations"] = dp.iterations
+        if dp.chain is None:
+            return None, None, (PlanStatus.TIMEOUT if dp.status == "timeout" else PlanStatus.NO_PATH,
+                                f"{dp.message}; {DUBINS_NOTE}", None)
+        return dp.chain, None, None
+    runs = None
+    if space.vehicle.model == "car-steer":
+        # the lift for car-steer: the Reeds-Shepp car's certified path (a long optimisation
+        # budget, so that counted rounds, patience 100, end the car's shortcuts: the seed decides)
+        car = replace(space.vehicle, model="car", min_turning_radius=CAR_STEER_SLACK * space.vehicle.min_turning_radius)
+        r = plan(world, car, start[:3], goal[:3], time_limit=max(hard - t0, 0.1), seed=seed + k,
+                 resolution=max(resolution, 0.1), restarts=0, optimize_time=10.0, patience=100)
+        if r.solved:
+            runs = reeds_shepp_runs(space, r.samples, r.gear, car.min_turning_radius)
+            raw, iterations = len(r.samples), 0
+    if runs is None:
+        hp = holonomic_path(cc, start, goal, margin=margin, space=space, planner=planner,
+                            time_limit=max(hard - time.perf_counter(), 0.1), seed=seed + k)
+        if hp.states is None:
+            times["global"] += time.perf_counter() - t0
+            return None, None, (PlanStatus.TIMEOUT if hp.status == "timeout" else PlanStatus.NO_PATH,
+                                f"no holonomic path: {hp.message}", None)
+        runs = lift(space, hp.states, cc, start, goal, hp.motion, variant=k if searching else 0)
+        raw, iterations = hp.raw_vertices, hp.iterations
+    holo = np.concatenate(runs)
+    times["global"] += time.perf_counter() - t0
+    t0 = time.perf_counter()
+    # while nothing has succeeded, an attempt whose subdivision gets stuck leaves time for another
+    share = budget.first_share if searching and not last else 1.0
+    deadline = t0 + max(share * (hard - t0), budget.min_subdivision)
+    ap = approximate(runs, space, steer, cc, start, goal, step=resolution, max_depth=budget.max_depth,
+                     max_steers=budget.max_steers, deadline=deadline)
+    times["approximate"] += time.perf_counter() - t0
+    stats.update(holonomic_vertices=[raw, len(holo)], ompl_iterations=iterations, depth=ap.depth,
+                 steering_calls=ap.steers)
+    if not ap.ok:
+        stats.setdefault("stuck", None if ap.stuck is None else [float(v) for v in ap.stuck])
+        return None, None, (PlanStatus.TIMEOUT if ap.timeout else PlanStatus.NO_PATH, ap.message, holo)
+    return PathChain(ap.pieces), holo, None

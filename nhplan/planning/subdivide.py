@@ -15,8 +15,6 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from nhplan.planning.holonomic import interpolate_polyline
-
 
 @dataclass
 class Approximation:
@@ -33,7 +31,7 @@ class Approximation:
         Steering calls made.
     message : str
         On failure: where the recursion got stuck.
-    stuck : ndarray (3,) or None
+    stuck : ndarray (n,) or None
         The holonomic state where it got stuck.
     """
 
@@ -46,23 +44,83 @@ class Approximation:
     timeout: bool = False
 
 
-def approximate(H: np.ndarray, steering, checker, *, reach: float, step: float = 0.05,
-                max_depth: int = 18, max_steers: int = 20000, deadline: float = math.inf) -> Approximation:
-    """Replace the holonomic polyline ``H`` ``(K, 3)`` by steered pieces.
+def approximate(runs, space, steering, checker, start, goal, *, step: float = 0.05, max_depth: int = 18,
+                max_steers: int = 20000, deadline: float = math.inf) -> Approximation:
+    """Replace the lifted runs (configurations of ``space``, one gear each) by steered pieces, run
+    by run so that no local path crosses a cusp.
 
-    Pieces are checked with the fast conservative check at samples ``step`` m
-    apart. The recursion is depth first, left to right, so pieces come out in
-    order.
+    Pieces are checked with the fast conservative check (:meth:`space.valid`) at samples ``step``
+    m apart; the first of the steering's :meth:`candidates` that passes is kept. Where a run does
+    not start as the one before ended: if only the steering angle differs (at a cusp) the wheels
+    turn in place, one exact piece; otherwise the first ``bridge`` metres of the run are replaced
+    by one local path from where the vehicle is to the run's state there, which corrects the
+    angles while driving. The goal is reached the same way when the last run does not end on it
+    exactly (for the car, whose runs are its holonomic path, neither happens).
     """
-    def at(u):
-        return interpolate_polyline(H, [u], reach)[0]
-
     def local(a, b):
-        p = steering.path(a, b)
-        S = p.sample(step)[0] if p.length > 0 else a[None, :]
-        return p if checker.valid(S, 0.0).all() else None
-    return subdivide(at, local, np.asarray(H[0], dtype=float), np.asarray(H[-1], dtype=float),
-                     max_depth=max_depth, max_steers=max_steers, deadline=deadline)
+        for p in steering.candidates(a, b):
+            S = p.sample(step)[0] if not p.empty else a[None, :]
+            if np.all(np.isfinite(S)) and space.valid(checker, S, 0.0).all():
+                return p
+        return None
+
+    out = Approximation()
+    for R in _bridged(runs, space, start, goal):
+        if len(R) < 2 or np.abs(R[-1] - R[0]).max() < 1e-12:
+            continue
+        ap = subdivide(space.interpolator(R), local, R[0], R[-1], max_depth=max_depth,
+                       max_steers=max_steers, deadline=deadline,
+                       limits="obstacles" if space.steer_column is None else "obstacles or limits")
+        out.depth = max(out.depth, ap.depth)
+        out.steers += ap.steers
+        if not ap.ok:
+            ap.steers, ap.depth = out.steers, out.depth
+            return ap
+        out.pieces += ap.pieces
+    out.ok = True
+    return out
+
+
+def _bridged(runs, space, start, goal) -> list:
+    """The runs to subdivide in turn, joined (see :func:`approximate`): each starts where the one
+    before ended, the first at ``start``, the last at ``goal``."""
+    v = space.vehicle
+    sc = space.steer_column
+    # the length of run a bridge replaces: about the trailers' length (the car's wheelbase twice)
+    bridge = 1.5 * sum(v.hitches) if v.trailers else 2.0 * v.wheelbase
+    g = np.asarray(goal, dtype=float).copy()
+    cols = [2] + list(range(3, 3 + len(v.trailers)))
+    g[cols] += 2 * np.pi * np.round((runs[-1][-1, 2] - g[2]) / (2 * np.pi))   # the path's turn count
+
+    def cut(R, from_end=False):
+        s = np.r_[0.0, np.cumsum(np.hypot(*np.diff(R[:, :2], axis=0).T))]
+        L = min(bridge, 0.5 * s[-1])
+        return int(np.searchsorted(s, s[-1] - L)) if from_end else int(np.searchsorted(s, L))
+
+    seq = []
+    prev = np.asarray(start, dtype=float)
+    for r, R in enumerate(runs):
+        R = np.array(R, dtype=float)
+        if sc is not None and abs(R[0, sc] - prev[sc]) > 1e-12:
+            turned = prev.copy()
+            turned[sc] = R[0, sc]
+            seq.append(np.array([prev, turned]))
+            prev = turned
+        if np.abs(R[0] - prev).max() > 1e-9:
+            k = max(1, cut(R))
+            seq.append(np.array([prev, R[k]]))
+            R = R[k:]
+            prev = R[0]
+        R[0] = prev
+        if r == len(runs) - 1 and np.abs(R[-1] - g).max() > 1e-9:
+            k = min(len(R) - 2, cut(R, from_end=True))
+            if k > 0:
+                seq.append(R[:k + 1])
+            seq.append(np.array([R[k], g]))
+        else:
+            seq.append(R)
+        prev = seq[-1][-1]
+    return seq
 
 
 def subdivide(at, local, first, last, *, max_depth: int = 18, max_steers: int = 20000,

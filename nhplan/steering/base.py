@@ -2,7 +2,16 @@
 
 A steering method connects two states by a feasible local path. The planner
 needs nothing else from it, so every method (Reeds-Shepp, Dubins, sinusoids on
-the chained form) plugs into the same subdivision and shortcutting code.
+the chained form) plugs into the same subdivision, shortcutting and certification code.
+
+Steering (what the planner calls): ``name``, ``locally_controllable``, ``reversible``,
+``splittable`` (pieces can be cut anywhere), ``candidates(a, b)`` (local paths, most direct
+first); curve steerings add ``distance``, ``path`` and ``interpolate``.
+
+Local path: ``q0``, ``q1``, ``length``, ``cusps``, ``lengths`` (signed lengths of the runs of
+one gear), ``first_gear``, ``last_gear``, ``empty``, ``sample(step)`` -> (states, gear, arc
+length), ``end()`` (the end by integration), ``segments()`` (JSON), ``word``. :class:`LocalPath`
+(arcs and straights) and :class:`~nhplan.steering.vehicle.ChainedPiece` (sinusoids) have them.
 """
 
 from __future__ import annotations
@@ -54,6 +63,11 @@ class LocalPath:
     @property
     def length(self) -> float:
         return float(sum(map(abs, self.lengths.tolist())))
+
+    @property
+    def empty(self) -> bool:
+        """A path that does nothing (no segment of any length)."""
+        return self.length == 0
 
     @property
     def cusps(self) -> int:
@@ -184,6 +198,9 @@ class Steering:
     #: stays in a ball around a that shrinks to 0. Needed for complete subdivision.
     locally_controllable = False
     reversible = True
+    #: its local paths can be cut at any arc length (``LocalPath.split``), which the car's
+    #: shortcuts between arbitrary points of a path need
+    splittable = True
 
     def __init__(self, radius: float = 1.0):
         if not (radius > 0 and math.isfinite(radius)):
@@ -213,6 +230,11 @@ class Steering:
         p = LocalPath(q0, q1, self.radius, kinds, lengths, self.name)
         _polish(p)
         return p
+
+    def candidates(self, q0, q1):
+        """The local paths from ``q0`` to ``q1`` the planner may try, most direct first (the
+        planner's interface; a curve steering has one)."""
+        yield self.path(q0, q1)
 
     def interpolate(self, q0, q1, t: float) -> np.ndarray:
         return self.path(q0, q1).interpolate(t)

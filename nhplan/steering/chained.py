@@ -308,15 +308,15 @@ class SinusoidSteering:
     method : {"sinusoid", "onestep"}
     """
 
-    locally_controllable_methods = {"onestep": True, "sinusoid": False, "straight": False}
+    locally_controllable_methods = {"onestep": True, "sinusoid": False, "polynomial": False}
 
     def __init__(self, chain: CarSteerChain, method: str = "sinusoid", onestep_scale: float | None = None):
-        if method not in ("sinusoid", "onestep", "straight"):
+        if method not in ("sinusoid", "onestep", "polynomial"):
             raise NhplanError(f"unknown method {method!r}", entry="method")
         self.chain = chain
         self.method = method
         self.onestep_scale = onestep_scale
-        self.name = {"sinusoid": "sinusoid", "onestep": "sinusoid-onestep", "straight": "sinusoid-straight"}[method]
+        self.name = {"sinusoid": "sinusoid", "onestep": "sinusoid-onestep", "polynomial": "sinusoid-polynomial"}[method]
         self.locally_controllable = self.locally_controllable_methods[method]
 
     def local_frame(self, q0):
@@ -375,7 +375,10 @@ class TrailerChain:
 
     ``steer=False``: state (x, y, yaw, trailer1_yaw ... trailerN_yaw), inputs (v, turn rate);
     ``steer=True`` (thesis eq. 5.10): state (x, y, steer, yaw, trailer yaws ...), inputs
-    (v, steering rate), wheelbase ``l``. Hitches at the axle centres, lengths ``hitch``.
+    (v, steering rate), wheelbase ``l``; ``steer_last=True`` puts the steering angle last,
+    (x, y, yaw, trailer yaws ..., steer), the layout of the planner's configurations
+    (:attr:`~nhplan.vehicles.Vehicle.configuration_names`). Hitches at the axle centres, lengths
+    ``hitch``.
 
     ``z1 = x_N``, ``z_n = y_N`` and ``z_(k-1) = L_g1 z_k / L_g1 z1`` (docs/design.md, "Mathematics"), which along
     the motion is ``z_(n-j) = d^j y_N / d x_N^j``: the chained coordinates are the jet of the
@@ -396,7 +399,8 @@ class TrailerChain:
 
     planar = True
 
-    def __init__(self, N: int = 1, hitch=1.0, steer: bool = False, wheelbase: float = 1.0):
+    def __init__(self, N: int = 1, hitch=1.0, steer: bool = False, wheelbase: float = 1.0,
+                 steer_last: bool = False):
         self.N = int(N)
         if self.N < 1:
             raise NhplanError(f"needs at least one trailer, got {self.N}", entry="system")
@@ -404,45 +408,40 @@ class TrailerChain:
         self.steer = bool(steer)
         self.l = float(wheelbase)
         self.n = self.N + (4 if self.steer else 3)
-        self.yaw_column = 3 if self.steer else 2
-        self.angle_columns = list(range(self.yaw_column, self.n))
+        self.yaw_column = 3 if self.steer and not steer_last else 2
+        self.yaws = slice(self.yaw_column, self.yaw_column + self.N + 1)
+        #: the steering angle's column (None without one)
+        self.steer_column = None if not self.steer else (self.n - 1 if steer_last else 2)
+        self.angle_columns = list(range(self.yaw_column, self.yaw_column + self.N + 1))
         # the local frame is the last trailer's heading (the flat output's direction): the
         # chained form needs that heading within 90 deg of the frame's, whatever the hitch angles
-        self.frame_column = self.n - 1
+        self.frame_column = self.yaw_column + self.N
 
     # -- helpers -------------------------------------------------------------------------
     def _yaws(self, q):
-        return q[..., self.yaw_column:]
+        return q[..., self.yaws]
+
+    def _g1(self, Q, sincos, tan, mul):
+        """g1 (the speed input's field) in any arithmetic: the trailers' yaw rates are
+        :func:`~nhplan.vehicles.trailer_yaw_rates`."""
+        from nhplan.vehicles import trailer_yaw_rates
+        out = np.zeros_like(Q)
+        yc = self.yaw_column
+        th = [Q[..., yc + i] for i in range(self.N + 1)]
+        out[..., 1], out[..., 0] = sincos(th[0])
+        if self.steer:
+            out[..., yc] = tan(Q[..., self.steer_column]) / self.l
+        for i, rate in enumerate(trailer_yaw_rates(th, self.hitch, sincos, mul)):
+            out[..., yc + 1 + i] = rate
+        return out
 
     def g1(self, q):
         """The drift-free field of the speed input, batched ``(..., n)``."""
-        q = np.asarray(q)
-        out = np.zeros_like(q)
-        th = self._yaws(q)
-        out[..., 0], out[..., 1] = np.cos(th[..., 0]), np.sin(th[..., 0])
-        if self.steer:
-            out[..., 3] = np.tan(q[..., 2]) / self.l
-        v = 1.0
-        for i in range(1, self.N + 1):
-            rel = th[..., i - 1] - th[..., i]
-            out[..., self.yaw_column + i] = np.sin(rel) * v / self.hitch[i - 1]
-            v = v * np.cos(rel)
-        return out
+        return self._g1(np.asarray(q), lambda a: (np.sin(a), np.cos(a)), np.tan, None)
 
     def _g1_jet(self, Q):
         """g1 along a jet of states ``Q`` ``(K, ..., n)`` (time series)."""
-        out = np.zeros_like(Q)
-        yc = self.yaw_column
-        s0, c0 = jets.sincos(Q[..., yc])
-        out[..., 0], out[..., 1] = c0, s0
-        if self.steer:
-            out[..., 3] = jets.tan(Q[..., 2]) / self.l
-        v = None
-        for i in range(1, self.N + 1):
-            sr, cr = jets.sincos(Q[..., yc + i - 1] - Q[..., yc + i])
-            out[..., yc + i] = (sr if v is None else jets.mul(sr, v)) / self.hitch[i - 1]
-            v = cr if v is None else jets.mul(cr, v)
-        return out
+        return self._g1(Q, jets.sincos, jets.tan, jets.mul)
 
     def check_domain(self, q):
         q = np.atleast_2d(np.asarray(q, dtype=float))
@@ -450,7 +449,7 @@ class TrailerChain:
         rel = np.remainder(th[:, :-1] - th[:, 1:] + np.pi, 2 * np.pi) - np.pi
         bad = np.any(np.abs(rel) >= math.pi / 2, axis=1) | (np.abs(th[:, -1]) >= math.pi / 2)
         if self.steer:
-            bad |= np.abs(q[:, 2]) >= math.pi / 2
+            bad |= np.abs(q[:, self.steer_column]) >= math.pi / 2
         if np.any(bad):
             raise NhplanError("outside the chained form's domain: every hitch angle and the last trailer's "
                               "heading relative to the start must stay within 90 deg", entry="goal")
@@ -508,7 +507,7 @@ class TrailerChain:
         if self.steer:
             s0, c0 = jets.sincos(th[0])
             w = jets.mul(jets.deriv(X), c0) + jets.mul(jets.deriv(Y), s0)
-            q[:, 2] = np.arctan(self.l * th[0][1] / w[0])
+            q[:, self.steer_column] = np.arctan(self.l * th[0][1] / w[0])
         return q
 
     def velocities(self, z, zdot) -> np.ndarray:
@@ -526,13 +525,14 @@ class TrailerChain:
         zdot[:, 2:] = z[:, 1:-1] * v[:, :1]
         qd = self.velocities(z, zdot)
         th0 = q[:, self.yaw_column]
-        return np.stack([qd[:, 0] * np.cos(th0) + qd[:, 1] * np.sin(th0), qd[:, 2]], axis=-1)
+        return np.stack([qd[:, 0] * np.cos(th0) + qd[:, 1] * np.sin(th0),
+                         qd[:, self.steer_column if self.steer else 2]], axis=-1)
 
     def rhs(self, q, u) -> np.ndarray:
         """The true kinematics ``g1 u1 + g2 u2``."""
         u = np.asarray(u, dtype=float)
         out = self.g1(np.asarray(q, dtype=float)) * u[..., :1]
-        out[..., 2] += u[..., 1]
+        out[..., self.steer_column if self.steer else 2] += u[..., 1]
         return out
 
 

@@ -232,8 +232,8 @@ def steer_chained(z0, z1, method: str = "sinusoid", a: float | None = None, T: f
 
     Parameters
     ----------
-    method : {"sinusoid", "onestep", "straight"}
-        The thesis' stage-by-stage algorithm, the one-step variant, or ``straight``: ``v1``
+    method : {"sinusoid", "onestep", "polynomial"}
+        The thesis' stage-by-stage algorithm, the one-step variant, or ``polynomial``: ``v1``
         constant and ``v2 = b0 + sum_k bp_k (t/T)^k`` (polynomial inputs; no sign change of ``v1``, so no cusp;
         not locally controllable — ``z1`` must move — and singular when it does not).
     a : float, optional
@@ -272,7 +272,7 @@ def steer_chained(z0, z1, method: str = "sinusoid", a: float | None = None, T: f
             stages.append(st)
             z = _stage_end(st, z)
         return ChainedPath(z0, z1, stages, "sinusoid")
-    if method == "straight":
+    if method == "polynomial":
         # v1 = a0 constant (the speed keeps its sign: no cusp), v2 = b0 + sum_k bp_k (t/T)^k
         # (Murray & Sastry's polynomial inputs): with v1 constant the chain is linear in
         # (b0, bp): one solve for z2 .. zn (singular when z1 does not move)
@@ -290,7 +290,7 @@ def steer_chained(z0, z1, method: str = "sinusoid", a: float | None = None, T: f
         c = np.linalg.solve(A, z1[1:] - base)
         for _ in range(2):
             c = c + np.linalg.solve(A, z1[1:] - _stage_end(stage(c), z0)[1:])
-        return ChainedPath(z0, z1, [stage(c)], "straight")
+        return ChainedPath(z0, z1, [stage(c)], "polynomial")
     if method == "onestep":
         a0 = (z1[0] - z0[0]) / T
         b0 = (z1[1] - z0[1]) / T

@@ -11,7 +11,8 @@ import shapely
 import nhplan
 from nhplan.collision import CollisionChecker
 from nhplan.planning import plan
-from nhplan.planning.holonomic import body_reach, holonomic_path, segment_states
+from nhplan.planning.holonomic import holonomic_path
+from nhplan.planning.space import SE2Space, segment_states
 from nhplan.planning.subdivide import approximate
 from nhplan.result import PlanStatus
 from nhplan.steering import ReedsShepp
@@ -99,7 +100,7 @@ def test_holonomic_path_keeps_the_margin():
     a, b = free[0], free[-1]                 # near opposite corners
     h = holonomic_path(cc, a, b, margin=0.1, seed=0)
     assert h.status == "solved"
-    reach = body_reach(car)
+    reach = car.reach
     dense = np.concatenate([segment_states(p, q, reach, 0.05) for p, q in zip(h.states[:-1], h.states[1:])])
     # checked at 0.1 m every 0.05 m of body-point travel: in between, the exact clearance
     # can be lower by at most half a step
@@ -113,7 +114,7 @@ def test_subdivision_reports_where_it_gets_stuck():
     w = World((0, 0, 30, 10), circles=[(15, 5, 1.0)])
     cc = CollisionChecker(w, Vehicle.preset("car"))
     H = np.array([[3.0, 5, 0], [27.0, 5, 0]])
-    ap = approximate(H, ReedsShepp(4.0), cc, reach=3.7, max_depth=6)
+    ap = approximate([H], SE2Space(cc.vehicle, w.bounds), ReedsShepp(4.0), cc, H[0], H[-1], max_depth=6)
     assert not ap.ok and ap.pieces == []
     assert "stuck near" in ap.message and "depth 6" in ap.message
     assert 9 < ap.stuck[0] < 21
@@ -124,7 +125,7 @@ def test_subdivision_terminates_on_a_sideways_step():
     w = World((0, 0, 30, 10))
     cc = CollisionChecker(w, Vehicle.preset("car"))
     H = np.array([[10.0, 4.0, 0], [10.0, 6.0, 0]])          # pure sideways motion
-    ap = approximate(H, ReedsShepp(4.0), cc, reach=3.7)
+    ap = approximate([H], SE2Space(cc.vehicle, w.bounds), ReedsShepp(4.0), cc, H[0], H[-1])
     assert ap.ok and ap.depth >= 0
     assert np.allclose(ap.pieces[0].q0, H[0]) and np.allclose(ap.pieces[-1].q1, H[-1])
 

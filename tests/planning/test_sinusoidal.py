@@ -10,8 +10,10 @@ import pytest
 import nhplan
 from nhplan.collision import CollisionChecker
 from nhplan.planning import plan
-from nhplan.planning.sinusoidal import (ChainedSteering, ChainedVehicle, HolonomicSpace, PieceChain,
-                                        certify_chained)
+from nhplan.planning.certify import certify
+from nhplan.planning.chain import PathChain
+from nhplan.planning.space import ArticulatedSpace
+from nhplan.steering.vehicle import ChainedSteering
 from nhplan.vehicles import Vehicle
 from nhplan.world import World
 from tests.conftest import BUNDLED_MAPS, MAPS
@@ -29,7 +31,6 @@ def _kinematic_residual(veh, S, t, u):
     """Per interval: |state change - dt * (g1 u1 + g2 u2) at the midpoint| / |state change|, with
     the vehicle fields of vehicles.py (not the planner's) and the inputs averaged over the
     interval; intervals where the inputs jump (a joint of two local paths) are left out."""
-    cv = ChainedVehicle(veh)
     out = []
     for k in range(len(S) - 1):
         if np.abs(u[k + 1] - u[k]).max() > 0.05 * (np.abs(u[k]).max() + 1.0):
@@ -37,7 +38,7 @@ def _kinematic_residual(veh, S, t, u):
         h = t[k + 1] - t[k]
         mid = 0.5 * (S[k] + S[k + 1])
         uu = 0.5 * (u[k] + u[k + 1])
-        vs = cv.vehicle_states(mid)
+        vs = veh.pose_states(mid)
         if veh.model == "trailers":      # the car's yaw rate is tan(steer) / l * v
             g = veh.vector_fields(vs)
             rate = g[:, 0] * uu[0] + g[:, 1] * math.tan(mid[-1]) / veh.wheelbase * uu[0]
@@ -66,18 +67,18 @@ def test_scenarios_are_solved_and_certified(map_name, query, tmp_path):
     veh = spec.default_vehicle()
     q = spec.query(query)
     S, t, u, gear = (np.array(d[k], dtype=float) for k in ("samples", "t", "inputs", "direction"))
-    cv = ChainedVehicle(veh)
-    assert tuple(d["state_names"]) == cv.names and S.shape[1] == len(cv.names)
+    names = veh.configuration_names
+    assert tuple(d["state_names"]) == names and S.shape[1] == len(names)
     cc = CollisionChecker(spec.world, veh)
-    assert cc.exact_valid(cv.vehicle_states(S)).all()
+    assert cc.exact_valid(veh.pose_states(S)).all()
     if veh.trailers:
         assert np.abs(veh.hitch_angles(S[:, :veh.n])).max() < veh.max_hitch_angle
-    assert np.abs(S[:, cv.steer_column]).max() <= veh.max_steer + 1e-9
-    goal = cv.complete(q.goal)
+    assert np.abs(S[:, veh.steer_column]).max() <= veh.max_steer + 1e-9
+    goal = veh.configuration(q.goal)
     err = S[-1] - goal
     err[2:] = np.remainder(err[2:] + np.pi, 2 * np.pi) - np.pi
     assert np.abs(err).max() < 1e-6                       # the exact goal, not a tolerance ball
-    assert np.abs(S[0] - cv.complete(q.start)).max() < 1e-9
+    assert np.abs(S[0] - veh.configuration(q.start)).max() < 1e-9
     # every interval obeys the kinematics with the reported inputs (vehicles.py's fields)
     res = _kinematic_residual(veh, S, t, u)
     assert len(res) > 0.6 * (len(S) - 1) and np.median(res) < 1e-3 and res.max() < 0.05
@@ -88,12 +89,12 @@ def test_scenarios_are_solved_and_certified(map_name, query, tmp_path):
 
 def _car_steer_setup():
     veh = Vehicle.preset("car-steer")
-    return veh, ChainedVehicle(veh), World((0, 0, 40, 20))
+    return veh, World((0, 0, 40, 20))
 
 
 def test_in_place_piece_turns_only_the_wheels():
-    veh, cv, w = _car_steer_setup()
-    st = ChainedSteering(cv)
+    veh, w = _car_steer_setup()
+    st = ChainedSteering(veh)
     a = np.array([10.0, 10.0, 0.3, 0.0])
     b = a.copy()
     b[3] = 0.5
@@ -104,12 +105,12 @@ def test_in_place_piece_turns_only_the_wheels():
 
 
 def test_straight_variant_keeps_its_gear():
-    veh, cv, w = _car_steer_setup()
-    st = ChainedSteering(cv)
+    veh, w = _car_steer_setup()
+    st = ChainedSteering(veh)
     a = np.array([10.0, 10.0, 0.0, 0.0])
     b = np.array([14.0, 10.6, 0.2, 0.05])
     first = next(st.candidates(a, b))
-    assert first.variant == "straight" and first.cusps == 0
+    assert first.variant == "polynomial" and first.cusps == 0
     P = first.sample(0.05)[0]
     assert np.abs(P[-1] - b).max() < 1e-8
 
@@ -118,10 +119,9 @@ def test_straight_variant_keeps_its_gear():
 def test_onestep_steering_shrinks_to_the_start(vehicle):
     # the topological property subdivision needs: as the goal nears the start, so does the path
     veh = Vehicle.preset(vehicle)
-    cv = ChainedVehicle(veh)
-    st = ChainedSteering(cv, max_extent=1e9, scales=(1.0,))
-    a = cv.complete([10.0, 10.0, 0.2])
-    d = np.zeros(cv.n)
+    st = ChainedSteering(veh, max_extent=1e9, scales=(1.0,))
+    a = veh.configuration([10.0, 10.0, 0.2])
+    d = np.zeros(len(a))
     d[:3] = [0.0, 1.0, 0.1]                 # a sideways step: the hard direction
     reach = []
     for eps in (1e-1, 1e-2, 1e-3, 1e-4):
@@ -132,51 +132,50 @@ def test_onestep_steering_shrinks_to_the_start(vehicle):
 
 
 def test_certificate_refuses_a_collision_and_a_missed_goal():
-    veh, cv, w = _car_steer_setup()
-    st = ChainedSteering(cv)
+    veh, w = _car_steer_setup()
+    st = ChainedSteering(veh)
     a = np.array([5.0, 10.0, 0.0, 0.0])
     b = np.array([15.0, 11.0, 0.0, 0.0])
     p = next(st.candidates(a, b))
-    ch = PieceChain([p])
-    ok = certify_chained(ch, cv, CollisionChecker(w, veh), a, b)
+    ch = PathChain([p])
+    ok = certify(ch, CollisionChecker(w, veh), a, b)
     assert ok.ok, ok.problems
     assert ok.end_error < 1e-9
     blocked = World((0, 0, 40, 20), circles=[(10.0, 10.5, 0.5)])
-    bad = certify_chained(ch, cv, CollisionChecker(blocked, veh), a, b)
+    bad = certify(ch, CollisionChecker(blocked, veh), a, b)
     assert not bad.ok and any("collides" in m for m in bad.problems)
     other = b.copy()
     other[1] += 1e-4
-    miss = certify_chained(ch, cv, CollisionChecker(w, veh), a, other)
+    miss = certify(ch, CollisionChecker(w, veh), a, other)
     assert not miss.ok and any("from the goal" in m for m in miss.problems)
 
 
 def test_certificate_sees_the_motion_between_samples():
     # a thin wall crossed between two samples is found by the continuous certificate
-    veh, cv, w = _car_steer_setup()
-    st = ChainedSteering(cv)
+    veh, w = _car_steer_setup()
+    st = ChainedSteering(veh)
     a = np.array([5.0, 10.0, 0.0, 0.0])
     b = np.array([15.0, 10.0, 0.0, 0.0])
-    ch = PieceChain([next(st.candidates(a, b))])
+    ch = PathChain([next(st.candidates(a, b))])
     import shapely
     wall = World((0, 0, 40, 20), [shapely.box(9.99, 13.0, 10.01, 20.0)])   # clear of the car: passes
-    assert certify_chained(ch, cv, CollisionChecker(wall, veh), a, b, step=2.0).ok
+    assert certify(ch, CollisionChecker(wall, veh), a, b, step=2.0).ok
 
 
 def test_flat_lift_runs_are_consistent_with_the_kinematics():
     # in every lifted run each axle moves along its own heading: sideways motion below 1 % of the
     # motion (the discrete derivative-of-Gaussian filters agree to O(h^2 / sigma^2), about 0.3 %),
     # where the straight holonomic segments slide sideways by tens of percent
-    from nhplan.planning.sinusoidal import flat_lift
+    from nhplan.planning.lift import flat_lift
     veh = Vehicle.preset("car-2-trailers")
-    cv = ChainedVehicle(veh)
     w = World((0, 0, 60, 40))
-    hs = HolonomicSpace(cv, w.bounds)
+    hs = ArticulatedSpace(veh, w.bounds)
     cc = CollisionChecker(w, veh)
-    P = np.array([cv.complete([10, 10, 0]), cv.complete([25, 12, 0.3]), cv.complete([40, 20, 0.6])])
-    runs = flat_lift(hs.to_h(P), hs, cv, cc, P[0], P[-1])
+    P = np.array([veh.configuration([10, 10, 0]), veh.configuration([25, 12, 0.3]), veh.configuration([40, 20, 0.6])])
+    runs = flat_lift(hs.to_h(P), hs, cc, P[0], P[-1])
     assert runs is not None
     for R in runs:
-        poses = veh.body_poses(cv.vehicle_states(R))
+        poses = veh.body_poses(veh.pose_states(R))
         d = np.diff(poses, axis=0)
         mean = poses[:-1, :, 2] + 0.5 * d[..., 2]
         lateral = np.abs(-d[..., 0] * np.sin(mean) + d[..., 1] * np.cos(mean))

@@ -1,0 +1,175 @@
+"""The planner's steering for ``car-steer`` and ``trailers`` vehicles: sinusoids through the
+vehicle's chained form, in the layout of the planner's configurations
+(:attr:`~nhplan.vehicles.Vehicle.configuration_names`).
+
+:class:`ChainedSteering` offers the local paths from ``a`` to ``b`` most direct first
+(:meth:`~ChainedSteering.candidates`): polynomial inputs (``v1`` constant, so no cusp inside the
+piece), then the one-step sinusoids of thesis §6.2 at a few frequencies, whose amplitude shrinks
+with the distance (locally controllable: subdivision ends), and turning the wheels in place
+where only the steering angle changes. :class:`ChainedPiece` is one of them, with the local
+path interface of :class:`~nhplan.steering.base.LocalPath` (``length``, ``cusps``, ``lengths``,
+``first_gear``/``last_gear``, ``sample``, ``segments``, ``word``, ``empty``).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from nhplan.errors import NhplanError
+
+#: the most samples one piece is cut into
+MAX_PIECE_SAMPLES = 20000
+
+
+class ChainedPiece:
+    """One steered local path: a :class:`~nhplan.steering.chained.SinusoidPath` of the vehicle's
+    chained form. ``sample(step)`` -> states ``(K, m)``, gear ``(K,)``, arc length ``(K,)``.
+
+    ``variant``: ``"polynomial"`` (no cusp inside), ``"onestep"`` or ``"in-place"``."""
+
+    def __init__(self, vehicle, chain, path, variant: str):
+        self.vehicle, self.chain, self.path, self.variant = vehicle, chain, path, variant
+        self.q0 = np.asarray(path.q0, dtype=float)
+        self.q1 = np.asarray(path.q1, dtype=float)
+        self.duration = path.duration
+        self._cache = {}
+
+    def states_at(self, t) -> np.ndarray:
+        z = self.path.chained.z_at(t)
+        return self.path._to_world(self.chain.from_chained(z))
+
+    def speed_at(self, t) -> np.ndarray:
+        """The car's speed (the sign is the gear) at times ``t``."""
+        z = self.path.chained.z_at(t)
+        ql = self.chain.from_chained(z)
+        return self.chain.inputs(ql, z, self.path.chained.inputs_at(t))[:, 0]
+
+    def extent(self) -> float:
+        """The total footprint motion (m), from a coarse sampling."""
+        if "extent" not in self._cache:
+            P = self.states_at(np.linspace(0.0, self.duration, 65))
+            self._cache["extent"] = float(self.vehicle.motion_bound(P).sum())
+        return self._cache["extent"]
+
+    def sample(self, step: float = 0.05):
+        if step not in self._cache:
+            K = int(min(MAX_PIECE_SAMPLES, math.ceil(1.5 * self.extent() / step))) + 2
+            t = np.linspace(0.0, self.duration, K)
+            P = self.states_at(t)
+            P[0], P[-1] = self.q0, self.q1
+            u = self.speed_at(0.5 * (t[1:] + t[:-1]))
+            g = np.where(u >= 0, 1, -1)
+            gear = np.r_[g, g[-1]]
+            s = np.r_[0.0, np.cumsum(np.hypot(*np.diff(P[:, :2], axis=0).T))]
+            self._cache[step] = (P, gear, s, t)
+        P, gear, s, _ = self._cache[step]
+        return P, gear, s
+
+    @property
+    def lengths(self) -> np.ndarray:
+        """Signed lengths of the runs of constant gear (negative: reversing); none for a piece
+        that turns the wheels in place (it has no gear)."""
+        if "runs" not in self._cache:
+            out = []
+            if self.variant != "in-place":
+                _, gear, s = self.sample()
+                for g, d in zip(gear[:-1], np.diff(s)):
+                    if out and np.sign(out[-1]) == g:
+                        out[-1] += g * d
+                    else:
+                        out.append(g * d if d > 0 else g * 1e-12)
+            self._cache["runs"] = np.array(out)
+        return self._cache["runs"]
+
+    @property
+    def empty(self) -> bool:
+        return bool(np.array_equal(self.q0, self.q1))
+
+    @property
+    def length(self) -> float:
+        return float(self.sample()[2][-1])
+
+    @property
+    def cusps(self) -> int:
+        g = np.sign(self.lengths)
+        return int(np.sum(g[1:] != g[:-1]))
+
+    @property
+    def first_gear(self) -> int:
+        return int(np.sign(self.lengths[0])) if len(self.lengths) else 0
+
+    @property
+    def last_gear(self) -> int:
+        return int(np.sign(self.lengths[-1])) if len(self.lengths) else 0
+
+    @property
+    def word(self) -> str:
+        return self.variant
+
+    def end(self) -> np.ndarray:
+        return self.q1.copy()
+
+    def segments(self) -> dict:
+        cp = self.path.chained
+        return {"steer": {"onestep": "sinusoid-onestep", "in-place": "in-place"}.get(self.variant,
+                                                                                     "sinusoid-polynomial"),
+                "frame": [float(v) for v in self.path.frame], "length": self.length, "cusps": self.cusps,
+                "stages": [{"T": st.T, "omega": st.omega, "a0": st.a0, "a1": st.a1, "b0": st.b0,
+                            "b": [float(v) for v in st.b]} for st in cp.stages]}
+
+
+class ChainedSteering:
+    """Local steering of a ``car-steer`` or ``trailers`` vehicle for the planner: candidates from
+    the polynomial inputs, then the locally controllable one-step sinusoids at ``scales`` x 2 pi.
+
+    A candidate whose footprint travels more than ``max_extent`` m plus three times the distance
+    between the ends is skipped (a wide loop is never the piece the planner wants)."""
+
+    name = "sinusoid-onestep"
+    locally_controllable = True
+    reversible = True
+    #: pieces cannot be cut at any arc length (the shortcuts join their ends only)
+    splittable = False
+
+    def __init__(self, vehicle, max_extent: float = 60.0, scales=(1.0, 4.0, 0.25)):
+        from nhplan.steering.chained import SinusoidSteering
+        self.vehicle = vehicle
+        self.chain = vehicle.chained_form()
+        self.steer_column = vehicle.steer_column
+        self.variants = (("polynomial", SinusoidSteering(self.chain, "polynomial")),) + tuple(
+            ("onestep", SinusoidSteering(self.chain, "onestep", onestep_scale=2 * math.pi * k)) for k in scales)
+        self.max_extent = float(max_extent)
+
+    def candidates(self, a, b):
+        """Local paths from ``a`` to ``b``, most direct first; a variant that leaves the chained
+        form's domain or is singular is skipped. When only the steering angle differs, the one
+        candidate turns the wheels in place."""
+        a, b = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
+        if np.abs(np.delete(b - a, self.steer_column)).max() < 1e-12:
+            yield self._in_place(a, b)
+            return
+        for name, st in self.variants:
+            try:
+                with np.errstate(all="ignore"):
+                    sp = st.path(a, b)
+                    if not sp.goal_error < 1e-8:
+                        continue
+                    p = ChainedPiece(self.vehicle, self.chain, sp, name)
+                    ext = p.extent()
+            except (NhplanError, np.linalg.LinAlgError, FloatingPointError, ValueError):
+                continue
+            if not math.isfinite(ext) or ext > self.max_extent + 3 * math.hypot(*(b[:2] - a[:2])):
+                continue
+            yield p
+
+    def _in_place(self, a, b):
+        from nhplan.steering.chained import SinusoidPath
+        from nhplan.steering.sinusoid import ChainedPath, Stage
+        ch = self.chain
+        frame, local = self.variants[0][1].local_frame(a)
+        z0, z1 = ch.to_chained(local(a)), ch.to_chained(local(b))
+        z1[np.arange(len(z1)) != 1] = z0[np.arange(len(z0)) != 1]     # only z2 moves
+        cp = ChainedPath(z0, z1, [Stage(1.0, b0=z1[1] - z0[1])], "in-place")
+        return ChainedPiece(self.vehicle, ch, SinusoidPath(a, b, cp, ch, frame, "in-place"), "in-place")
