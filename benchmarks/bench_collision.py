@@ -44,7 +44,7 @@ def main():
     args = ap.parse_args()
     world = random_world(0)
     t = time.perf_counter()
-    cc = CollisionChecker(world, Vehicle.preset(args.vehicle), resolution=0.05)
+    cc = CollisionChecker(world, Vehicle.preset(args.vehicle), cell=0.05)
     t_field = time.perf_counter() - t
     rng = np.random.default_rng(1)
     N = args.poses

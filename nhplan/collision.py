@@ -34,8 +34,9 @@ class CollisionChecker:
     ----------
     world : World
     vehicle : Vehicle
-    resolution : float, optional
-        Clearance-field grid spacing (m); default ``world.default_resolution()``.
+    cell : float, optional
+        Clearance-field grid spacing (m); default ``world.default_resolution()``. (The planner's
+        ``resolution`` is the output sample spacing, a different thing.)
     margin : float
         Extra clearance demanded by the fast check (m), e.g. to keep a holonomic
         path in the open free space.
@@ -50,12 +51,12 @@ class CollisionChecker:
     (True, False)
     """
 
-    def __init__(self, world: World, vehicle: Vehicle, resolution: float | None = None,
+    def __init__(self, world: World, vehicle: Vehicle, cell: float | None = None,
                  margin: float = 0.0, overshoot: float | None = None):
         self.world = world
         self.vehicle = vehicle
         self.margin = float(margin)
-        h = float(resolution or world.default_resolution())
+        h = float(cell or world.default_resolution())
         # overshoot + h/sqrt(2) < 2h: a pose with clearance over two cells always passes
         self.overshoot = float(overshoot if overshoot is not None else 1.2 * h)
         covers = [b.disk_cover(self.overshoot) for b in vehicle.bodies]
@@ -72,7 +73,7 @@ class CollisionChecker:
 
     @cached_property
     def field(self):
-        """The world's clearance field at this checker's resolution, built on first use (the
+        """The world's clearance field at this checker's cell size, built on first use (the
         exact checks alone, as ``nhplan check`` needs, never build it)."""
         f = self.world.clearance_field(self._h, self._band)
         self._x0, self._y0, self._inv = f.x0, f.y0, 1.0 / f.h
@@ -470,7 +471,7 @@ def warm_up() -> float:
     t = time.perf_counter()
     from nhplan.steering._kernels import warm_up as steering_warm_up
     steering_warm_up()
-    cc = CollisionChecker(World((0.0, 0.0, 6.0, 6.0)), Vehicle.preset("car"), resolution=0.1)
+    cc = CollisionChecker(World((0.0, 0.0, 6.0, 6.0)), Vehicle.preset("car"), cell=0.1)
     s = np.array([[3.0, 3.0, 0.1]])
     cc.valid(s)
     cc.clearance_lb(s)

@@ -9,8 +9,7 @@ import click
 from nhplan.cli.options import (Number, check_outputs, dump_json, echo, figure_options, parse_state,
                                 vehicle_option, verbosity_options)
 
-PLANNER_NAMES = ("rrtconnect", "rrt", "rrtstar", "informedrrtstar", "sorrtstar", "bitstar", "prmstar",
-                 "prm", "fmt", "kpiece", "bkpiece", "lbkpiece", "aorrtc")
+from nhplan.planning._ompl import PLANNERS
 
 
 @click.command()
@@ -24,11 +23,11 @@ PLANNER_NAMES = ("rrtconnect", "rrt", "rrtstar", "informedrrtstar", "sorrtstar",
                    "straight behind), car-steer: the steering angle (else 0).")
 @click.option("--goal", metavar="X,Y,YAW", default=None, help="Goal pose instead of a query (as --start).")
 @vehicle_option
-@click.option("--planner", type=click.Choice(("auto",) + PLANNER_NAMES), default="auto", show_default=True,
+@click.option("--planner", type=click.Choice(("auto",) + tuple(PLANNERS)), default="auto", show_default=True,
               help="OMPL planner for the holonomic path (Dubins vehicles: in the Dubins space). "
                    "auto: rrtconnect, or rrt for Dubins (one tree suits a forward-only space).")
 @click.option("--time", "time_limit", type=Number(0, 86400, lo_open=True), default=5.0, show_default=True,
-              help="Time budget in seconds for the global step and for the subdivision.")
+              help="Time budget in seconds for the whole query (each map query its own).")
 @click.option("--seed", type=Number(0, 2 ** 31 - 1, integer=True), default=0, show_default=True,
               help="Random seed (OMPL and the shortcuts): the same seed gives the same path.")
 @click.option("--resolution", type=Number(0.001, 1.0), default=0.05, show_default=True,

@@ -1,11 +1,20 @@
-"""Planning: holonomic path (OMPL) -> subdivision -> shortcuts -> certification.
+"""Planning: one pipeline for every vehicle (docs/design.md, "The stages").
 
-One concept per module: ``_ompl`` (the only module importing OMPL), ``holonomic``,
-``subdivide``, ``optimize``, ``certify``, ``chain`` (a path of local paths),
-``direct`` (planning in OMPL's Reeds-Shepp/Dubins spaces), ``pipeline`` (:func:`plan`).
+One concept per module: ``space`` (configuration spaces), ``holonomic``, ``lift`` (the
+vehicle-specific stage), ``subdivide``, ``optimize``, ``certify``, ``chain`` (a path of local
+paths), ``direct`` (planning in OMPL's Reeds-Shepp/Dubins spaces), ``_ompl`` (the only module
+importing OMPL), ``pipeline`` (:func:`plan`, the stages in order). Imported lazily, so that
+``nhplan.planning._ompl.PLANNERS`` costs nothing.
 """
 
-from nhplan.planning.pipeline import PLANNABLE, plan, steering_for
-from nhplan.planning._ompl import PLANNERS
-
 __all__ = ["plan", "steering_for", "PLANNABLE", "PLANNERS"]
+
+
+def __getattr__(name):
+    if name in ("plan", "steering_for", "PLANNABLE"):
+        from nhplan.planning import pipeline
+        return getattr(pipeline, name)
+    if name == "PLANNERS":
+        from nhplan.planning._ompl import PLANNERS
+        return PLANNERS
+    raise AttributeError(f"module 'nhplan.planning' has no attribute {name!r}")

@@ -103,7 +103,7 @@ def check_ends(world, vehicle, start, goal, checker=None, limits=None):
     for _ in range(2):
         if lb > 0 or 4 * cc.field.values.size > MAX_FIELD_POINTS:   # a finer field would not fit
             break
-        cc = CollisionChecker(world, vehicle, resolution=cc.field.h / 2)
+        cc = CollisionChecker(world, vehicle, cell=cc.field.h / 2)
         lb = float(cc.clearance_lb(np.array([start, goal])).min())
     if lb <= 0:
         st = PlanStatus.INVALID_START if cc.clearance_lb(start)[0] <= 0 else PlanStatus.INVALID_GOAL
@@ -312,131 +312,185 @@ def _plan(world, vehicle, start, goal, *, planner: str = "auto", time_limit: flo
           optimize: bool = True, rounds: int = 1500, patience: int = 300, cusp_cost: float = 1.0,
           optimize_time: float = 1.5, restarts: int = 2, max_depth: int | None = None,
           checker: CollisionChecker | None = None, query: str = "") -> PlanResult:
-    """:func:`plan` after its arguments are checked: the stages, in order."""
+    """:func:`plan` after its arguments are checked: the method, stage by stage."""
     from nhplan.collision import warm_up
     warm = warm_up()      # numba compiles on a fresh install: not part of any time budget
-    t_start = time.perf_counter()
-    hard = t_start + time_limit
-    space = configuration_space(vehicle, world.bounds)
-    steer = steering_for(vehicle)
-    articulated = space.kind == "real"
-    budget = ARTICULATED_BUDGET if articulated else CAR_BUDGET
-    if max_depth is not None:
-        budget = replace(budget, max_depth=max_depth)
-    if planner in (None, "auto"):
-        # RRTConnect's second tree grows backwards, which a forward-only (asymmetric)
-        # space makes slow; one tree with goal bias does much better there
-        planner = "rrtconnect" if steer.locally_controllable else "rrt"
-    _ompl.check_planner(planner, space.kind if steer.locally_controllable else "dubins")
-    start, goal = _ends(space, start, goal)
-    times = {"global": 0.0, "approximate": 0.0, "optimize": 0.0, "certify": 0.0, "total": 0.0}
-    stats = {"planner": planner, "seed": int(seed), "steering": steer.name,
-             "locally_controllable": steer.locally_controllable, "resolution": resolution,
-             "method": "decomposition" if steer.locally_controllable else "direct", "warm_up_s": warm}
-    if articulated:
-        stats["chained_form"] = type(space.chain).__name__ + (f"(N={space.N}, steer)" if space.N else "")
-    else:
-        stats["radius"] = steer.radius
-    base = dict(vehicle=vehicle, world=world, start=start, goal=goal, query=query, stats=stats,
-                state_names=space.names if articulated else None)
-
-    def finish(status, message="", **kw):
-        times["total"] = time.perf_counter() - t_start
-        metrics = kw.pop("metrics", {})
-        metrics["time_s"] = times
-        return PlanResult(status, message=message, metrics=metrics, **base, **kw)
-
-    # validate: the ends free and within the limits, and the margin of the holonomic path
-    cc, m, refusal = ends_and_margin(world, vehicle, _poses(space, start), _poses(space, goal), checker, margin,
-                                     stats, limits=lambda which: space.limit_problem(start if which == "start"
-                                                                                     else goal))
+    q = _Query(world, vehicle, start, goal, planner=planner, time_limit=time_limit, seed=seed,
+               resolution=resolution, cusp_cost=cusp_cost, max_depth=max_depth, query=query)
+    q.stats["warm_up_s"] = warm
+    refusal = q.validate(checker, margin)
     if refusal is not None:
-        return finish(*refusal)
-    if articulated:
-        for which, q in (("start", start), ("goal", goal)):
-            if not space.in_bounds(q):
-                return finish(PlanStatus.INVALID_START if which == "start" else PlanStatus.INVALID_GOAL,
-                              f"the {which}'s hitch or steering angle is beyond {space.limit_fraction:.0%} of "
-                              f"its limit, where the planner keeps its holonomic path")
+        return q.finish(*refusal)
+    for k in range(q.attempts(restarts, optimize)):
+        if q.done(k, restarts, optimize):
+            break
+        chain = q.feasible_path(k)                 # holonomic path -> lift -> subdivide
+        if chain is None:
+            continue
+        if q.first is None:
+            q.certify_first(chain)
+        if optimize:
+            chain = q.optimized(chain, k, rounds=rounds, patience=patience, optimize_time=optimize_time)
+        q.keep_if_cheaper(chain)
+    return q.result()
 
-    def certified(chain):
+
+class _Query:
+    """One query going through the stages: the context they share (space, steering, checker,
+    budget, clock, statistics) and the best certified path so far."""
+
+    def __init__(self, world, vehicle, start, goal, *, planner, time_limit, seed, resolution, cusp_cost,
+                 max_depth, query):
+        self.t_start = time.perf_counter()
+        self.hard = self.t_start + time_limit
+        self.world, self.vehicle = world, vehicle
+        self.space = configuration_space(vehicle, world.bounds)
+        self.steer = steering_for(vehicle)
+        self.articulated = self.space.kind == "real"
+        self.budget = ARTICULATED_BUDGET if self.articulated else CAR_BUDGET
+        if max_depth is not None:
+            self.budget = replace(self.budget, max_depth=max_depth)
+        if planner in (None, "auto"):
+            # RRTConnect's second tree grows backwards, which a forward-only (asymmetric)
+            # space makes slow; one tree with goal bias does much better there
+            planner = "rrtconnect" if self.steer.locally_controllable else "rrt"
+        _ompl.check_planner(planner, self.space.kind if self.steer.locally_controllable else "dubins")
+        self.planner, self.seed, self.resolution, self.cusp_cost = planner, seed, resolution, cusp_cost
+        self.start, self.goal = _ends(self.space, start, goal)
+        self.times = {"global": 0.0, "approximate": 0.0, "optimize": 0.0, "certify": 0.0, "total": 0.0}
+        self.stats = {"planner": planner, "seed": int(seed), "steering": self.steer.name,
+                      "locally_controllable": self.steer.locally_controllable, "resolution": resolution,
+                      "method": "decomposition" if self.steer.locally_controllable else "direct"}
+        if self.articulated:
+            self.stats["chained_form"] = type(self.space.chain).__name__ + \
+                (f"(N={self.space.N}, steer)" if self.space.N else "")
+        else:
+            self.stats["radius"] = self.steer.radius
+        self.query = query
+        self.cc = self.margin = None
+        self.best = self.first = self.failure = None      # best: (chain, certificate, holonomic path)
+        self.holo = None
+        self.costs = []
+        self.k = self.n_attempts = 0
+
+    # -- the stages ----------------------------------------------------------------------
+    def validate(self, checker, margin):
+        """The ends free by the exact check and within the limits; the margin. A refusal
+        ``(status, message)`` or None."""
+        sp, start, goal = self.space, self.start, self.goal
+        self.cc, self.margin, refusal = ends_and_margin(
+            self.world, self.vehicle, _poses(sp, start), _poses(sp, goal), checker, margin, self.stats,
+            limits=lambda which: sp.limit_problem(start if which == "start" else goal))
+        if refusal is None and self.articulated:
+            for which, q in (("start", start), ("goal", goal)):
+                if not sp.in_bounds(q):
+                    return (PlanStatus.INVALID_START if which == "start" else PlanStatus.INVALID_GOAL,
+                            f"the {which}'s hitch or steering angle is beyond {sp.limit_fraction:.0%} of its "
+                            f"limit, where the planner keeps its holonomic path")
+        return refusal
+
+    def attempts(self, restarts, optimize):
+        """How many holonomic paths may be tried: ``restarts`` more when optimising (each is
+        optimised; the cheapest certified result is kept), and the budget's extra ones while none
+        has succeeded."""
+        first = restarts + 1 if (optimize and self.steer.locally_controllable) else 1
+        self.n_attempts = first + self.budget.extra_attempts
+        return self.n_attempts
+
+    def done(self, k, restarts, optimize) -> bool:
+        self.k = k
+        if self.best is not None and (k > restarts or not optimize):
+            return True
+        if k and self.hard - time.perf_counter() < self.budget.min_attempt:
+            self.stats["restarts_skipped"] = max(0, restarts - k + 1)
+            self.stats["time_capped"] = True
+            return True
+        return False
+
+    def feasible_path(self, k):
+        """Attempt ``k`` (see :func:`_feasible_path`); None when it failed (the first failure is kept)."""
+        chain, self.holo, why = _feasible_path(
+            k, self.world, self.space, self.steer, self.cc, self.start, self.goal, self.margin, self.planner,
+            self.seed, self.resolution, self.budget, self.hard, self.best is None, k == self.n_attempts - 1,
+            self.times, self.stats if self.first is None else {})
+        if chain is None:
+            self.failure = self.failure or why
+        return chain
+
+    def certify(self, chain):
         t0 = time.perf_counter()
-        c = certify(chain, cc, start, goal, space=space, radius=None if articulated else steer.radius,
-                    step=resolution, forward_only=not steer.reversible)
-        times["certify"] += time.perf_counter() - t0
+        c = certify(chain, self.cc, self.start, self.goal, space=self.space,
+                    radius=None if self.articulated else self.steer.radius, step=self.resolution,
+                    forward_only=not self.steer.reversible)
+        self.times["certify"] += time.perf_counter() - t0
         return c
 
-    best = first = failure = None        # best: (chain, certificate, holonomic path)
-    tries = []
-    attempts = restarts + 1 + budget.extra_attempts if (optimize and steer.locally_controllable) else \
-        1 + budget.extra_attempts
-    for k in range(attempts):
-        left = hard - time.perf_counter()
-        if best is not None and (k > restarts or not optimize):
-            break
-        if k and left < budget.min_attempt:
-            stats["restarts_skipped"] = max(0, restarts - k + 1)
-            stats["time_capped"] = True
-            break
-        # holonomic path -> lift -> subdivide (or, forward only, OMPL's Dubins space)
-        chain, holo, why = _feasible_path(k, world, space, steer, cc, start, goal, m, planner, seed, resolution,
-                                          budget, hard, best is None, k == attempts - 1, times,
-                                          stats if first is None else {})
-        if chain is None:
-            failure = failure or why
-            continue
-        is_first = first is None
-        if is_first:
-            stats["cusps_before"], stats["length_before"], stats["pieces_before"] = \
-                chain.cusps, chain.length, len(chain)
-            first = certified(chain)
-            times["first_path"] = time.perf_counter() - t_start
-            if first.ok:
-                best = (chain, first, holo)
-        if optimize:
-            # each stage stops on counted work (rounds, attempts, patience), so the seed alone decides
-            # the result; the clock is only a safety net, and stats["time_capped"] says when it stopped one
-            t0 = time.perf_counter()
-            cap = min(hard, t0 + OPTIMIZE_CAP * optimize_time)
-            chain, info = optimize_chain(chain, steer, space, cc, seed=seed + k, step=resolution,
-                                         cusp_cost=cusp_cost, rounds=rounds, patience=patience, deadline=cap)
-            if time.perf_counter() > cap:
-                stats["time_capped"] = True
-            times["optimize"] += time.perf_counter() - t0
-            if is_first:
-                stats["optimization"] = info
-        c = chain.cost(cusp_cost)
-        tries.append(round(c, 3))
-        if best is None or c < best[0].cost(cusp_cost) - 1e-9:
-            ck = certified(chain)
-            if ck.ok:
-                best = (chain, ck, holo)
-            elif best is not None:     # keep the certified path; say why the optimised one was refused
-                stats["optimized_rejected"] = list(ck.problems)
-            elif is_first:
-                stats["first_rejected"] = list(ck.problems)
-    stats["restart_costs"] = tries
-    stats["attempts"] = k + 1
-    # result
-    if best is None:
-        if first is None and failure is not None:
-            status, message, holo = failure
-            return finish(status, message, holonomic=holo)
-        why = stats.get("first_rejected", first.problems if first is not None else [])
-        return finish(PlanStatus.NO_PATH, "the path failed certification: " + "; ".join(why))
-    chain, cert, holo = best
-    stats["certificate"] = cert.summary()
-    from nhplan.export import path_metrics
-    metrics = path_metrics(cert.samples, cert.gear, cert.s)
-    metrics["min_clearance"] = cert.min_clearance
-    metrics["pieces"] = len(chain)
-    extra = {}
-    if articulated:
-        metrics.update(duration=float(cert.t[-1]), max_hitch_deg=math.degrees(cert.max_hitch),
-                       max_steer_deg=math.degrees(cert.max_steer))
-        extra = dict(times=cert.t, inputs=cert.inputs)
-    return finish(PlanStatus.SOLVED, "" if steer.locally_controllable else DUBINS_NOTE, samples=cert.samples,
-                  gear=cert.gear, s=cert.s, chain=chain, holonomic=holo, metrics=metrics, **extra)
+    def certify_first(self, chain):
+        self.stats.update(cusps_before=chain.cusps, length_before=chain.length, pieces_before=len(chain))
+        self.first = self.certify(chain)
+        self.times["first_path"] = time.perf_counter() - self.t_start
+        if self.first.ok:
+            self.best = (chain, self.first, self.holo)
+
+    def optimized(self, chain, k, *, rounds, patience, optimize_time):
+        """Each stage stops on counted work (rounds, attempts, patience), so the seed alone decides
+        the result; the clock is only a safety net, and ``stats["time_capped"]`` says when it
+        stopped one."""
+        t0 = time.perf_counter()
+        cap = min(self.hard, t0 + OPTIMIZE_CAP * optimize_time)
+        chain, info = optimize_chain(chain, self.steer, self.space, self.cc, seed=self.seed + k,
+                                     step=self.resolution, cusp_cost=self.cusp_cost, rounds=rounds,
+                                     patience=patience, deadline=cap)
+        if time.perf_counter() > cap:
+            self.stats["time_capped"] = True
+        self.times["optimize"] += time.perf_counter() - t0
+        self.stats.setdefault("optimization", info)
+        return chain
+
+    def keep_if_cheaper(self, chain):
+        c = chain.cost(self.cusp_cost)
+        self.costs.append(round(c, 3))
+        if self.best is not None and c >= self.best[0].cost(self.cusp_cost) - 1e-9:
+            return
+        ck = self.certify(chain)
+        if ck.ok:
+            self.best = (chain, ck, self.holo)
+        elif self.best is not None:       # keep the certified path; say why the optimised one was refused
+            self.stats["optimized_rejected"] = list(ck.problems)
+        else:
+            self.stats.setdefault("first_rejected", list(ck.problems))
+
+    # -- the result ----------------------------------------------------------------------
+    def finish(self, status, message="", **kw) -> PlanResult:
+        self.times["total"] = time.perf_counter() - self.t_start
+        metrics = kw.pop("metrics", {})
+        metrics["time_s"] = self.times
+        return PlanResult(status, self.vehicle, self.world, self.start, self.goal, message=message,
+                          query=self.query, metrics=metrics, stats=self.stats,
+                          state_names=self.space.names if self.articulated else None, **kw)
+
+    def result(self) -> PlanResult:
+        self.stats["restart_costs"] = self.costs
+        self.stats["attempts"] = self.k + 1
+        if self.best is None:
+            if self.first is None and self.failure is not None:
+                status, message, holo = self.failure
+                return self.finish(status, message, holonomic=holo)
+            why = self.stats.get("first_rejected", self.first.problems if self.first is not None else [])
+            return self.finish(PlanStatus.NO_PATH, "the path failed certification: " + "; ".join(why))
+        chain, cert, holo = self.best
+        self.stats["certificate"] = cert.summary()
+        from nhplan.export import path_metrics
+        metrics = path_metrics(cert.samples, cert.gear, cert.s)
+        metrics.update(min_clearance=cert.min_clearance, pieces=len(chain))
+        extra = {}
+        if self.articulated:
+            metrics.update(duration=float(cert.t[-1]), max_hitch_deg=math.degrees(cert.max_hitch),
+                           max_steer_deg=math.degrees(cert.max_steer))
+            extra = dict(times=cert.t, inputs=cert.inputs)
+        return self.finish(PlanStatus.SOLVED, "" if self.steer.locally_controllable else DUBINS_NOTE,
+                           samples=cert.samples, gear=cert.gear, s=cert.s, chain=chain, holonomic=holo,
+                           metrics=metrics, **extra)
 
 
 def _ends(space, start, goal):

@@ -52,5 +52,6 @@ def test_planner_aliases():
 
 
 def test_cli_offers_exactly_the_planners():
-    from nhplan.cli.plan import PLANNER_NAMES
-    assert set(PLANNER_NAMES) == set(_ompl.PLANNERS)
+    from nhplan.cli.plan import plan
+    (opt,) = [p for p in plan.params if p.name == "planner"]
+    assert set(opt.type.choices) == set(_ompl.PLANNERS) | {"auto"}
