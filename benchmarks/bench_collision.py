@@ -15,7 +15,6 @@ from __future__ import annotations
 
 import argparse
 import os
-import platform
 import sys
 import time
 
@@ -23,18 +22,10 @@ import numpy as np
 
 sys.path.insert(0, os.path.join(os.path.dirname(__file__), "..", "tests"))
 from conftest import random_world  # noqa: E402
+from _common import best_of, machine, print_table  # noqa: E402
 
 from nhplan.collision import CollisionChecker  # noqa: E402
 from nhplan.vehicles import Vehicle  # noqa: E402
-
-
-def best_of(fn, reps=5):
-    ts = []
-    for _ in range(reps):
-        t = time.perf_counter()
-        fn()
-        ts.append(time.perf_counter() - t)
-    return min(ts), float(np.median(ts))
 
 
 def main():
@@ -73,12 +64,10 @@ def main():
         (f"rejected among poses with clearance > 2 cells ({two_cells.sum():,})", f"{100 * false_reject:.3f} %", "< 2 %"),
         ("share of random poses free (exact)", f"{100 * exact.mean():.1f} %", ""),
     ]
-    print(f"machine: {platform.processor() or platform.machine()}, {os.cpu_count()} cores, Python {platform.python_version()}")
+    print(f"machine: {machine()}")
     print(f"vehicle {args.vehicle}: {sum(len(d[2]) for d in cc.disks)} covering disks, overshoot {cc.overshoot:.3f} m,"
           f" grid {cc.field.h} m\n")
-    print("| measure | value | target |\n|---|---|---|")
-    for r in rows:
-        print(f"| {r[0]} | {r[1]} | {r[2]} |")
+    print_table(("measure", "value", "target"), rows)
 
 
 if __name__ == "__main__":

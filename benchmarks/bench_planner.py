@@ -25,12 +25,11 @@ import argparse
 import csv
 import glob
 import math
-import multiprocessing as mp
 import os
-import platform
-import statistics
 import sys
 import time
+
+from _common import in_fresh_process, machine, median
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 ROOT = os.path.dirname(HERE)
@@ -98,18 +97,7 @@ def worker(method, seed, limit, jobs, conn):
 
 
 def run(method, seed, limit, jobs):
-    ctx = mp.get_context("spawn")
-    a, b = ctx.Pipe(duplex=False)
-    p = ctx.Process(target=worker, args=(method, seed, limit, jobs, b))
-    p.start()
-    rows = a.recv()
-    p.join()
-    return rows
-
-
-def median(v):
-    v = [x for x in v if x == x]
-    return statistics.median(v) if v else math.nan
+    return in_fresh_process(worker, method, seed, limit, jobs)
 
 
 def main():
@@ -135,7 +123,7 @@ def main():
         for r in rows:
             w.writerow({k: r[k] for k in keys})
     # the table: per query, success and median times/lengths
-    lines = [f"Machine: {platform.machine()}, {os.cpu_count()} cores, Python {platform.python_version()}, "
+    lines = [f"Machine: {machine()}, "
              f"{time.strftime('%Y-%m-%d')}; {args.seeds} seeds (RRT*: {args.rrtstar_seeds}); "
              f"RRTConnect-RS {args.rrtconnect_time:g} s, RRT*-RS {args.rrtstar_time:g} s.", "",
              "| map / query | nhplan solved | nhplan first path (s) | nhplan total (s) | nhplan length (m) | "

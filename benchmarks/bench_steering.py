@@ -7,23 +7,17 @@ Run:  python benchmarks/bench_steering.py [--pairs 100000]
 from __future__ import annotations
 
 import argparse
-import os
-import platform
 import time
 
 import numpy as np
 from ompl import base as ob
 
+from _common import best_of, machine, print_table
 from nhplan.steering import Dubins, ReedsShepp
 
 
 def best(fn, reps=5):
-    ts = []
-    for _ in range(reps):
-        t = time.perf_counter()
-        fn()
-        ts.append(time.perf_counter() - t)
-    return min(ts)
+    return best_of(fn, reps)[0]
 
 
 def ompl_loop(space, a, b):
@@ -92,11 +86,8 @@ def main():
     rows.append((f"path(q0, q1).sample(0.05), {p.length:.1f} m {p.word}, {len(p.sample(0.05)[0])} samples",
                  f"{dt * 1e6:.0f} us", "target < 100 us"))
     rows.append(("  of which sample(0.05)", f"{ds * 1e6:.0f} us", ""))
-    print(f"machine: {platform.machine()}, {os.cpu_count()} cores, Python {platform.python_version()}, "
-          f"numba kernels vs ompl {getattr(__import__('ompl'), '__version__', '2.0')}\n")
-    print("| measure | value | comparison |\n|---|---|---|")
-    for r in rows:
-        print(f"| {r[0]} | {r[1]} | {r[2]} |")
+    print(f"machine: {machine()}, numba kernels vs ompl {getattr(__import__('ompl'), '__version__', '2.0')}\n")
+    print_table(("measure", "value", "comparison"), rows)
 
 
 if __name__ == "__main__":

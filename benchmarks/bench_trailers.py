@@ -31,11 +31,10 @@ from __future__ import annotations
 import argparse
 import csv
 import math
-import multiprocessing as mp
 import os
-import platform
-import statistics
 import time
+
+from _common import in_fresh_process, machine, median
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 ROOT = os.path.dirname(HERE)
@@ -192,18 +191,7 @@ def worker(method, seed, limit, conn):
 
 
 def run(method, seed, limit):
-    ctx = mp.get_context("spawn")
-    a, b = ctx.Pipe(duplex=False)
-    p = ctx.Process(target=worker, args=(method, seed, limit, b))
-    p.start()
-    rows = a.recv()
-    p.join()
-    return rows
-
-
-def median(v):
-    v = [x for x in v if x == x]
-    return statistics.median(v) if v else math.nan
+    return in_fresh_process(worker, method, seed, limit)
 
 
 def main():
@@ -236,7 +224,7 @@ def main():
             w.writeheader()
             for r in rows:
                 w.writerow({k: r[k] for k in keys})
-    lines = [f"Machine: {platform.machine()}, {os.cpu_count()} cores, Python {platform.python_version()}, "
+    lines = [f"Machine: {machine()}, "
              f"{time.strftime('%Y-%m-%d')}; {args.seeds} seeds; OMPL control planners {args.limit:g} s, "
              f"goal ball 0.5; nhplan default budget 5 s.", "",
              "| scenario | method | solved | median time to a certified path (s) | median length (m) | "

@@ -56,9 +56,11 @@ def plan(ctx, map_file, queries, start, goal, vehicle, planner, time_limit, seed
     """Plan a path the vehicle can really drive, certify it, and show it.
 
     \b
-    The method (Murray 1990 §5.4; Laumond et al. 1994):
-      1. OMPL finds a holonomic path for the real footprint in SE(2),
-         ignoring the rolling constraint, at a clearance margin;
+    The method (Murray 1990 §5.4; Laumond et al. 1994), one pipeline for
+    every vehicle:
+      1. OMPL finds a holonomic path for the real footprint (in SE(2) for
+         the car), ignoring the rolling constraint, at a clearance margin,
+         and the lift turns it into one the vehicle can almost follow;
       2. Reeds-Shepp steering replaces it by recursive subdivision
          (complete: Reeds-Shepp curves are locally controllable);
       3. shortcuts with the same steering remove manoeuvres (over the
@@ -97,31 +99,17 @@ def plan(ctx, map_file, queries, start, goal, vehicle, planner, time_limit, seed
       nhplan plan --map maps/loading-dock.yaml --animate dock.gif
     """
     from nhplan.errors import NhplanError
-    from nhplan.planning import plan as run_plan
+    from nhplan.planning import plan as run_plan, steering_for
     from nhplan.result import PlanStatus
     from nhplan.vehicles import load_vehicle
-    from nhplan.world import Query, load_map
+    from nhplan.world import load_map
 
     spec = load_map(map_file)
     veh = load_vehicle(vehicle) if vehicle is not None else spec.default_vehicle()
-    from nhplan.planning import steering_for
     steering_for(veh)          # refuses models the planner cannot plan yet, before any work
-    if (start is None) != (goal is None):
-        raise NhplanError("give both --start and --goal, or neither", entry="--start" if start is None else "--goal")
-    if start is not None:
-        if queries:
-            raise NhplanError("give --query or --start/--goal, not both", entry="--query")
-        todo = [Query("cli", spec.to_world(parse_state(start, "--start", None, veh.angle_states)),
-                      spec.to_world(parse_state(goal, "--goal", None, veh.angle_states)), "--start/--goal")]
-    elif queries:
-        todo = [spec.query(n) for n in queries]
-    else:
-        todo = list(spec.queries)
-        if not todo:
-            raise NhplanError("the map has no queries; give --start and --goal", file=map_file, entry="queries")
+    todo, ends = _queries(spec, veh, map_file, queries, start, goal)
     several = len(todo) > 1
-    names = [q.name for q in todo]
-    outs = {opt: (None if f is None else [_name(f, n, several) for n in names])
+    outs = {opt: (None if f is None else [_name(f, q.name, several) for q in todo])
             for opt, f in (("--json", json_out), ("--csv", csv_out), ("--animate", animate), ("--png", png),
                            ("--svg", svg))}
     check_outputs(outs, {"--png": (".png", ".svg"), "--svg": (".png", ".svg"),
@@ -129,12 +117,6 @@ def plan(ctx, map_file, queries, start, goal, vehicle, planner, time_limit, seed
     if animate is not None:
         from nhplan.animation import check_target
         check_target(animate)
-    ends = []
-    for q in todo:
-        try:
-            ends.append(q.states(veh))
-        except NhplanError as e:
-            raise e.within(map_file if q.entry != "--start/--goal" else None) from None
 
     to_stdout = json_out == "-"
     say = (lambda text: click.echo(text, err=True) if not ctx.obj.get("quiet") else None) if to_stdout \
@@ -156,25 +138,12 @@ def plan(ctx, map_file, queries, start, goal, vehicle, planner, time_limit, seed
         if json_out and r.status is not PlanStatus.ERROR:
             doc["analysis"] = _analysis(veh, s0[:veh.n])
         docs.append(doc)
-        if json_out and not to_stdout:
-            dump_json(doc, _name(json_out, q.name, several))
-        if csv_out and r.solved:
-            from nhplan.export import write_csv
-            write_csv(_name(csv_out, q.name, several), spec.to_file(r.samples), r.gear, r.s, r.names)
-        if animate and r.solved:
-            from nhplan.animation import animate_plan
-            out = animate_plan(r, _name(animate, q.name, several))
-            say(f"  wrote {out}")
-        for fig in (png, svg):
-            if fig:
-                from nhplan.plotting import save_figure
-                out = save_figure(r.plot().figure, _name(fig, q.name, several))
-                say(f"  wrote {out}")
+        _write_outputs(r, doc, spec, q.name if several else None, say, json_out, csv_out, animate, png, svg)
         if r.status in (PlanStatus.INVALID_START, PlanStatus.INVALID_GOAL) and bad_input is None:
             which = "start" if r.status is PlanStatus.INVALID_START else "goal"
-            entry = f"{q.entry or q.name}.{which}" if q.entry != "--start/--goal" else f"--{which}"
-            bad_input = NhplanError(r.stats.get("invalid_reason", r.message), file=map_file if q.entry != "--start/--goal" else None,
-                                    entry=entry)
+            from_file = q.entry != "--start/--goal"
+            bad_input = NhplanError(r.stats.get("invalid_reason", r.message), file=map_file if from_file else None,
+                                    entry=f"{q.entry or q.name}.{which}" if from_file else f"--{which}")
     if to_stdout:
         dump_json(docs if several else docs[0], "-")
     errors = [r for r in results if r.status is PlanStatus.ERROR]
@@ -189,6 +158,50 @@ def plan(ctx, map_file, queries, start, goal, vehicle, planner, time_limit, seed
                    + ", ".join(f"{r.query}: {r.status}" for r in unsolved[:5])
                    + (", ..." if len(unsolved) > 5 else "") + ")", err=True)
     ctx.exit(0 if not unsolved else 1)
+
+
+def _queries(spec, veh, map_file, queries, start, goal):
+    """The queries to plan (``--start/--goal``, ``--query``, or every query of the map) and their
+    ends as vehicle states."""
+    from nhplan.errors import NhplanError
+    from nhplan.world import Query
+    if (start is None) != (goal is None):
+        raise NhplanError("give both --start and --goal, or neither", entry="--start" if start is None else "--goal")
+    if start is not None:
+        if queries:
+            raise NhplanError("give --query or --start/--goal, not both", entry="--query")
+        todo = [Query("cli", spec.to_world(parse_state(start, "--start", None, veh.angle_states)),
+                      spec.to_world(parse_state(goal, "--goal", None, veh.angle_states)), "--start/--goal")]
+    elif queries:
+        todo = [spec.query(n) for n in queries]
+    else:
+        todo = list(spec.queries)
+        if not todo:
+            raise NhplanError("the map has no queries; give --start and --goal", file=map_file, entry="queries")
+    ends = []
+    for q in todo:
+        try:
+            ends.append(q.states(veh))
+        except NhplanError as e:
+            raise e.within(map_file if q.entry != "--start/--goal" else None) from None
+    return todo, ends
+
+
+def _write_outputs(r, doc, spec, query, say, json_out, csv_out, animate, png, svg):
+    """The files one result goes to (``query``: the suffix when several queries share a name)."""
+    several = query is not None
+    if json_out and json_out != "-":
+        dump_json(doc, _name(json_out, query, several))
+    if csv_out and r.solved:
+        from nhplan.export import write_csv
+        write_csv(_name(csv_out, query, several), spec.to_file(r.samples), r.gear, r.s, r.names)
+    if animate and r.solved:
+        from nhplan.animation import animate_plan
+        say(f"  wrote {animate_plan(r, _name(animate, query, several))}")
+    for fig in (png, svg):
+        if fig:
+            from nhplan.plotting import save_figure
+            say(f"  wrote {save_figure(r.plot().figure, _name(fig, query, several))}")
 
 
 def _analysis(vehicle, start):

@@ -36,6 +36,10 @@ import numpy as np
 from nhplan.geometry import wrap_angle
 
 
+#: the most samples one segment of an integrated solution is cut into
+MAX_SEGMENT_SAMPLES = 4000
+
+
 @dataclass
 class Certificate:
     """Outcome of :func:`certify`: ``ok``, and ``problems`` in words when not.
@@ -172,8 +176,8 @@ def _closed_form(chain, space, start, goal, step) -> _Trace:
 
 def _integrated(chain, space, start, goal, step) -> _Trace:
     """The true kinematics integrated from ``start`` with every piece's inputs in turn."""
-    from numpy.polynomial import chebyshev as C
     from nhplan.steering.chained import _picard
+    from nhplan.steering.sinusoid import chebyshev_at
     rhs = space.chain.rhs
     q = np.asarray(start, dtype=float)
     segs = []                      # (t0, t1, state coefficients, input (a, b, coefficients)), absolute times
@@ -184,30 +188,21 @@ def _integrated(chain, space, start, goal, step) -> _Trace:
             segs += [(qa + off, qb + off, cc, (a + off, b + off, coef)) for qa, qb, cc in sol]
         off += piece.duration
 
-    def evaluate(cc, a, b, t):
-        return C.chebval(np.clip(2 * (np.asarray(t) - a) / (b - a) - 1, -1, 1), cc).T    # (K, n)
+    states = [(qa, qb, cc) for qa, qb, cc, _ in segs]
+    controls = [u for *_, u in segs]
 
     def state_at(ts):
-        ts = np.asarray(ts, dtype=float)
-        out = np.empty((len(ts), space.n))
-        for qa, qb, cc, _ in segs:
-            m = (ts >= qa) & (ts <= qb)
-            out[m] = evaluate(cc, qa, qb, ts[m])
-        return out
+        return chebyshev_at(states, ts, space.n)
 
     def inputs_at(ts):             # at a joint of two segments, the later one's
-        out = np.zeros((len(ts), 2))
-        for qa, qb, _, (a, b, coef) in segs:
-            m = (ts >= qa) & (ts <= qb)
-            out[m] = C.chebval(np.clip(2 * (ts[m] - a) / (b - a) - 1, -1, 1), coef).T
-        return out
+        return chebyshev_at(controls, ts, 2)
 
     T, P = [], []
-    for k, (qa, qb, cc, _) in enumerate(segs):
-        Pk = evaluate(cc, qa, qb, np.linspace(qa, qb, 17))
-        K = int(min(4000, math.ceil(1.3 * space.vehicle.motion_bound(Pk).sum() / step))) + 2
+    for k, (qa, qb, cc) in enumerate(states):
+        Pk = chebyshev_at([(qa, qb, cc)], np.linspace(qa, qb, 17), space.n)
+        K = int(min(MAX_SEGMENT_SAMPLES, math.ceil(1.3 * space.vehicle.motion_bound(Pk).sum() / step))) + 2
         tt = np.linspace(qa, qb, K)
-        Pk = evaluate(cc, qa, qb, tt)
+        Pk = chebyshev_at([(qa, qb, cc)], tt, space.n)
         if k:
             tt, Pk = tt[1:], Pk[1:]
         T.append(tt)

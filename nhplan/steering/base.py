@@ -32,8 +32,26 @@ CODE_KIND = {1: "L", 2: "S", 3: "R"}
 MAX_SAMPLES = 5_000_000
 
 
+class Gears:
+    """The gear figures of a local path, from its signed run ``lengths`` (negative: reverse)."""
+
+    @property
+    def cusps(self) -> int:
+        g = np.sign(self.lengths)
+        return int(np.sum(g[1:] != g[:-1]))
+
+    @property
+    def first_gear(self) -> int:
+        """+1 or -1; 0 for a path without motion (turning the wheels in place)."""
+        return int(np.sign(self.lengths[0])) if len(self.lengths) else 0
+
+    @property
+    def last_gear(self) -> int:
+        return int(np.sign(self.lengths[-1])) if len(self.lengths) else 0
+
+
 @dataclass
-class LocalPath:
+class LocalPath(Gears):
     """A local path of arcs and straights between two SE(2) poses.
 
     Attributes
@@ -68,11 +86,6 @@ class LocalPath:
     def empty(self) -> bool:
         """A path that does nothing (no segment of any length)."""
         return self.length == 0
-
-    @property
-    def cusps(self) -> int:
-        g = np.sign(self.lengths)
-        return int(np.sum(g[1:] != g[:-1]))
 
     def _codes(self):
         return np.array([KIND_CODE[k] for k in self.kinds], dtype=np.int64)
@@ -161,14 +174,6 @@ class LocalPath:
         """The same curve driven from ``q1`` to ``q0`` (segments in reverse order, gears flipped)."""
         return LocalPath(np.asarray(self.q1, dtype=float), np.asarray(self.q0, dtype=float), self.radius,
                          tuple(reversed(self.kinds)), -np.asarray(self.lengths, dtype=float)[::-1], self.steer)
-
-    @property
-    def first_gear(self) -> int:
-        return int(np.sign(self.lengths[0])) if len(self.lengths) else 0
-
-    @property
-    def last_gear(self) -> int:
-        return int(np.sign(self.lengths[-1])) if len(self.lengths) else 0
 
     def segments(self) -> dict:
         """The JSON form used in ``nhplan-path/1``."""

@@ -205,7 +205,7 @@ class SinusoidPath:
                 while todo:
                     a, b, depth = todo.pop()
                     tl = a + (b - a) * s01
-                    Z = np.stack([C.chebval(2 * tl / st.T - 1, zc[:, k]) for k in range(self.chained.n)], -1)
+                    Z = C.chebval(2 * tl / st.T - 1, zc).T
                     U = self.chain.inputs(self.chain.from_chained(Z, check=False), Z, st.inputs(tl))
                     coef = Vinv @ U
                     scale = max(1.0, float(np.abs(coef).max()))
@@ -220,14 +220,8 @@ class SinusoidPath:
 
     def inputs_at(self, t) -> np.ndarray:
         """The vehicle's inputs at absolute times ``t`` ``(K, 2)`` (from :meth:`input_pieces`)."""
-        from numpy.polynomial import chebyshev as C
-        t = np.atleast_1d(np.asarray(t, dtype=float))
-        out = np.zeros((len(t), 2))
-        for a, b, coef in self.input_pieces():
-            m = (t >= a) & (t <= b)
-            x = 2 * (t[m] - a) / (b - a) - 1
-            out[m] = np.stack([C.chebval(x, coef[:, 0]), C.chebval(x, coef[:, 1])], -1)
-        return out
+        from nhplan.steering.sinusoid import chebyshev_at
+        return chebyshev_at(self.input_pieces(), t, 2)
 
     def reintegrate(self, method: str = "spectral", rtol: float = 1e-13):
         """Integrate the true kinematics with this path's inputs as functions of time, piece by
@@ -260,11 +254,9 @@ class SinusoidPath:
                 out[m] = sol.y.T[:m.sum()]
                 q = sol.y[:, -1]
             else:
+                from nhplan.steering.sinusoid import chebyshev_at
                 qc, q = _picard(self.chain.rhs, q, a, b, coef)
-                for qa, qb, cc in qc:
-                    mm = m & (t > qa) & (t <= qb)
-                    out[mm] = np.stack([C.chebval(2 * (t[mm] - qa) / (qb - qa) - 1, cc[:, k])
-                                        for k in range(len(q))], -1)
+                out[m] = chebyshev_at(qc, t[m], len(q))
         return t, self._to_world(out)
 
 
@@ -276,7 +268,7 @@ def _picard(rhs, q0, a, b, coef, tol: float = 1e-14, iters: int = 40, depth: int
     from nhplan.steering.sinusoid import _ops
     s01, Vinv, Qint = _ops()
     x = 2 * s01 - 1
-    U = np.stack([C.chebval(x, coef[:, 0]), C.chebval(x, coef[:, 1])], -1)
+    U = C.chebval(x, coef).T
     h = 0.5 * (b - a)
     Qn = np.broadcast_to(q0, (len(x), len(q0))).copy()
     for _ in range(iters):
@@ -293,7 +285,7 @@ def _picard(rhs, q0, a, b, coef, tol: float = 1e-14, iters: int = 40, depth: int
     q = q0
     for lo, hi in ((a, mid), (mid, b)):
         xs = -1 + (hi - lo) / (b - a) * (x + 1) + 2 * (lo - a) / (b - a)
-        sub = Vinv @ np.stack([C.chebval(xs, coef[:, 0]), C.chebval(xs, coef[:, 1])], -1)
+        sub = Vinv @ C.chebval(xs, coef).T
         part, q = _picard(rhs, q, lo, hi, sub, tol, iters, depth + 1)
         out += part
     return out, q

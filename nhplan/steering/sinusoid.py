@@ -51,6 +51,21 @@ def _cheb_ops(M=_M):
     return 0.5 * (x + 1.0), Vinv, Q
 
 
+def chebyshev_at(pieces, t, width: int) -> np.ndarray:
+    """A piecewise Chebyshev series at times ``t`` ``(K,)`` -> ``(K, width)``: ``pieces`` are
+    ``(t0, t1, coef (M, width))``, each series on ``[t0, t1]`` mapped to ``[-1, 1]``; at a joint
+    the later piece's value (they agree to rounding). The one evaluation every piecewise solution
+    and input interpolant here uses."""
+    from numpy.polynomial import chebyshev as C
+    t = np.atleast_1d(np.asarray(t, dtype=float))
+    out = np.zeros((len(t), width))
+    for a, b, coef in pieces:
+        m = (t >= a) & (t <= b)
+        if m.any():
+            out[m] = C.chebval(np.clip(2 * (t[m] - a) / (b - a) - 1, -1, 1), coef).T
+    return out
+
+
 _OPS = None
 
 
@@ -195,17 +210,10 @@ class ChainedPath:
 
     def z_at(self, t) -> np.ndarray:
         """Chained state at absolute times ``t`` (``(K, n)``), from the exact spectral solution."""
-        from numpy.polynomial import chebyshev as C
+        t0 = np.cumsum([0.0] + [st.T for st in self.stages])
+        pieces = list(zip(t0[:-1], t0[1:], self._coefs()))
         t = np.atleast_1d(np.asarray(t, dtype=float))
-        out = np.zeros((len(t), self.n))
-        start = 0.0
-        for i, (st, coef) in enumerate(zip(self.stages, self._coefs())):
-            last = i == len(self.stages) - 1
-            m = (t >= start) & ((t < start + st.T) | last)
-            x = np.clip(2 * (t[m] - start) / st.T - 1, -1, 1)
-            out[m] = C.chebval(x, coef).T
-            start += st.T
-        return out
+        return chebyshev_at(pieces, np.clip(t, 0.0, t0[-1]), self.n)
 
     def inputs_at(self, t) -> np.ndarray:
         """Inputs at absolute times ``t`` (``(K, 2)``)."""

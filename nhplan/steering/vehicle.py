@@ -18,12 +18,13 @@ import math
 import numpy as np
 
 from nhplan.errors import NhplanError
+from nhplan.steering.base import Gears
 
 #: the most samples one piece is cut into
 MAX_PIECE_SAMPLES = 20000
 
 
-class ChainedPiece:
+class ChainedPiece(Gears):
     """One steered local path: a :class:`~nhplan.steering.chained.SinusoidPath` of the vehicle's
     chained form. ``sample(step)`` -> states ``(K, m)``, gear ``(K,)``, arc length ``(K,)``.
 
@@ -90,19 +91,6 @@ class ChainedPiece:
     @property
     def length(self) -> float:
         return float(self.sample()[2][-1])
-
-    @property
-    def cusps(self) -> int:
-        g = np.sign(self.lengths)
-        return int(np.sum(g[1:] != g[:-1]))
-
-    @property
-    def first_gear(self) -> int:
-        return int(np.sign(self.lengths[0])) if len(self.lengths) else 0
-
-    @property
-    def last_gear(self) -> int:
-        return int(np.sign(self.lengths[-1])) if len(self.lengths) else 0
 
     @property
     def word(self) -> str:
