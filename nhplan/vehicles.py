@@ -255,13 +255,21 @@ class Vehicle:
         return np.array([b.radius if b.radius is not None else
                          math.hypot(max(abs(b.x_back), abs(b.x_front)), 0.5 * b.width) for b in self.bodies])
 
-    def motion_bound(self, P) -> np.ndarray:
-        """For consecutive planner states ``(K, m)``: the farthest any footprint point can have
-        moved between two of them, ``(K - 1,)``: per body, |axle displacement| + its radius x
-        |yaw change| (the chord: for the samples of a curve, see the certificate's arc bound)."""
+    def motion_bound(self, P, travel=None) -> np.ndarray:
+        """How far any footprint point can travel between consecutive planner states ``(K, m)``:
+        ``(K - 1,)``, the most over the bodies of (axle travel + the body's radius x |yaw
+        change|). ``travel`` ``(K - 1,)``: the reference point's arc length between the states
+        when known (a curve's); it bounds every trailer axle's too (a trailer's axle is never
+        faster than the one towing it), so the bound holds along the whole motion, not only
+        between its ends. Without it the axles' chords are used (samples close enough that the
+        arc and the chord agree to rounding)."""
         poses = self.body_poses(self.pose_states(P))
         d = np.diff(poses, axis=0)
-        return (np.hypot(d[..., 0], d[..., 1]) + self.body_radii * np.abs(d[..., 2])).max(axis=1)
+        axle = np.hypot(d[..., 0], d[..., 1])
+        if travel is not None:
+            axle = np.maximum(axle, np.asarray(travel, dtype=float)[:, None])
+        dyaw = np.abs((d[..., 2] + math.pi) % (2 * math.pi) - math.pi)
+        return (axle + self.body_radii * dyaw).max(axis=1)
 
     # ---- geometry ------------------------------------------------------
     @property

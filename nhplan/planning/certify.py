@@ -19,8 +19,9 @@ Then, on the dense samples, the same checks:
   curves), its direction matches the gear; for the car the curvature ``|dyaw| / ds`` is at most
   ``1/r`` and a forward-only vehicle never reverses;
 * **between** samples: no footprint point moves more than the motion bound ``delta`` from one
-  sample to the next (curves: ``ds + reach |dyaw|``, ``ds`` the arc; integrated: per body
-  ``|axle chord| + radius |dyaw|``), so the motion is free if the exact clearances satisfy
+  sample to the next (:meth:`~nhplan.vehicles.Vehicle.motion_bound`, one bound for one body or
+  many: per body its axle's travel + its radius x |dyaw|, the travel the arc length for curves),
+  so the motion is free if the exact clearances satisfy
   ``c_i + c_(i+1) > delta``; intervals where this cannot be shown yet are resampled finer (up to
   ``levels`` levels). A path that passes is collision-free continuously, not only at the samples.
 """
@@ -156,7 +157,7 @@ def _closed_form(chain, space, start, goal, step) -> _Trace:
     piece from its own start."""
     S, gear, s = chain.sample(step)
     tr = _Trace(S, gear, s, s, lambda ts: np.array([chain.state(t) for t in ts]),
-                lambda P, T: np.diff(T) + space.reach * np.abs(wrap_angle(np.diff(P[:, 2]))), exact=True,
+                lambda P, T: space.vehicle.motion_bound(P, np.diff(T)), exact=True,
                 misses="the pieces miss the start, each other or the goal by")
 
     def err(a, b):

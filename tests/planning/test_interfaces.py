@@ -172,3 +172,28 @@ def test_steering_angle_last_is_the_same_chained_form():
     assert np.allclose(last.from_chained(z)[0], q, atol=1e-10)
     u = np.array([1.0, 0.3])
     assert np.allclose(last.rhs(q, u), first.rhs(perm, u)[[0, 1, 3, 4, 5, 2]], atol=1e-14)
+
+
+@pytest.mark.parametrize("name", ["car", "truck-trailer", "car-2-trailers"])
+def test_motion_bound_covers_every_footprint_point(name):
+    # the certificate's continuity argument: between two samples no footprint point travels (path
+    # length, from a 50 x finer sampling) farther than the bound; strict for curves (arc length
+    # given), within 1 % for integrated sinusoids (chords of samples 0.5 m apart)
+    v, steer = _steering(name)
+    sp = configuration_space(v, WORLD.bounds)
+    a = sp.configuration([22.0, 20.0, 0.2])
+    b = sp.configuration([31.0, 23.0, 0.9])
+    p = next(steer.candidates(a, b))
+    fine, _, s = p.sample(0.01)
+    k = np.arange(0, len(fine), 50)
+    coarse = fine[k]
+    bound = v.motion_bound(coarse, np.diff(s[k])) if sp.kind == "se2" else v.motion_bound(coarse)
+    poses = v.body_poses(v.pose_states(fine))
+    travel = np.zeros(len(k) - 1)
+    for body, i in zip(v.bodies, range(poses.shape[1])):
+        pts = body.corners(poses[:, i]) if body.radius is None else poses[:, i, None, :2]
+        step = np.hypot(*np.diff(pts, axis=0).transpose(2, 0, 1))        # (M - 1, corners)
+        cum = np.concatenate([np.zeros((1, step.shape[1])), np.cumsum(step, axis=0)])
+        travel = np.maximum(travel, (cum[k[1:]] - cum[k[:-1]]).max(axis=1))
+    slack = 1e-9 if sp.kind == "se2" else 0.01
+    assert np.all(travel <= bound * (1 + slack) + 1e-12) and travel.max() > 0.3
