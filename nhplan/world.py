@@ -38,6 +38,8 @@ MAX_GRID_PIECES = 20_000
 MAX_COORDINATE = 1.0e10
 #: the largest side of a map (m)
 MAX_EXTENT = 1.0e5
+#: the most points a grid map's default clearance field has (float32: 4 bytes each, twice)
+GRID_FIELD_POINTS = 17_000_000
 #: maps reaching further than this from the origin (m) are planned in a local frame
 LOCAL_FRAME_BEYOND = 1.0e4
 
@@ -135,9 +137,21 @@ class World:
         return shapely.box(*self.bounds)
 
     def default_resolution(self) -> float:
-        """0.05 m, coarsened for large maps so the field stays near 4 M points."""
+        """The clearance field's spacing: 0.05 m, coarsened for large maps so that the field stays
+        near 4 M points. Grid maps: a whole fraction of their cell (so that the field is an exact
+        distance transform, see :class:`ClearanceField`), half a cell or finer where the field
+        stays within ``GRID_FIELD_POINTS``, and at most the coarser of 0.05 m and what that
+        many points allow."""
         w, h = self.size
-        return max(0.05, math.sqrt(w * h / 4.0e6))
+        g = self.grid
+        if g is None or _lattice_factor(self, g.resolution) != 1:
+            return max(0.05, math.sqrt(w * h / 4.0e6))
+        cell = g.resolution
+        k = max(1, math.floor(cell / max(0.05, math.sqrt(w * h / GRID_FIELD_POINTS)) + 1e-9))
+        ny, nx = g.occupied.shape
+        if k < 2 and (2 * ny + 1) * (2 * nx + 1) <= GRID_FIELD_POINTS:
+            k = 2
+        return cell / k
 
     def clearance_field(self, resolution: float | None = None, band: float = 3.0) -> "ClearanceField":
         """The (cached) clearance field at this resolution."""
@@ -157,8 +171,18 @@ class ClearanceField:
     ``values[i, j]`` is the Euclidean distance from grid point
     ``(x0 + j h, y0 + i h)`` to the obstacles and the outside of the bounds,
     exact up to ``band`` and clipped to ``band`` beyond (a valid lower bound
-    everywhere). It is computed per polygon edge and per circle in a window of
-    width ``band`` around each, so no rasterisation error enters.
+    everywhere). For polygon worlds it is computed per polygon edge and per circle in a window
+    of width ``band`` around each (compiled: :func:`nhplan._fields.polygons_into`), so no
+    rasterisation error enters.
+
+    For grid maps whose cell is a whole number ``k`` of field cells (the default resolution of a
+    grid world is chosen so), it is an exact Euclidean distance transform instead
+    (:func:`grid_distance`): every occupied cell is a closed square whose corners lie on the
+    field's lattice, and the nearest point of a union of such squares to a lattice point is
+    itself a lattice point (a corner, or the foot of a perpendicular on an axis-parallel edge,
+    both on the lattice), so the distance transform of the lattice points inside the squares is
+    the exact distance at every lattice point: no bound is lost, and the cost is that of one
+    compiled transform, linear in the field's size.
 
     For any point p with nearest grid point g, ``d(p) >= values[g] - |p - g|
     >= values[g] - h/sqrt(2)`` since the distance is 1-Lipschitz; ``safe``
@@ -167,7 +191,6 @@ class ClearanceField:
     """
 
     def __init__(self, world: World, resolution: float, band: float = 3.0):
-        import shapely
         h = self.h = float(resolution)
         self.band = float(band)
         xmin, ymin, xmax, ymax = world.bounds
@@ -182,37 +205,22 @@ class ClearanceField:
         # distance to the outside of the bounds (negative outside)
         dbx = np.minimum(xs - xmin, xmax - xs)
         dby = np.minimum(ys - ymin, ymax - ys)
-        E = np.minimum(np.minimum(dby[:, None], dbx[None, :]), B)
+        k = _lattice_factor(world, h)
+        if k:       # grid maps: the exact transform, float32 throughout (big maps)
+            E = grid_distance(world.grid.occupied, k, h, B)
+            np.minimum(E, dby[:, None].astype(np.float32), out=E)
+            np.minimum(E, dbx[None, :].astype(np.float32), out=E)
+        else:
+            E = np.minimum(np.minimum(dby[:, None], dbx[None, :]), B)
 
         def window(x_lo, x_hi, y_lo, y_hi):
             j0 = max(0, int(math.floor((x_lo - xmin) / h))); j1 = min(nx, int(math.ceil((x_hi - xmin) / h)) + 1)
             i0 = max(0, int(math.floor((y_lo - ymin) / h))); i1 = min(ny, int(math.ceil((y_hi - ymin) / h)) + 1)
             return i0, i1, j0, j1
 
-        for poly in world.polygons:
-            bx0, by0, bx1, by1 = poly.bounds
-            i0, i1, j0, j1 = window(bx0 - B, bx1 + B, by0 - B, by1 + B)
-            if i0 >= i1 or j0 >= j1:
-                continue
-            X = xs[None, j0:j1]
-            Y = ys[i0:i1, None]
-            D = np.full((i1 - i0, j1 - j0), B)
-            rings = [poly.exterior] + list(poly.interiors)
-            for ring in rings:
-                c = np.asarray(ring.coords)
-                for (ax, ay), (bx, by) in zip(c[:-1], c[1:]):
-                    ex, ey = bx - ax, by - ay
-                    ll = ex * ex + ey * ey
-                    if ll == 0.0:
-                        continue
-                    t = np.clip(((X - ax) * ex + (Y - ay) * ey) / ll, 0.0, 1.0)
-                    dx = X - ax - t * ex
-                    dy = Y - ay - t * ey
-                    np.minimum(D, np.sqrt(dx * dx + dy * dy), out=D)
-            inside = shapely.contains_xy(poly, np.broadcast_to(X, D.shape), np.broadcast_to(Y, D.shape))
-            D[inside] = 0.0
-            sub = E[i0:i1, j0:j1]
-            np.minimum(sub, D, out=sub)
+        if not k and world.polygons:
+            from nhplan._fields import polygons_into
+            polygons_into(E, xmin, ymin, h, B, world.polygons)
         for cx, cy, r in world.circles:
             i0, i1, j0, j1 = window(cx - r - B, cx + r + B, cy - r - B, cy + r + B)
             if i0 >= i1 or j0 >= j1:
@@ -222,15 +230,17 @@ class ClearanceField:
             np.minimum(sub, D, out=sub)
         self.values = E
         # float32 keeps the hot array small; the extra 1e-5 covers its rounding
-        self.safe = (E - h * math.sqrt(0.5) - 1e-5).astype(np.float32)
+        self.safe = np.subtract(E, np.float32(h * math.sqrt(0.5) + 1e-5), dtype=np.float32)
         self.safe_flat = self.safe.ravel()
         self._safe_list = None
 
     @property
-    def safe_list(self) -> list:
-        """``safe`` as a flat Python list: the fastest lookup from scalar Python code."""
+    def safe_list(self):
+        """``safe`` flat, for scalar Python code: an ``array.array`` of floats (indexing returns a
+        Python float as fast as a list does, in 4 bytes per point instead of 32)."""
         if self._safe_list is None:
-            self._safe_list = self.safe_flat.astype(float).tolist()
+            import array
+            self._safe_list = array.array("f", self.safe_flat.tobytes())
         return self._safe_list
 
     def lower_bound(self, x, y):
@@ -248,6 +258,46 @@ class ClearanceField:
         jj = np.where(ok, j, 0).astype(np.intp)
         out = self.safe[ii, jj].astype(float)
         return np.where(ok, out, -np.inf)
+
+
+def _lattice_factor(world, h: float) -> int:
+    """``k`` when ``world`` is a grid map whose cells are ``k`` field cells of ``h`` each and whose
+    bounds are the grid's extent (the exact distance transform applies); else 0."""
+    g = world.grid
+    if g is None or tuple(world.bounds) != tuple(float(v) for v in g.extent):
+        return 0
+    k = g.resolution / h
+    return int(round(k)) if round(k) >= 1 and abs(k - round(k)) < 1e-9 * max(1.0, k) else 0
+
+
+#: above this many cells across the band, scipy's full transform is cheaper than the banded one
+BANDED_CELLS = 100
+
+
+def grid_distance(occupied, k: int, h: float, band: float = math.inf) -> np.ndarray:
+    """The exact distance (m, float32) from every lattice point of a grid's field (``k`` points
+    per cell and side, spacing ``h``; shape ``(k ny + 1, k nx + 1)``) to the union of its
+    occupied cells as closed squares (see :class:`ClearanceField`), clipped to ``band``: the
+    banded separable transform of :mod:`nhplan._fields` (integer arithmetic, exact) when the band
+    spans at most ``BANDED_CELLS`` cells, else scipy's exact Euclidean distance transform."""
+    occ = np.asarray(occupied, dtype=bool)
+    ny, nx = occ.shape
+    if not occ.any():
+        return np.full((k * ny + 1, k * nx + 1), band, dtype=np.float32)
+    if math.isfinite(band):
+        from nhplan._fields import band_cells, square_distance
+        if band_cells(k, h, band) <= BANDED_CELLS:
+            return square_distance(occ, k, h, band)
+    from scipy.ndimage import distance_transform_edt
+    sq = np.repeat(np.repeat(occ, k, axis=0), k, axis=1) if k > 1 else occ    # lattice squares
+    inside = np.zeros((k * ny + 1, k * nx + 1), dtype=bool)
+    for di in (0, 1):               # a lattice point is in the squares of its four neighbours
+        for dj in (0, 1):
+            inside[di:di + k * ny, dj:dj + k * nx] |= sq
+    del sq
+    D = distance_transform_edt(~inside)
+    D *= h
+    return D.astype(np.float32)
 
 
 # ------------------------------------------------------------------------ queries
