@@ -154,11 +154,13 @@ class World:
         return cell / k
 
     def clearance_field(self, resolution: float | None = None, band: float = 3.0) -> "ClearanceField":
-        """The (cached) clearance field at this resolution."""
+        """The clearance field at this resolution: built once per world and resolution (every
+        checker, query and plan of this world shares it) and, for big fields, kept in the disk
+        cache (:func:`cached_field`) so that the next process starts at once."""
         h = float(resolution or self.default_resolution())
         key = (h, float(band))
         if key not in self._fields:
-            self._fields[key] = ClearanceField(self, h, band)
+            self._fields[key] = cached_field(self, h, float(band))
         return self._fields[key]
 
     def __repr__(self) -> str:
@@ -190,18 +192,28 @@ class ClearanceField:
     radius rho centred at p is collision-free when ``safe[g(p)] > rho``.
     """
 
-    def __init__(self, world: World, resolution: float, band: float = 3.0):
+    def __init__(self, world: World, resolution: float, band: float = 3.0, values: np.ndarray | None = None):
         h = self.h = float(resolution)
         self.band = float(band)
         xmin, ymin, xmax, ymax = world.bounds
         self.x0, self.y0 = xmin, ymin
-        nx = int(math.ceil((xmax - xmin) / h - 1e-9)) + 1
-        ny = int(math.ceil((ymax - ymin) / h - 1e-9)) + 1
-        self.shape = (ny, nx)
+        self.shape = field_shape(world.bounds, h)
+        ny, nx = self.shape
         xs = xmin + h * np.arange(nx)
         ys = ymin + h * np.arange(ny)
         self.xs, self.ys = xs, ys
-        B = self.band
+        if values is None:
+            values = self._build(world, xs, ys)
+        self.values = values
+        # float32 keeps the hot array small; the extra 1e-5 covers its rounding
+        self.safe = np.subtract(values, np.float32(h * math.sqrt(0.5) + 1e-5), dtype=np.float32)
+        self.safe_flat = self.safe.ravel()
+        self._safe_list = None
+
+    def _build(self, world, xs, ys) -> np.ndarray:
+        h, B = self.h, self.band
+        xmin, ymin, xmax, ymax = world.bounds
+        ny, nx = self.shape
         # distance to the outside of the bounds (negative outside)
         dbx = np.minimum(xs - xmin, xmax - xs)
         dby = np.minimum(ys - ymin, ymax - ys)
@@ -228,11 +240,7 @@ class ClearanceField:
             D = np.maximum(np.hypot(xs[None, j0:j1] - cx, ys[i0:i1, None] - cy) - r, 0.0)
             sub = E[i0:i1, j0:j1]
             np.minimum(sub, D, out=sub)
-        self.values = E
-        # float32 keeps the hot array small; the extra 1e-5 covers its rounding
-        self.safe = np.subtract(E, np.float32(h * math.sqrt(0.5) + 1e-5), dtype=np.float32)
-        self.safe_flat = self.safe.ravel()
-        self._safe_list = None
+        return E            # float64 (polygon worlds: exact to rounding), float32 for grids (big)
 
     @property
     def safe_list(self):
@@ -258,6 +266,89 @@ class ClearanceField:
         jj = np.where(ok, j, 0).astype(np.intp)
         out = self.safe[ii, jj].astype(float)
         return np.where(ok, out, -np.inf)
+
+
+def field_shape(bounds, h: float) -> tuple[int, int]:
+    """``(ny, nx)``: the points of a field of spacing ``h`` over ``bounds``."""
+    xmin, ymin, xmax, ymax = bounds
+    return (int(math.ceil((ymax - ymin) / h - 1e-9)) + 1, int(math.ceil((xmax - xmin) / h - 1e-9)) + 1)
+
+
+#: fields smaller than this are built, not cached (building is quicker than reading a file)
+CACHE_MIN_POINTS = 1_000_000
+#: bump when the field's definition changes: older cache entries are then never read
+FIELD_FORMAT = 2
+_cache_enabled = [True]
+
+
+def set_field_cache(enabled: bool) -> None:
+    """Turn the disk cache of clearance fields on or off for this process (``--no-cache``)."""
+    _cache_enabled[0] = bool(enabled)
+
+
+def field_cache_dir() -> str | None:
+    """Where fields are cached: ``$NHPLAN_CACHE_DIR``, else the user's cache directory
+    (platformdirs); None when the cache is off (``set_field_cache(False)``, ``NHPLAN_NO_CACHE``)."""
+    if not _cache_enabled[0] or os.environ.get("NHPLAN_NO_CACHE"):
+        return None
+    root = os.environ.get("NHPLAN_CACHE_DIR")
+    if not root:
+        import platformdirs
+        root = platformdirs.user_cache_dir("nhplan")
+    return os.path.join(root, "fields")
+
+
+def field_key(world, h: float, band: float) -> str:
+    """A key for the field of ``world`` at ``h`` and ``band``: a SHA-256 of everything the field
+    depends on (the obstacles' exact content, the bounds, the spacing, the band, the field's
+    format and nhplan's version)."""
+    import hashlib
+    from nhplan import __version__
+    d = hashlib.sha256(f"nhplan {__version__} field {FIELD_FORMAT} {world.bounds!r} {h!r} {band!r}".encode())
+    g = world.grid
+    if g is not None:
+        d.update(repr((g.occupied.shape, float(g.resolution), tuple(map(float, g.origin)))).encode())
+        d.update(np.packbits(np.asarray(g.occupied, dtype=bool)).tobytes())
+    if g is None or _lattice_factor(world, h) == 0:
+        import shapely
+        for wkb in shapely.to_wkb(np.asarray(world.polygons, dtype=object)) if world.polygons else ():
+            d.update(wkb)
+    d.update(np.ascontiguousarray(world.circles, dtype=float).tobytes())
+    return d.hexdigest()
+
+
+def cached_field(world, h: float, band: float) -> "ClearanceField":
+    """The field from the disk cache when a valid entry is there (its key, shape, type and
+    checksum all match; anything else is rebuilt and the entry replaced), else built (and stored
+    when it has at least ``CACHE_MIN_POINTS`` points)."""
+    import hashlib
+    root = field_cache_dir()
+    ny, nx = field_shape(world.bounds, h)
+    if root is None or ny * nx < CACHE_MIN_POINTS:
+        return ClearanceField(world, h, band)
+    key = field_key(world, h, band)
+    path = os.path.join(root, key + ".npz")
+    try:
+        with np.load(path, allow_pickle=False) as z:
+            values = z["values"]
+            dtype = np.float32 if _lattice_factor(world, h) else np.float64
+            ok = (str(z["key"]) == key and values.dtype == dtype and values.shape == (ny, nx)
+                  and str(z["checksum"]) == hashlib.sha256(values.tobytes()).hexdigest())
+        if ok:
+            return ClearanceField(world, h, band, values=values)
+    except (OSError, KeyError, ValueError, EOFError, Exception):   # noqa: BLE001 - a bad entry is rebuilt
+        pass
+    f = ClearanceField(world, h, band)
+    try:
+        os.makedirs(root, exist_ok=True)
+        tmp = f"{path}.{os.getpid()}.tmp"
+        with open(tmp, "wb") as fh:
+            np.savez(fh, values=f.values, key=np.array(key),
+                     checksum=np.array(hashlib.sha256(f.values.tobytes()).hexdigest()))
+        os.replace(tmp, path)          # atomic: a reader sees the old entry or the new, never half
+    except OSError:
+        pass                           # a read-only or full disk: the cache is an optimisation
+    return f
 
 
 def _lattice_factor(world, h: float) -> int:

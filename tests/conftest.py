@@ -3,6 +3,8 @@ and a seeded random world like the benchmark's."""
 
 from __future__ import annotations
 
+import os
+import tempfile
 import textwrap
 from pathlib import Path
 
@@ -16,6 +18,10 @@ ORACLES = DATA / "oracles"
 HOSTILE = DATA / "hostile"
 
 BUNDLED_MAPS = sorted(p.name for p in MAPS.glob("*.yaml"))
+
+# the clearance-field cache of every test (and every nhplan the tests start) in a fresh folder,
+# never the user's
+os.environ["NHPLAN_CACHE_DIR"] = tempfile.mkdtemp(prefix="nhplan-test-cache-")
 
 
 @pytest.fixture

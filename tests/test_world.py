@@ -306,3 +306,88 @@ def test_unhashable_yaml_key_is_a_clear_error(write_map):
     m = write_map("nhplan: 1\nbounds: [0, 0, 10, 10]\n? [1, 1]\n")
     with pytest.raises(NhplanError, match="plain value"):
         load_map(m)
+
+
+# ---- grid fields by the exact transform, the disk cache ---------------------------------------
+@pytest.mark.parametrize("cell,k", [(1.0, 1), (1.0, 4), (0.5, 2), (0.05, 2), (0.2, 3)])
+def test_grid_field_is_the_exact_distance_to_the_cells(cell, k):
+    # oracle: the per-edge exact field of the same cells as polygons (shapely's union of squares)
+    from nhplan.world import ClearanceField, OccupancyGrid, World, _grid_world
+    rng = np.random.default_rng(int(100 * cell) + k)
+    occ = rng.random((30, 45)) < 0.1
+    w = _grid_world(OccupancyGrid(occ, cell), "g")
+    poly = World(w.bounds, w.polygons)
+    a, b = ClearanceField(w, cell / k), ClearanceField(poly, cell / k)
+    assert a.values.dtype == np.float32 and a.values.shape == b.values.shape
+    np.testing.assert_allclose(a.values, b.values, atol=3e-7)
+    # and the banded transform agrees with scipy's unbanded exact one within the band
+    from nhplan._fields import square_distance
+    from nhplan.world import grid_distance
+    full = grid_distance(occ, k, cell / k)                       # band inf: scipy
+    np.testing.assert_allclose(np.minimum(full, 3.0), square_distance(occ, k, cell / k, 3.0), atol=3e-7)
+
+
+def test_grid_field_never_frees_a_colliding_pose():
+    from nhplan.collision import CollisionChecker
+    from nhplan.vehicles import Vehicle
+    from nhplan.world import OccupancyGrid, _grid_world
+    rng = np.random.default_rng(5)
+    occ = rng.random((60, 60)) < 0.05
+    w = _grid_world(OccupancyGrid(occ, 0.5), "g")
+    assert abs(w.default_resolution() * round(0.5 / w.default_resolution()) - 0.5) < 1e-12
+    cc = CollisionChecker(w, Vehicle.preset("car"))
+    S = np.c_[rng.uniform(0, 30, 20000), rng.uniform(0, 30, 20000), rng.uniform(-3, 3, 20000)]
+    fast, exact = cc.valid(S), cc.exact_valid(S)
+    assert not np.any(fast & ~exact) and fast.sum() > 100
+
+
+def test_default_grid_resolution_is_a_fraction_of_the_cell():
+    from nhplan.world import OccupancyGrid, _grid_world
+    for cell, shape, most in [(0.05, (400, 400), 0.025), (1.0, (256, 256), 0.0625), (1.0, (1024, 1024), 0.25)]:
+        w = _grid_world(OccupancyGrid(np.zeros(shape, dtype=bool), cell), "g")
+        h = w.default_resolution()
+        assert h <= most + 1e-12 and abs(cell / h - round(cell / h)) < 1e-9
+
+
+def test_field_cache_round_trip_and_refuses_a_bad_entry(tmp_path, monkeypatch):
+    import nhplan.world as W
+    monkeypatch.setenv("NHPLAN_CACHE_DIR", str(tmp_path))
+    monkeypatch.setattr(W, "CACHE_MIN_POINTS", 10)
+    w = random_world(2, size=20.0, n_rect=6, n_circ=2)
+    f1 = W.cached_field(w, 0.1, 3.0)
+    files = list((tmp_path / "fields").glob("*.npz"))
+    assert len(files) == 1
+    built = []
+    monkeypatch.setattr(W.ClearanceField, "_build", lambda self, *a: built.append(1) or np.zeros(self.shape))
+    f2 = W.cached_field(w, 0.1, 3.0)                     # read back: nothing built
+    assert not built and np.array_equal(f1.values, f2.values) and np.array_equal(f1.safe, f2.safe)
+    # another map, resolution or band is another entry
+    assert W.field_key(w, 0.1, 3.0) != W.field_key(w, 0.1, 2.0) != W.field_key(w, 0.05, 3.0)
+    other = random_world(3, size=20.0, n_rect=6, n_circ=2)
+    assert W.field_key(other, 0.1, 3.0) != W.field_key(w, 0.1, 3.0)
+    # a corrupt entry (flipped bytes, truncated) is rebuilt, never trusted
+    data = files[0].read_bytes()
+    files[0].write_bytes(data[: len(data) // 2])
+    W.cached_field(w, 0.1, 3.0)
+    assert built == [1]
+    # off: nothing read or written
+    W.set_field_cache(False)
+    try:
+        assert W.field_cache_dir() is None
+    finally:
+        W.set_field_cache(True)
+
+
+def test_tampered_cache_values_are_rebuilt(tmp_path, monkeypatch):
+    import nhplan.world as W
+    monkeypatch.setenv("NHPLAN_CACHE_DIR", str(tmp_path))
+    monkeypatch.setattr(W, "CACHE_MIN_POINTS", 10)
+    w = random_world(4, size=20.0, n_rect=6, n_circ=2)
+    f1 = W.cached_field(w, 0.1, 3.0)
+    (path,) = (tmp_path / "fields").glob("*.npz")
+    with np.load(path) as z:
+        parts = {k: z[k] for k in z.files}
+    parts["values"] = parts["values"] + 1.0                  # an entry that claims more clearance
+    np.savez(path, **parts)
+    f2 = W.cached_field(w, 0.1, 3.0)
+    assert np.array_equal(f2.values, f1.values)

@@ -41,6 +41,9 @@ from nhplan.planning._ompl import PLANNERS
 @click.option("--restarts", type=Number(0, 1000, integer=True), default=2, show_default=True,
               help="Further holonomic paths to approximate and optimise (within --time); the "
                    "cheapest certified result is kept.")
+@click.option("--cache/--no-cache", default=True, show_default=True,
+              help="Keep big maps' clearance fields in the user's cache directory (keyed by the map's "
+                   "content), so that the next run on the same map starts at once.")
 @click.option("--json", "json_out", metavar="FILE|-", default=None,
               help="Write the path (nhplan-path/1) to FILE or '-' for stdout; several queries: "
                    "FILE gets -QUERY before its suffix, '-' prints a JSON list.")
@@ -52,7 +55,7 @@ from nhplan.planning._ompl import PLANNERS
 @figure_options
 @click.pass_context
 def plan(ctx, map_file, queries, start, goal, vehicle, planner, time_limit, seed, resolution, margin,
-         optimize, cusp_cost, restarts, json_out, csv_out, animate, png, svg):
+         optimize, cusp_cost, restarts, cache, json_out, csv_out, animate, png, svg):
     """Plan a path the vehicle can really drive, certify it, and show it.
 
     \b
@@ -102,8 +105,9 @@ def plan(ctx, map_file, queries, start, goal, vehicle, planner, time_limit, seed
     from nhplan.planning import plan as run_plan, steering_for
     from nhplan.result import PlanStatus
     from nhplan.vehicles import load_vehicle
-    from nhplan.world import load_map
+    from nhplan.world import load_map, set_field_cache
 
+    set_field_cache(cache)
     spec = load_map(map_file)
     veh = load_vehicle(vehicle) if vehicle is not None else spec.default_vehicle()
     steering_for(veh)          # refuses models the planner cannot plan yet, before any work
