@@ -72,20 +72,31 @@ class OccupancyGrid:
         return int(np.count_nonzero(np.diff(np.hstack([pad, occ]).astype(np.int8), axis=1) == 1))
 
     def polygons(self):
-        """The occupied cells as the exact union of their squares (shapely polygons)."""
+        """The occupied cells as the exact union of their squares (shapely polygons).
+
+        Row runs of occupied cells are merged with the identical runs of the rows above them into
+        rectangles first (a building of a city map is one box, not one per row), so the union
+        has few, large pieces to join."""
         import shapely
         occ = np.asarray(self.occupied, dtype=bool)
-        boxes = []
-        r = self.resolution
-        x0, y0 = self.origin
+        pad = np.zeros((occ.shape[0], 1), dtype=bool)
+        d = np.diff(np.hstack([pad, occ, pad]).astype(np.int8), axis=1)
+        rows_s, cols_s = np.nonzero(d == 1)
+        _, cols_e = np.nonzero(d == -1)            # row-major: the ends pair with the starts
+        at = np.searchsorted(rows_s, np.arange(occ.shape[0] + 1))
+        open_, rects = {}, []                        # run (a, b) -> the row its box started in
         for i in range(occ.shape[0]):
-            row = np.concatenate([[False], occ[i], [False]])
-            d = np.diff(row.astype(np.int8))
-            starts, ends = np.flatnonzero(d == 1), np.flatnonzero(d == -1)
-            for a, b in zip(starts, ends):
-                boxes.append(shapely.box(x0 + a * r, y0 + i * r, x0 + b * r, y0 + (i + 1) * r))
-        if not boxes:
+            runs = set(zip(cols_s[at[i]:at[i + 1]].tolist(), cols_e[at[i]:at[i + 1]].tolist()))
+            for key in [k for k in open_ if k not in runs]:
+                rects.append((key[0], open_.pop(key), key[1], i))
+            for key in runs:
+                open_.setdefault(key, i)
+        rects += [(a, r0, b, occ.shape[0]) for (a, b), r0 in open_.items()]
+        if not rects:
             return []
+        R = np.array(rects, dtype=float)
+        r, (x0, y0) = self.resolution, self.origin
+        boxes = shapely.box(x0 + R[:, 0] * r, y0 + R[:, 1] * r, x0 + R[:, 2] * r, y0 + R[:, 3] * r)
         u = shapely.union_all(boxes)
         return list(getattr(u, "geoms", [u]))
 
