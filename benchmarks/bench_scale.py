@@ -12,8 +12,9 @@ to a temporary folder) and random polygon worlds; every figure is measured in th
   set-up, and the whole ``nhplan plan`` command, cold and with a warm cache;
 * the fast check on the grid map: false frees and rejections among poses with exact clearance
   over two cells, 100,000 random poses;
-* polygon worlds of 10 ... 10,000 random obstacles in 200 x 200 m: set-up and the median time to
-  the first certified path over 20 fixed easy queries.
+* polygon worlds of 10 ... 10,000 random obstacles in 200 x 200 m (nested: each the first n of
+  one sequence): set-up and the median time to the first certified path over 20 fixed easy
+  queries of a disc robot, free in the densest world.
 
 ``python benchmarks/bench_scale.py [--sizes 1024,2048] [--polygons 10,100,1000,10000]``
 """
@@ -80,7 +81,36 @@ def easy_query(occ: np.ndarray):
     return (n / 4 + 10.0, y, 0.0), (n / 4 + 40.0, y, 0.0)
 
 
+def obstacles(n: int, size: float = 200.0, seed: int = 7):
+    """The first ``n`` of one fixed sequence of random rectangles 0.2-0.8 m across, any
+    orientation, in a ``size`` x ``size`` m world (so the worlds are nested: the queries free in
+    the densest are free in all)."""
+    import shapely
+    from nhplan.geometry import rectangle_corners
+    from nhplan.world import World
+    rng = np.random.default_rng(seed)
+    c = rng.uniform(1.0, size - 1.0, (10_000, 2))
+    L = rng.uniform(0.2, 0.8, (10_000, 2))
+    th = rng.uniform(0, np.pi, 10_000)
+    polys = [shapely.Polygon(rectangle_corners(np.r_[c[i], th[i]], -L[i, 0] / 2, L[i, 0] / 2, L[i, 1] / 2))
+             for i in range(n)]
+    return World((0, 0, size, size), polys, name=f"random{n}")
+
+
 # ---------------------------------------------------------------------------- the old set-up
+def old_polygons(grid):
+    """nhplan 0.1's grid obstacles: one box per row run, then their union."""
+    import shapely
+    occ = grid.occupied
+    boxes, r, (x0, y0) = [], grid.resolution, grid.origin
+    for i in range(occ.shape[0]):
+        d = np.diff(np.concatenate([[False], occ[i], [False]]).astype(np.int8))
+        for a, b in zip(np.flatnonzero(d == 1), np.flatnonzero(d == -1)):
+            boxes.append(shapely.box(x0 + a * r, y0 + i * r, x0 + b * r, y0 + (i + 1) * r))
+    u = shapely.union_all(boxes)
+    return list(getattr(u, "geoms", [u]))
+
+
 def old_field(world, h, band=3.0):
     """nhplan 0.1's field: per polygon, per edge, numpy over the polygon's window."""
     import shapely
@@ -133,12 +163,16 @@ def setup_worker(kind, path, h, conn):
         inside = np.repeat(np.repeat(occ, k, 0), k, 1)
         distance_transform_edt(~inside)
     elif kind == "old":
-        spec = W.load_map(path)
-        old_field(W.World(spec.world.bounds, spec.world.polygons), h)
+        W.set_field_cache(False)
+        grid = W.load_map(path).world.grid          # the cells as read; the old obstacles and field:
+        t0 = time.perf_counter()
+        old_field(W.World(grid.extent, old_polygons(grid)), h)
     else:                     # "new" (cache off) or "cached" (cache on, filled by an earlier run)
+        from nhplan.collision import CollisionChecker
+        from nhplan.vehicles import Vehicle
         W.set_field_cache(kind == "cached")
         spec = W.load_map(path)
-        f = spec.world.clearance_field()
+        f = CollisionChecker(spec.world, Vehicle.preset("car")).field      # the plan's own field
         out["h"] = f.h
         out["points"] = f.values.size
     out["time"] = time.perf_counter() - t0
@@ -174,13 +208,15 @@ def query_worker(path, start, goal, conn):
     from nhplan.planning import plan
     import nhplan.world as W
     W.set_field_cache(False)
+    from nhplan.collision import CollisionChecker, warm_up
     spec = nhplan.load_map(path)
     veh = spec.default_vehicle()
-    spec.world.clearance_field()                   # set-up, not part of the query
-    from nhplan.collision import warm_up
+    cc = CollisionChecker(spec.world, veh)
+    cc.field                                        # set-up, not part of the query
     warm_up()
     t0 = time.perf_counter()
-    r = plan(spec.world, veh, spec.to_world(np.array(start)), spec.to_world(np.array(goal)), optimize=False)
+    r = plan(spec.world, veh, spec.to_world(np.array(start)), spec.to_world(np.array(goal)), optimize=False,
+             checker=cc)
     conn.send({"status": str(r.status), "first": r.metrics["time_s"].get("first_path", math.nan),
                "wall": time.perf_counter() - t0})
     conn.close()
@@ -213,34 +249,41 @@ def check_worker(path, conn):
     conn.close()
 
 
-def polygon_worker(n, conn):
-    sys.path.insert(0, os.path.join(ROOT, "tests"))
-    from conftest import random_world
+def easy_polygon_queries(count: int = 20):
+    """``count`` fixed queries, free in the densest world: a disc robot's start and goal 6 m
+    apart along x, the straight corridor between them clear by 0.3 m."""
+    from nhplan.collision import CollisionChecker
+    from nhplan.vehicles import Vehicle
+    cc = CollisionChecker(obstacles(10_000), Vehicle.preset("point"))
+    rng = np.random.default_rng(3)
+    out = []
+    while len(out) < count:
+        x, y = rng.uniform(5, 189), rng.uniform(5, 195)
+        line = np.c_[np.linspace(x, x + 6, 40), np.full(40, y), np.zeros(40)]
+        if cc.exact_valid(line).all() and cc.clearance(line).min() > 0.3:
+            out.append((line[0], line[-1]))
+    return out
+
+
+def polygon_worker(n, queries, conn):
     from nhplan.collision import CollisionChecker, warm_up
     from nhplan.planning import plan
     from nhplan.vehicles import Vehicle
     import nhplan.world as W
     W.set_field_cache(False)
-    w = random_world(7, size=200.0, n_rect=n, n_circ=0)
-    veh = Vehicle.preset("car")
+    w = obstacles(n)
+    veh = Vehicle.preset("point")
     warm_up()
     t0 = time.perf_counter()
     cc = CollisionChecker(w, veh)
     cc.field
     setup = time.perf_counter() - t0
-    # 20 fixed easy queries: free start and goal 12 m apart along x, the straight corridor between free
-    rng = np.random.default_rng(3)
-    firsts, tried = [], 0
-    while len(firsts) < 20 and tried < 4000:
-        tried += 1
-        x, y = rng.uniform(10, 178), rng.uniform(10, 190)
-        line = np.c_[np.linspace(x, x + 12, 60), np.full(60, y), np.zeros(60)]
-        if not cc.exact_valid(line).all() or cc.clearance(line).min() < 1.0:
-            continue
-        r = plan(w, veh, line[0], line[-1], optimize=False, checker=cc, seed=len(firsts))
-        if r.solved:
-            firsts.append(r.metrics["time_s"]["first_path"])
-    conn.send({"setup": setup, "first": median(firsts), "queries": len(firsts)})
+    firsts = []
+    for k, (a, b) in enumerate(queries):
+        r = plan(w, veh, a, b, optimize=False, checker=cc, seed=k)
+        firsts.append(r.metrics["time_s"]["first_path"] if r.solved else math.nan)
+    conn.send({"setup": setup, "first": median(firsts), "solved": int(np.isfinite(firsts).sum()),
+               "points": cc.field.values.size})
     conn.close()
 
 
@@ -273,11 +316,13 @@ def main():
               f"poses; {100 * chk['rejected']:.2f} % rejected among the {chk['two']:,} free poses with clearance "
               f"> 2 cells.\n")
     prow = []
+    queries = easy_polygon_queries()
     for m in [int(v) for v in args.polygons.split(",") if v]:
-        r = in_fresh_process(polygon_worker, m)
-        prow.append([f"{m:,}", f"{r['setup']:.2f} s", f"{r['first']:.3f} s", r["queries"]])
-    print_table(("random obstacles in 200 x 200 m", "set-up (field)", "median first certified path",
-                 "easy queries"), prow)
+        r = in_fresh_process(polygon_worker, m, queries)
+        prow.append([f"{m:,}", f"{r['setup']:.2f} s ({r['points'] / 1e6:.1f} M points)", f"{r['first']:.4f} s",
+                     f"{r['solved']}/{len(queries)}"])
+    print_table(("random obstacles 0.2-0.8 m in 200 x 200 m (disc robot)", "set-up (field)",
+                 "median first certified path", "easy queries solved"), prow)
 
 
 if __name__ == "__main__":

@@ -31,9 +31,9 @@ from nhplan.spec import mapping, number, numbers, positive, read_text, read_yaml
 FORMAT_VERSION = 1
 #: the most cells a grid map may have (a 5000 x 5000 grid)
 MAX_GRID_CELLS = 25_000_000
-#: the most obstacle polygons a grid's occupied cells may merge into before the exact check
-#: (shapely) on them is too slow to promise answers within a budget
-MAX_GRID_PIECES = 20_000
+#: the most row runs of occupied cells a grid may have (the exact check's boxes are at most as
+#: many) before the exact check (shapely) on them is too slow to promise answers within a budget
+MAX_GRID_RUNS = 200_000
 #: coordinates (m) beyond this are refused: a double keeps ~2e-6 m of resolution there
 MAX_COORDINATE = 1.0e10
 #: the largest side of a map (m)
@@ -72,11 +72,20 @@ class OccupancyGrid:
         return int(np.count_nonzero(np.diff(np.hstack([pad, occ]).astype(np.int8), axis=1) == 1))
 
     def polygons(self):
-        """The occupied cells as the exact union of their squares (shapely polygons).
+        """The occupied cells as the exact union of their squares (shapely polygons)."""
+        import shapely
+        boxes = self.rectangles()
+        if not len(boxes):
+            return []
+        u = shapely.union_all(boxes)
+        return list(getattr(u, "geoms", [u]))
 
-        Row runs of occupied cells are merged with the identical runs of the rows above them into
-        rectangles first (a building of a city map is one box, not one per row), so the union
-        has few, large pieces to join."""
+    def rectangles(self):
+        """The occupied cells as rectangles that cover exactly them without overlapping (shapely
+        boxes): row runs merged with the identical runs of the rows above them, so a building of
+        a city map is one box. What grid worlds check against: no union to compute (an
+        intersection with any box is one with the union, the nearest box is as near as the
+        union)."""
         import shapely
         occ = np.asarray(self.occupied, dtype=bool)
         pad = np.zeros((occ.shape[0], 1), dtype=bool)
@@ -96,9 +105,7 @@ class OccupancyGrid:
             return []
         R = np.array(rects, dtype=float)
         r, (x0, y0) = self.resolution, self.origin
-        boxes = shapely.box(x0 + R[:, 0] * r, y0 + R[:, 1] * r, x0 + R[:, 2] * r, y0 + R[:, 3] * r)
-        u = shapely.union_all(boxes)
-        return list(getattr(u, "geoms", [u]))
+        return list(shapely.box(x0 + R[:, 0] * r, y0 + R[:, 1] * r, x0 + R[:, 2] * r, y0 + R[:, 3] * r))
 
 
 # -------------------------------------------------------------------------- world
@@ -255,11 +262,11 @@ class ClearanceField:
 
     @property
     def safe_list(self):
-        """``safe`` flat, for scalar Python code: an ``array.array`` of floats (indexing returns a
-        Python float as fast as a list does, in 4 bytes per point instead of 32)."""
+        """``safe`` flat, for scalar Python code: a memoryview of the float32 array (indexing
+        returns a Python float about as fast as a list does, with no copy: 4 bytes a point
+        instead of a list's 32)."""
         if self._safe_list is None:
-            import array
-            self._safe_list = array.array("f", self.safe_flat.tobytes())
+            self._safe_list = memoryview(self.safe_flat)
         return self._safe_list
 
     def lower_bound(self, x, y):
@@ -723,14 +730,10 @@ def _grid_world(grid: OccupancyGrid, name: str, queries=()) -> World:
         grid.origin = (grid.origin[0] - offset[0], grid.origin[1] - offset[1])
         _shift_queries(queries, offset)
     runs = grid.runs()
-    if runs > MAX_GRID_PIECES * 10:
+    if runs > MAX_GRID_RUNS:
         raise MapError(f"the grid's occupied cells form {runs:,} row runs; nhplan checks at most "
-                       f"{MAX_GRID_PIECES * 10:,} exactly (noise-like maps: smooth or threshold them first)")
-    polys = grid.polygons()
-    if len(polys) > MAX_GRID_PIECES:
-        raise MapError(f"the grid's occupied cells form {len(polys):,} separate obstacles; nhplan checks at "
-                       f"most {MAX_GRID_PIECES:,} exactly (noise-like maps: smooth or threshold them first)")
-    return World(grid.extent, polys, grid=grid, name=name, offset=offset)
+                       f"{MAX_GRID_RUNS:,} exactly (noise-like maps: smooth or threshold them first)")
+    return World(grid.extent, grid.rectangles(), grid=grid, name=name, offset=offset)
 
 
 def load_movingai(path: str, scale: float = 1.0) -> MapSpec:
