@@ -146,10 +146,7 @@ def _rss_mb():
 
 def setup_worker(kind, path, h, conn):
     """One set-up, timed, with the process' peak memory above its baseline after imports."""
-    import nhplan  # noqa: F401
     import nhplan.world as W
-    import scipy.ndimage  # noqa: F401
-    import shapely  # noqa: F401
     from nhplan import _fields  # noqa: F401  (numba's compiled kernels load from its cache)
     base = _rss_mb()
     t0 = time.perf_counter()

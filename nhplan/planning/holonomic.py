@@ -3,7 +3,8 @@
 OMPL plans in the configuration space's coordinates (:mod:`nhplan.planning.space`: SE(2) for the
 car, the scaled real vector space for articulated vehicles) with nhplan's fast conservative
 collision check at a clearance ``margin`` > 0, so the path lies in the *open* free space (the
-hypothesis of thesis Lemma 5.7 that makes subdivision terminate). Motions are straight lines in
+hypothesis of thesis Lemma 5.7 that makes subdivision terminate); when the straight motion from
+the start to the goal is free, that is the path and OMPL is not called. Motions are straight lines in
 those coordinates (the yaw along the shorter arc in SE(2)), checked by one vectorised call per
 motion at spacing ``step`` of the farthest body point. The path is then shortened by
 deterministic random shortcuts (seeded numpy, not OMPL's simplifier, whose generator cannot be
@@ -12,6 +13,7 @@ reseeded within a process).
 
 from __future__ import annotations
 
+import time
 from dataclasses import dataclass
 from typing import Callable
 
@@ -80,6 +82,9 @@ def holonomic_path(checker, start, goal, *, margin: float, space=None, planner: 
     step = float(step or checker.field.h)
     is_valid, motion = space.validity(checker, margin, step)
     h0, h1 = space.to_h(start)[0], space.to_h(goal)[0]
+    t0 = time.perf_counter()
+    if motion(h0, h1):        # the straight motion is free: no search needed (any map size)
+        return HolonomicPath(np.array([h0, h1]), "solved", time.perf_counter() - t0, 2, 0, motion=motion)
     out = _ompl.solve(space.kind, space.bounds, h0, h1, is_valid, motion_check=motion, planner=planner,
                       time_limit=time_limit, iterations=iterations, seed=seed, resolution=step,
                       rotation_weight=getattr(space, "rotation_weight", None))
