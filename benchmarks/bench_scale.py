@@ -147,7 +147,7 @@ def _rss_mb():
 def setup_worker(kind, path, h, conn):
     """One set-up, timed, with the process' peak memory above its baseline after imports."""
     import nhplan.world as W
-    from nhplan import _fields  # noqa: F401  (numba's compiled kernels load from its cache)
+
     base = _rss_mb()
     t0 = time.perf_counter()
     out = {}
