@@ -463,7 +463,7 @@ _warm = []
 
 
 def warm_up() -> float:
-    """Compile (or load from numba's cache) the collision and steering kernels once per
+    """Compile (or load from numba's cache) the collision, field and steering kernels once per
     process, so that no timed step pays for it; returns the seconds spent (0 after the first)."""
     import time
     if _warm:
@@ -471,7 +471,11 @@ def warm_up() -> float:
     t = time.perf_counter()
     from nhplan.steering._kernels import warm_up as steering_warm_up
     steering_warm_up()
-    cc = CollisionChecker(World((0.0, 0.0, 6.0, 6.0)), Vehicle.preset("car"), cell=0.1)
+    import shapely
+    from nhplan._fields import square_distance
+    square_distance(np.ones((2, 2), dtype=bool), 2, 0.5, 1.0)           # the grid fields' kernels
+    cc = CollisionChecker(World((0.0, 0.0, 6.0, 6.0), [shapely.box(0.2, 0.2, 0.4, 0.4)]),   # the polygons'
+                          Vehicle.preset("car"), cell=0.1)
     s = np.array([[3.0, 3.0, 0.1]])
     cc.valid(s)
     cc.clearance_lb(s)
