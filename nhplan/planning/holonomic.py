@@ -57,7 +57,8 @@ class HolonomicPath:
 
 def holonomic_path(checker, start, goal, *, margin: float, space=None, planner: str = "rrtconnect",
                    time_limit: float = 5.0, seed: int = 0, step: float | None = None,
-                   iterations: int | None = None, shortcut_rounds: int = SHORTCUT_ROUNDS) -> HolonomicPath:
+                   iterations: int | None = None, shortcut_rounds: int = SHORTCUT_ROUNDS,
+                   direct: bool = True) -> HolonomicPath:
     """Plan an obstacle-avoiding path for the vehicle's footprint in ``space``.
 
     Parameters
@@ -73,6 +74,9 @@ def holonomic_path(checker, start, goal, *, margin: float, space=None, planner: 
         Motion checking spacing of the farthest body point; default the field's cell.
     shortcut_rounds : int
         Random shortcut attempts on the result (0 keeps OMPL's path).
+    direct : bool
+        Take the straight motion from start to goal when it is free, without OMPL (restarts pass
+        False: they are there for other paths).
 
     Returns
     -------
@@ -83,7 +87,7 @@ def holonomic_path(checker, start, goal, *, margin: float, space=None, planner: 
     is_valid, motion = space.validity(checker, margin, step)
     h0, h1 = space.to_h(start)[0], space.to_h(goal)[0]
     t0 = time.perf_counter()
-    if motion(h0, h1):        # the straight motion is free: no search needed (any map size)
+    if direct and motion(h0, h1):       # the straight motion is free: no search needed (any map size)
         return HolonomicPath(np.array([h0, h1]), "solved", time.perf_counter() - t0, 2, 0, motion=motion)
     out = _ompl.solve(space.kind, space.bounds, h0, h1, is_valid, motion_check=motion, planner=planner,
                       time_limit=time_limit, iterations=iterations, seed=seed, resolution=step,

@@ -541,7 +541,7 @@ def _feasible_path(k, world, space, steer, cc, start, goal, margin, planner, see
             raw, iterations = len(r.samples), 0
     if runs is None:
         hp = holonomic_path(cc, start, goal, margin=margin, space=space, planner=planner,
-                            time_limit=max(hard - time.perf_counter(), 0.1), seed=seed + k)
+                            time_limit=max(hard - time.perf_counter(), 0.1), seed=seed + k, direct=k == 0)
         if hp.states is None:
             times["global"] += time.perf_counter() - t0
             return None, None, (PlanStatus.TIMEOUT if hp.status == "timeout" else PlanStatus.NO_PATH,
