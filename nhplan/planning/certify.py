@@ -216,7 +216,8 @@ def _integrated(chain, space, start, goal, step) -> _Trace:
         gear_i[k] = gear_i[k - 1] if k else gear_i[min(k + 1, len(gear_i) - 1)]
     s = np.r_[0.0, np.cumsum(np.hypot(*np.diff(P[:, :2], axis=0).T))]
     tr = _Trace(P, np.r_[gear_i, gear_i[-1]], s, T, state_at, lambda Q, _T: space.vehicle.motion_bound(Q),
-                exact=False, inputs=inputs_at(T), misses="the integrated path ends this far from the goal:")       # inputs at the samples (at a joint: the one leaving it)
+                exact=False, inputs=inputs_at(T),    # at the samples (at a joint: the input leaving it)
+                misses="the integrated path ends this far from the goal:")
     e = P[-1] - goal
     e[2:] = wrap_angle(e[2:])
     tr.end_error = float(np.abs(e).max())

@@ -408,14 +408,68 @@ class _Query:
         return False
 
     def feasible_path(self, k):
-        """Attempt ``k`` (see :func:`_feasible_path`); None when it failed (the first failure is kept)."""
-        chain, self.holo, why = _feasible_path(
-            k, self.world, self.space, self.steer, self.cc, self.start, self.goal, self.margin, self.planner,
-            self.seed, self.resolution, self.budget, self.hard, self.best is None, k == self.n_attempts - 1,
-            self.times, self.stats if self.first is None else {})
+        """Attempt ``k`` (see :meth:`_attempt`); None when it failed (the first failure is kept)."""
+        chain, self.holo, why = self._attempt(k, self.best is None, k == self.n_attempts - 1,
+                                              self.stats if self.first is None else {})
         if chain is None:
             self.failure = self.failure or why
         return chain
+
+    def _attempt(self, k, searching, last, stats):
+        """Attempt ``k``: holonomic path -> lift -> subdivide; or, for a steering that is not locally
+        controllable, OMPL in its own space. ``searching``: no attempt has succeeded yet; ``last``:
+        this is the last attempt. Returns ``(chain, holonomic states, None)`` or
+        ``(None, None, (status, message, holonomic states))``; records the attempt's figures in
+        ``stats``."""
+        world, space, steer, cc = self.world, self.space, self.steer, self.cc
+        start, goal, margin, planner = self.start, self.goal, self.margin, self.planner
+        seed, resolution, budget, hard, times = self.seed, self.resolution, self.budget, self.hard, self.times
+        t0 = time.perf_counter()
+        if not steer.locally_controllable:
+            from nhplan.planning.direct import direct_path
+            dp = direct_path(cc, start, goal, steer, planner=planner, time_limit=hard - t0, seed=seed + k,
+                             step=resolution)
+            times["global"] += dp.time
+            stats["ompl_iterations"] = dp.iterations
+            if dp.chain is None:
+                return None, None, (PlanStatus.TIMEOUT if dp.status == "timeout" else PlanStatus.NO_PATH,
+                                    f"{dp.message}; {DUBINS_NOTE}", None)
+            return dp.chain, None, None
+        runs = None
+        if space.vehicle.model == "car-steer":
+            # the lift for car-steer: the Reeds-Shepp car's certified path (a long optimisation
+            # budget, so that counted rounds, patience 100, end the car's shortcuts: the seed decides)
+            car = replace(space.vehicle, model="car",
+                          min_turning_radius=CAR_STEER_SLACK * space.vehicle.min_turning_radius)
+            r = plan(world, car, start[:3], goal[:3], time_limit=max(hard - t0, 0.1), seed=seed + k,
+                     resolution=max(resolution, 0.1), restarts=0, optimize_time=10.0, patience=100)
+            if r.solved:
+                runs = reeds_shepp_runs(space, r.samples, r.gear, car.min_turning_radius)
+                raw, iterations = len(r.samples), 0
+        if runs is None:
+            hp = holonomic_path(cc, start, goal, margin=margin, space=space, planner=planner,
+                                time_limit=max(hard - time.perf_counter(), 0.1), seed=seed + k, direct=k == 0)
+            if hp.states is None:
+                times["global"] += time.perf_counter() - t0
+                return None, None, (PlanStatus.TIMEOUT if hp.status == "timeout" else PlanStatus.NO_PATH,
+                                    f"no holonomic path: {hp.message}", None)
+            runs = lift(space, hp.states, cc, start, goal, hp.motion, variant=k if searching else 0)
+            raw, iterations = hp.raw_vertices, hp.iterations
+        holo = np.concatenate(runs)
+        times["global"] += time.perf_counter() - t0
+        t0 = time.perf_counter()
+        # while nothing has succeeded, an attempt whose subdivision gets stuck leaves time for another
+        share = budget.first_share if searching and not last else 1.0
+        deadline = t0 + max(share * (hard - t0), budget.min_subdivision)
+        ap = approximate(runs, space, steer, cc, start, goal, step=resolution, max_depth=budget.max_depth,
+                         max_steers=budget.max_steers, deadline=deadline)
+        times["approximate"] += time.perf_counter() - t0
+        stats.update(holonomic_vertices=[raw, len(holo)], ompl_iterations=iterations, depth=ap.depth,
+                     steering_calls=ap.steers)
+        if not ap.ok:
+            stats.setdefault("stuck", None if ap.stuck is None else [float(v) for v in ap.stuck])
+            return None, None, (PlanStatus.TIMEOUT if ap.timeout else PlanStatus.NO_PATH, ap.message, holo)
+        return PathChain(ap.pieces), holo, None
 
     def certify(self, chain):
         t0 = time.perf_counter()
@@ -509,57 +563,3 @@ def _ends(space, start, goal):
 
 def _poses(space, q):
     return space.pose_states(q) if space.kind == "real" else q
-
-
-def _feasible_path(k, world, space, steer, cc, start, goal, margin, planner, seed, resolution, budget, hard,
-                   searching, last, times, stats):
-    """Attempt ``k``: holonomic path -> lift -> subdivide; or, for a steering that is not locally
-    controllable, OMPL in its own space. ``searching``: no attempt has succeeded yet; ``last``:
-    this is the last attempt. Returns ``(chain, holonomic states, None)`` or
-    ``(None, None, (status, message, holonomic states))``; records the attempt's figures in
-    ``stats``."""
-    t0 = time.perf_counter()
-    if not steer.locally_controllable:
-        from nhplan.planning.direct import direct_path
-        dp = direct_path(cc, start, goal, steer, planner=planner, time_limit=hard - t0, seed=seed + k,
-                         step=resolution)
-        times["global"] += dp.time
-        stats["ompl_iterations"] = dp.iterations
-        if dp.chain is None:
-            return None, None, (PlanStatus.TIMEOUT if dp.status == "timeout" else PlanStatus.NO_PATH,
-                                f"{dp.message}; {DUBINS_NOTE}", None)
-        return dp.chain, None, None
-    runs = None
-    if space.vehicle.model == "car-steer":
-        # the lift for car-steer: the Reeds-Shepp car's certified path (a long optimisation
-        # budget, so that counted rounds, patience 100, end the car's shortcuts: the seed decides)
-        car = replace(space.vehicle, model="car", min_turning_radius=CAR_STEER_SLACK * space.vehicle.min_turning_radius)
-        r = plan(world, car, start[:3], goal[:3], time_limit=max(hard - t0, 0.1), seed=seed + k,
-                 resolution=max(resolution, 0.1), restarts=0, optimize_time=10.0, patience=100)
-        if r.solved:
-            runs = reeds_shepp_runs(space, r.samples, r.gear, car.min_turning_radius)
-            raw, iterations = len(r.samples), 0
-    if runs is None:
-        hp = holonomic_path(cc, start, goal, margin=margin, space=space, planner=planner,
-                            time_limit=max(hard - time.perf_counter(), 0.1), seed=seed + k, direct=k == 0)
-        if hp.states is None:
-            times["global"] += time.perf_counter() - t0
-            return None, None, (PlanStatus.TIMEOUT if hp.status == "timeout" else PlanStatus.NO_PATH,
-                                f"no holonomic path: {hp.message}", None)
-        runs = lift(space, hp.states, cc, start, goal, hp.motion, variant=k if searching else 0)
-        raw, iterations = hp.raw_vertices, hp.iterations
-    holo = np.concatenate(runs)
-    times["global"] += time.perf_counter() - t0
-    t0 = time.perf_counter()
-    # while nothing has succeeded, an attempt whose subdivision gets stuck leaves time for another
-    share = budget.first_share if searching and not last else 1.0
-    deadline = t0 + max(share * (hard - t0), budget.min_subdivision)
-    ap = approximate(runs, space, steer, cc, start, goal, step=resolution, max_depth=budget.max_depth,
-                     max_steers=budget.max_steers, deadline=deadline)
-    times["approximate"] += time.perf_counter() - t0
-    stats.update(holonomic_vertices=[raw, len(holo)], ompl_iterations=iterations, depth=ap.depth,
-                 steering_calls=ap.steers)
-    if not ap.ok:
-        stats.setdefault("stuck", None if ap.stuck is None else [float(v) for v in ap.stuck])
-        return None, None, (PlanStatus.TIMEOUT if ap.timeout else PlanStatus.NO_PATH, ap.message, holo)
-    return PathChain(ap.pieces), holo, None
