@@ -71,15 +71,6 @@ class OccupancyGrid:
         pad = np.zeros((occ.shape[0], 1), dtype=bool)
         return int(np.count_nonzero(np.diff(np.hstack([pad, occ]).astype(np.int8), axis=1) == 1))
 
-    def polygons(self):
-        """The occupied cells as the exact union of their squares (shapely polygons)."""
-        import shapely
-        boxes = self.rectangles()
-        if not len(boxes):
-            return []
-        u = shapely.union_all(boxes)
-        return list(getattr(u, "geoms", [u]))
-
     def rectangles(self):
         """The occupied cells as rectangles that cover exactly them without overlapping (shapely
         boxes): row runs merged with the identical runs of the rows above them, so a building of
@@ -354,7 +345,7 @@ def cached_field(world, h: float, band: float) -> "ClearanceField":
                   and str(z["checksum"]) == hashlib.sha256(values.tobytes()).hexdigest())
         if ok:
             return ClearanceField(world, h, band, values=values)
-    except (OSError, KeyError, ValueError, EOFError, Exception):   # noqa: BLE001 - a bad entry is rebuilt
+    except Exception:   # noqa: BLE001 - unreadable, truncated or foreign: a bad entry is rebuilt
         pass
     f = ClearanceField(world, h, band)
     try:

@@ -395,12 +395,15 @@ def test_tampered_cache_values_are_rebuilt(tmp_path, monkeypatch):
 
 @settings(max_examples=40, deadline=None)
 @given(seed=st.integers(0, 10 ** 6), density=st.floats(0.02, 0.7))
-def test_grid_polygons_are_exactly_the_cells(seed, density):
-    # the merged rectangles' union is the union of the occupied squares, cell by cell
+def test_grid_rectangles_are_exactly_the_cells(seed, density):
+    # the merged rectangles' union is the union of the occupied squares, cell by cell, and they do
+    # not overlap (their areas add up to the cells')
     from nhplan.world import OccupancyGrid
     occ = np.random.default_rng(seed).random((17, 23)) < density
     g = OccupancyGrid(occ, 0.5, (1.0, -2.0))
-    u = shapely.union_all(g.polygons()) if occ.any() else shapely.Polygon()
+    boxes = g.rectangles()
+    assert sum(b.area for b in boxes) == pytest.approx(0.25 * occ.sum(), abs=1e-9)
+    u = shapely.union_all(boxes) if occ.any() else shapely.Polygon()
     ref = shapely.union_all([shapely.box(1 + 0.5 * j, -2 + 0.5 * i, 1.5 + 0.5 * j, -1.5 + 0.5 * i)
                              for i, j in zip(*np.nonzero(occ))]) if occ.any() else shapely.Polygon()
     assert u.area == pytest.approx(0.25 * occ.sum(), abs=1e-9)

@@ -219,10 +219,10 @@ def _orient(H, hs, motion, max_gap: float = ARTICULATED_VERTEX_GAP, cusp_cost: f
     Q[-1, 2] = Q[-2, 2] + hs.rho * float(wrap_angle(yaw(P[-1]) - yaw(Q[-2])))
     if not all(motion(a, b) for a, b in zip(Q[:-1], Q[1:])):
         return P
-    return _cusp_stubs(Q, hs, motion, None)
+    return _cusp_stubs(Q, hs, motion)
 
 
-def _cusp_stubs(Q, hs, motion, seg, length: float | None = None):
+def _cusp_stubs(Q, hs, motion, length: float | None = None):
     """At every interior vertex where the gear changes, straight stubs along its heading on both
     sides (arriving and leaving), shortened until free."""
     L0 = length if length is not None else 1.5 * hs.reach
