@@ -312,3 +312,123 @@ def plot_open_loop(p, names, input_names, angle_idx=(), title=""):
     fig.suptitle(title or f"duration {p.duration:.3g}, goal error {p.goal_error:.1e}", fontsize=10)
     fig.tight_layout()
     return fig
+
+
+CONTROLLER_COLORS = {"open-loop": "#d95f02", "lqr": "#1b9e77", "pure-pursuit": "#7570b3", "stanley": "#e7298a"}
+
+
+def _reference_and_runs(ax, reference, runs, vehicle, footprints=True):
+    R = reference.states()
+    ax.plot(R[:, 0], R[:, 1], color="0.55", lw=5, alpha=0.45, solid_capstyle="round", label="reference (plan)",
+            zorder=3)
+    for r in runs:
+        col = CONTROLLER_COLORS.get(r.controller, "C0")
+        ax.plot(r.X[:, 0], r.X[:, 1], color=col, lw=1.3, label=f"{r.controller}: {r.status}", zorder=5)
+        if footprints:
+            plot_vehicle(vehicle, r.X[-1, :vehicle.n], ax, color=col, alpha=0.25, lw=0.8, arrow=False, zorder=5)
+        if r.status in ("collision", "jack-knife"):
+            ax.plot(r.X[-1, 0], r.X[-1, 1], "x", color="k", ms=9, mew=2, zorder=7)
+    plot_vehicle(vehicle, reference.goal[:vehicle.n], ax, color=GOAL, alpha=0.12, lw=1.0, label="goal", zorder=4)
+
+
+def plot_tracking(results, title=None, errors: bool = True):
+    """Closed-loop runs (:class:`~nhplan.control.TrackResult`) of one reference: the map with
+    the reference and the executed paths (final footprints; an x where a run hit something),
+    and below, each run's cross-track and heading errors against time."""
+    plt = _plt()
+    first = results[0]
+    vehicle, world, ref = first.vehicle, first.world, first.reference
+    fig = plt.figure(figsize=(10, 8.5 if errors else 5.5), dpi=110)
+    gs = fig.add_gridspec(3 if errors else 1, 1)
+    ax = fig.add_subplot(gs[:2, 0] if errors else gs[0, 0])
+    if world is not None:
+        plot_world(world, ax=ax, title="")
+    else:
+        ax.set_aspect("equal")
+    _reference_and_runs(ax, ref, results, vehicle)
+    ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.08), fontsize=7, frameon=False, ncol=4)
+    ax.set_title(title or "; ".join(f"{r.controller}: {r.position_error:.3f} m / {math.degrees(r.heading_error):.1f}°"
+                                    for r in results), fontsize=9)
+    if errors:
+        ax2 = fig.add_subplot(gs[2, 0])
+        ax3 = ax2.twinx()
+        for r in results:
+            e = r.errors()
+            col = CONTROLLER_COLORS.get(r.controller, "C0")
+            ax2.plot(e["t"], e["cross"], color=col, lw=1.2, label=f"{r.controller} cross-track")
+            ax3.plot(e["t"], np.degrees(e["heading"]), color=col, lw=0.8, ls="--")
+        ax2.axhline(0, color="0.7", lw=0.6)
+        ax2.set_xlabel("t [s]")
+        ax2.set_ylabel("cross-track error [m] (solid)")
+        ax3.set_ylabel("heading error [deg] (dashed)")
+        ax2.legend(fontsize=7, loc="upper left")
+    fig.tight_layout()
+    return fig
+
+
+def plot_monte_carlo(mc, title=None):
+    """Monte-Carlo trials (:class:`~nhplan.control.MonteCarlo`): every executed path per
+    controller on the map, and the final position errors' distribution per controller."""
+    plt = _plt()
+    names = list(mc.runs)
+    first = mc.runs[names[0]][0]
+    vehicle, world, ref = first.vehicle, first.world, first.reference
+    fig, (ax, ax2) = plt.subplots(1, 2, figsize=(13, 5), dpi=110, gridspec_kw={"width_ratios": [2.2, 1]})
+    if world is not None:
+        plot_world(world, ax=ax, title="")
+    else:
+        ax.set_aspect("equal")
+    R = ref.states()
+    ax.plot(R[:, 0], R[:, 1], color="0.55", lw=5, alpha=0.45, label="reference", zorder=3)
+    for name in names:
+        col = CONTROLLER_COLORS.get(name, "C0")
+        for k, r in enumerate(mc.runs[name]):
+            ax.plot(r.X[:, 0], r.X[:, 1], color=col, lw=0.5, alpha=0.35, label=name if k == 0 else None, zorder=4)
+            if r.status in ("collision", "jack-knife"):
+                ax.plot(r.X[-1, 0], r.X[-1, 1], "x", color=col, ms=5, zorder=6)
+    ax.legend(fontsize=7, loc="best")
+    summ = mc.summary()
+    data = [np.maximum([r.position_error for r in mc.runs[n]], 1e-4) for n in names]
+    ax2.boxplot(data, vert=True)
+    ax2.set_xticks(range(1, len(names) + 1), [f"{n}\n{100 * summ[n]['success_rate']:.0f}% ok" for n in names],
+                   fontsize=7)
+    ax2.set_yscale("log")
+    ax2.axhline(first.tolerance[0], color="0.5", lw=0.8, ls="--")
+    ax2.set_ylabel("final position error [m] (log)")
+    ax.set_title(title or f"{mc.trials} trials per controller", fontsize=9)
+    fig.tight_layout()
+    return fig
+
+
+def plot_stabilization(result, title=None):
+    """A point-stabilisation run (:class:`~nhplan.control.stabilize.StabilizeResult`): the
+    states and the inputs against time, the distance to the origin on a log scale, and for
+    planar systems the path in the plane."""
+    plt = _plt()
+    fig, axs = plt.subplots(1, 3, figsize=(14, 4), dpi=110)
+    t, X, U = result.t, result.X, result.U
+    for k, nm in enumerate(result.state_names):
+        axs[0].plot(t, X[:, k], label=nm)
+    axs[0].set_xlabel("t [s]")
+    axs[0].set_title("states")
+    axs[0].legend(fontsize=7)
+    axs[1].semilogy(t, np.maximum(result.distance, 1e-16), color="k")
+    axs[1].axhline(result.tolerance, color="0.6", ls="--", lw=0.8)
+    axs[1].set_xlabel("t [s]")
+    axs[1].set_title("distance to the origin")
+    if result.planar is not None:
+        P = result.planar
+        axs[2].plot(P[:, 0], P[:, 1], color=FORWARD)
+        axs[2].plot(P[0, 0], P[0, 1], "o", color=START, label="start")
+        axs[2].plot(0, 0, "o", color=GOAL, label="goal")
+        axs[2].set_aspect("equal")
+        axs[2].set_title("path (x, y)")
+        axs[2].legend(fontsize=7)
+    else:
+        for k, nm in enumerate(result.input_names):
+            axs[2].plot(t, U[:, k], label=nm)
+        axs[2].set_title("inputs")
+        axs[2].legend(fontsize=7)
+    fig.suptitle(title or result.headline(), fontsize=9)
+    fig.tight_layout()
+    return fig
