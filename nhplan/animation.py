@@ -86,3 +86,60 @@ def animate_plan(result, path, *, frames: int = 100, fps: int = 20, dpi: int = 7
               dpi=dpi)
     plt.close(fig)
     return out
+
+
+def animate_tracking(results, path, *, frames: int = 120, fps: int = 20, dpi: int = 72) -> str:
+    """Write an animation of closed-loop runs (:class:`~nhplan.control.TrackResult`s of one
+    reference) to ``path``: the reference, and every controller's vehicle as it drove."""
+    writer = check_target(path)
+    from matplotlib import animation
+    from matplotlib.patches import Polygon as MplPolygon
+    from nhplan.plotting import CONTROLLER_COLORS, _plt, plot_world
+    plt = _plt()
+    first = results[0]
+    veh = first.vehicle
+    if first.world is not None:
+        ax = plot_world(first.world, title="closed loop")
+    else:
+        ax = plt.subplots(figsize=(8, 6), dpi=110)[1]
+        ax.set_aspect("equal")
+    fig = ax.figure
+    R = first.reference.states()
+    ax.plot(R[:, 0], R[:, 1], color="0.55", lw=4, alpha=0.45, zorder=3, label="reference")
+    T = max(float(r.t[-1]) for r in results)
+    times = np.linspace(0.0, T, frames)
+    drawn = []
+    for r in results:
+        col = CONTROLLER_COLORS.get(r.controller, "C0")
+        line, = ax.plot([], [], color=col, lw=1.2, zorder=5, label=r.controller)
+        patches = []
+        for body in veh.bodies:
+            p = MplPolygon(np.zeros((4, 2)), closed=True, fc=col, ec="k", alpha=0.5, lw=0.6, zorder=6)
+            ax.add_patch(p)
+            patches.append(p)
+        drawn.append((r, line, patches))
+    ax.legend(fontsize=7, loc="upper right")
+    label = ax.text(0.01, 0.99, "", transform=ax.transAxes, va="top", fontsize=8, zorder=8)
+
+    def draw(k):
+        out = [label]
+        for r, line, patches in drawn:
+            i = min(int(np.searchsorted(r.t, times[k])), len(r.t) - 1)
+            line.set_data(r.X[:i + 1, 0], r.X[:i + 1, 1])
+            for body, pose, patch in zip(veh.bodies, veh.body_poses(r.X[i, :veh.n]), patches):
+                if body.radius is not None:
+                    th = np.linspace(0, 2 * np.pi, 24)
+                    xy = np.c_[pose[0] + body.radius * np.cos(th), pose[1] + body.radius * np.sin(th)]
+                else:
+                    xy = body.corners(pose)
+                patch.set_xy(xy)
+            out += [line] + patches
+        label.set_text(f"t = {times[k]:.1f} s")
+        return out
+    anim = animation.FuncAnimation(fig, draw, frames=frames, interval=1000 / fps, blit=False)
+    out = os.fspath(path)
+    anim.save(out, writer=animation.PillowWriter(fps=fps) if writer == "pillow" else animation.FFMpegWriter(fps=fps),
+              dpi=dpi)
+    plt.close(fig)
+    return out
+

@@ -65,6 +65,9 @@ class NhplanGroup(click.Group):
 OPTION_ALIASES = {"steer": {"start": "--from", "goal": "--to", "system": "--system"},
                   "analyze": {"point": "--at", "system": "--system"},
                   "plan": {"query": "--query", "start": "--start", "goal": "--goal", "animation": "--animate"},
+                  "track": {"query": "--query", "start": "--start", "goal": "--goal", "animation": "--animate",
+                            "controller": "--controller", "steer_reserve": "--steer-reserve", "plan": "--plan"},
+                  "stabilize": {"system": "--system", "start": "--from", "law": "--law", "time": "--time"},
                   "check": {}}
 
 
@@ -113,14 +116,18 @@ def main(ctx, verbose, quiet):
       nhplan analyze --system trailers:2
       nhplan check maps/deadend.yaml --vehicle tpcap --json
       nhplan steer --from 0,0,0 --to 0,2,0 --png sideways.png
+      nhplan track --map maps/parking-car-steer.yaml --initial-steer 3 --png fig71.png
+      nhplan stabilize --system car --from 1,0.5,20 --png car.png
     """
     ctx.ensure_object(dict)
     set_verbosity(ctx, verbose=verbose, quiet=quiet)
 
 
-from nhplan.cli import analyze, check, plan, steer  # noqa: E402,F401
+from nhplan.cli import analyze, check, plan, stabilize, steer, track  # noqa: E402,F401
 
 main.add_command(check.check)
 main.add_command(steer.steer)
 main.add_command(plan.plan)
 main.add_command(analyze.analyze)
+main.add_command(track.track)
+main.add_command(stabilize.stabilize)

@@ -76,6 +76,21 @@ def parse_state(text: str, name: str = "pose", n: int | None = None, angle_idx=N
     return np.array(vals)
 
 
+def parse_numbers(text: str, n: int, name: str, lo: float | None = None) -> list[float]:
+    """``"a,b[,...]"``: exactly ``n`` finite numbers (each ``>= lo`` when given)."""
+    try:
+        vals = [float(t) for t in str(text).replace(" ", "").split(",") if t != ""]
+    except ValueError:
+        raise NhplanError(f"expected {n} numbers separated by commas, got {text!r}", entry=name) from None
+    if len(vals) != n:
+        raise NhplanError(f"expected {n} numbers separated by commas, got {len(vals)}", entry=name)
+    if not all(math.isfinite(v) for v in vals):
+        raise NhplanError(f"expected finite numbers, got {text!r}", entry=name)
+    if lo is not None and any(v < lo for v in vals):
+        raise NhplanError(f"expected numbers >= {lo:g}, got {text!r}", entry=name)
+    return vals
+
+
 def fmt_pose(s, angle_idx=None) -> str:
     s = np.asarray(s, dtype=float)
     idx = set(range(2, len(s)) if angle_idx is None else angle_idx)

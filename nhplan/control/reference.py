@@ -63,6 +63,11 @@ class Reference:
         return float(sum(g.length for g in self.segments))
 
     @property
+    def max_steer(self) -> float:
+        """The largest wheel angle (rad) the reference asks for."""
+        return float(max(np.abs(g.X[:, -1]).max() for g in self.segments))
+
+    @property
     def cusps(self) -> int:
         return max(0, len(self.segments) - 1)
 
@@ -88,8 +93,10 @@ class Reference:
         if doc.get("status") != "solved":
             raise bad(f"the plan is not solved ({doc.get('status')!r}): nothing to track", entry="status")
         names = doc.get("state_names")
-        want = tuple(vehicle.state_names)
-        if not isinstance(names, list) or tuple(names[:len(want)]) != want:
+        want = tuple(vehicle.configuration_names)
+        if not isinstance(names, list):
+            raise bad("missing the list of state names", entry="state_names")
+        if tuple(names) != want:
             raise bad(f"states {names} are not those of vehicle {vehicle.name!r} {list(want)}: the plan is for "
                       f"another vehicle (give --vehicle)", entry="state_names")
         try:

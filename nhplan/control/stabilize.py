@@ -27,8 +27,9 @@ chained form ``z1' = v1, z2' = v2, z_k' = z_(k-1) v1`` (thesis eq. 6.9), used fo
     construction, not their law): with ``v1`` held at a constant ``c`` the chained form is
     linear, ``w' = c S w + e1 v2`` for ``w = (z2, ..., zn)`` (``S`` the shift), and controllable
     when ``c != 0``. Every period ``T`` the state is measured; for ``T/2``, ``v1 = c`` with
-    ``c = -sign(z1) (|z1| + rho_w) / (T/2)`` (``rho_w = max_j |w_j|^(1/j)``, the homogeneous
-    norm of ``w``) and ``v2`` the least-energy input that takes ``w`` to 0 (controllability
+    ``c = -sign(z1) (|z1| + r rho_w) / (T/2)`` (``rho_w = max_j |w_j|^(1/j)``, the homogeneous
+    norm of ``w``; the reach ``r`` = 4 spreads the manoeuvre over a longer run of ``z1``, so that
+    the car turns less sharply) and ``v2`` the least-energy input that takes ``w`` to 0 (controllability
     Gramian); then ``v2 = 0`` and ``v1`` takes ``z1`` to 0. On the exact model one period
     reaches the origin; measured again each period, the law corrects what the model missed.
 
@@ -119,7 +120,7 @@ class StabilizeResult:
         return plot_stabilization(self, title=title)
 
 
-class _Coordinates:
+class ChainedCoordinates:
     """A system's map to chained coordinates and back to its own inputs."""
 
     def __init__(self, system: str, vehicle=None):
@@ -235,14 +236,14 @@ def stabilize(system: str, start, *, law: str | None = None, time: float = 40.0,
     period : float
         The sampled law's period (s).
     parameters : dict, optional
-        The homogeneous law's ``k, a, b, w``.
+        The homogeneous law's ``k, a, b, w``; the sampled law's ``reach``.
 
     Returns
     -------
     StabilizeResult
     """
     from scipy.integrate import solve_ivp
-    co = _Coordinates(system, vehicle)
+    co = ChainedCoordinates(system, vehicle)
     q0 = np.asarray(start, dtype=float).ravel()
     if q0.shape != (co.n,) or not np.isfinite(q0).all():
         raise NhplanError(f"expected {co.n} finite numbers ({', '.join(co.names)}), got {len(q0)}", entry="start")
@@ -293,12 +294,13 @@ def stabilize(system: str, start, *, law: str | None = None, time: float = 40.0,
         fb = homogeneous_law(**params)
         run(0.0, time, q0, fb)
     else:
-        params = {"period": period}
+        params = {"period": period, "reach": 4.0, **params}
+        reach = float(params["reach"])
         q, t0, tau = q0, 0.0, period / 2
         while t0 < time - 1e-9 and not left_domain:
             z = co.to_chained(q)
             w = z[1:]
-            c = -(1.0 if z[0] >= 0 else -1.0) * (abs(z[0]) + _homogeneous_norm(w)) / tau
+            c = -(1.0 if z[0] >= 0 else -1.0) * (abs(z[0]) + reach * _homogeneous_norm(w)) / tau
             if np.abs(z).max() < 1e-12:       # at the origin (to rounding): stay
                 c, v2 = 0.0, (lambda s: 0.0)  # noqa: E731
             else:
@@ -322,9 +324,10 @@ def stabilize(system: str, start, *, law: str | None = None, time: float = 40.0,
     else:
         U = _sampled_inputs(T, Q, co)
     dist = np.abs(Q).max(axis=1)
-    hit = np.flatnonzero(dist <= tolerance)
-    reached = bool(len(hit)) and not left_domain and bool(dist[-1] <= tolerance)
-    t_tol = float(T[hit[0]]) if reached else None
+    above = np.flatnonzero(dist > tolerance)
+    reached = not left_domain and bool(dist[-1] <= tolerance)
+    # from when on the state stays within the tolerance
+    t_tol = (float(T[above[-1] + 1]) if len(above) else 0.0) if reached else None
     half = T >= 0.5 * T[-1]
     d = np.maximum(dist[half], 1e-300)
     if len(d) > 2 and d.min() > 1e-14:
