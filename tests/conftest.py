@@ -52,3 +52,28 @@ def random_world(seed: int = 0, size: float = 40.0, n_rect: int = 35, n_circ: in
 @pytest.fixture(scope="session")
 def world50():
     return random_world(0)
+
+
+def driven_reference(vehicle, gear: int = 1, length: float = 20.0, steer=lambda s: 0.15 * np.sin(s / 3.0),
+                     start=None, ds: float = 0.02):
+    """A reference the vehicle can drive exactly: its true kinematics integrated forwards along
+    ``length`` metres with the wheel angle ``steer(s)``; reversing (``gear=-1``), the same motion
+    run backwards (a reversing train is unstable, so it is never integrated in reverse). Returns
+    the reference (planner's sample columns and gears) and the plant states."""
+    from nhplan.control.plant import Plant
+    from nhplan.control.reference import Reference
+    p = Plant(vehicle, substeps=4)
+    X = np.zeros(len(p.names)) if start is None else np.array(start, dtype=float)
+    n = int(round(length / ds))
+    S = np.empty((n + 1, len(X)))
+    for k in range(n + 1):
+        X[-1] = steer(k * ds)
+        S[k] = X
+        if k < n:
+            X = p.step(X, 1.0, steer((k + 0.5) * ds), ds)
+    if gear < 0:
+        S = S[::-1].copy()
+    s = np.arange(n + 1) * ds
+    names = p.names
+    cols = [names.index(c) for c in vehicle.configuration_names]
+    return Reference.from_samples(vehicle, S[:, cols], np.full(n + 1, gear), s, vehicle.configuration_names), S

@@ -309,17 +309,22 @@ def _check_motion(vehicle, checker, trace):
 
 def _cross_track(reference: Reference, X) -> float:
     """Largest distance of the executed reference point from the reference path (its samples
-    joined by straight pieces)."""
+    joined by straight pieces): for each executed point, the exact distance to the two pieces
+    beside its nearest sample (an upper bound on the distance to the path; equal to it when the
+    samples are dense, as a plan's are)."""
+    from scipy.spatial import cKDTree
     R = reference.states()[:, :2]
-    a, ab = R[:-1], np.diff(R, axis=0)
-    L2 = np.maximum((ab ** 2).sum(axis=1), 1e-18)
-    best = 0.0
-    for chunk in np.array_split(X[:, :2], max(1, len(X) // 128)):
-        rel = chunk[:, None, :] - a[None]                                  # (c, M, 2)
-        u = np.clip((rel * ab).sum(axis=2) / L2, 0.0, 1.0)
-        d = np.hypot(*np.moveaxis(rel - u[..., None] * ab, 2, 0)).min(axis=1)
-        best = max(best, float(d.max()))
-    return best
+    P = X[:, :2]
+    if len(R) < 2:
+        return float(np.hypot(*(P - R[0]).T).max())
+    i = cKDTree(R).query(P)[1]
+    best = np.full(len(P), np.inf)
+    for a_idx in (np.maximum(i - 1, 0), np.minimum(i, len(R) - 2)):
+        a, b = R[a_idx], R[a_idx + 1]
+        ab = b - a
+        u = np.clip(((P - a) * ab).sum(axis=1) / np.maximum((ab ** 2).sum(axis=1), 1e-18), 0.0, 1.0)
+        best = np.minimum(best, np.hypot(*(a + u[:, None] * ab - P).T))
+    return float(best.max())
 
 
 @dataclass
