@@ -32,16 +32,37 @@ class _TimeIndexed:
 
     def begin(self, segment, plant, dt: float, speed: float, X_true=None):
         self.segment, self.plant, self.dt = segment, plant, dt
-        L = segment.length
-        self.N = max(1, int(math.ceil(L / (speed * dt) - 1e-9)))
-        s = np.minimum(np.arange(self.N + 1) * speed * dt, L)
-        s[-1] = L
+        s = self._arc_lengths(segment, plant, dt, speed)
+        self.N = len(s) - 1
         self.Xr = segment.at(s)
         self.vr = segment.gear * np.diff(s) / dt            # (N,) reference speeds
         self.steer_r = self.Xr[:, -1]
 
     def finished(self, k: int, Xhat) -> bool:
         return k >= self.N
+
+    def initial_steer(self) -> float:
+        """The steering command to turn the wheels to, standing, before the segment starts."""
+        return float(self.steer_r[0])
+
+    @staticmethod
+    def _arc_lengths(segment, plant, dt, speed):
+        """Arc length at every control instant: the nominal speed, slowed where the wheel angle
+        changes faster along the path than the servo can turn it (``|dsteer/ds| v <= 0.8 x
+        max_steer_rate``; car-steer plans may turn the wheels almost standing still)."""
+        L = segment.length
+        if not math.isfinite(plant.max_steer_rate):
+            n = max(1, int(math.ceil(L / (speed * dt) - 1e-9)))
+            s = np.minimum(np.arange(n + 1) * speed * dt, L)
+            s[-1] = L
+            return s
+        rate = np.abs(np.gradient(segment.X[:, -1], segment.s)) if len(segment.s) > 2 else np.zeros(len(segment.s))
+        cap = np.minimum(speed, 0.8 * plant.max_steer_rate / np.maximum(rate, 1e-9))
+        out = [0.0]
+        while out[-1] < L - 1e-12:
+            v = max(float(np.interp(out[-1], segment.s, cap)), 0.02 * speed)
+            out.append(min(out[-1] + v * dt, L))
+        return np.array(out if len(out) > 1 else [0.0, L])
 
 
 class OpenLoop(_TimeIndexed):
@@ -68,6 +89,9 @@ class OpenLoop(_TimeIndexed):
     def command(self, k, Xhat):
         return self.vr[k], self.steer_r[k] + self._offset
 
+    def initial_steer(self) -> float:
+        return float(self.steer_r[0] + self._offset)
+
 
 class LQR(_TimeIndexed):
     """Time-varying LQR on the linearisation along the reference segment.
@@ -80,7 +104,9 @@ class LQR(_TimeIndexed):
         K_k = (R + B_k' P_(k+1) B_k)^-1 B_k' P_(k+1) A_k,
         P_k = Q + A_k' P_(k+1) (A_k - B_k K_k),
 
-    and the command is ``u_k = u_r(k) - K_k e_k`` (speed and wheel angle). Moving, the
+    and the command is ``u_k = u_r(k) - K_k e_k`` (speed and wheel angle). With a servo rate
+    limit the wheel angle joins the state and its rate becomes the input (the car-steer model), so
+    the gains know the wheels cannot jump. Moving, the
     linearisation is controllable (thesis ch. 7); at a cusp it is not, which is why each
     segment has its own gains. A reversing trailer is unstable open loop; these gains hold it.
 
@@ -115,6 +141,9 @@ class LQR(_TimeIndexed):
     def bias(self) -> float:
         return float(self.z[-1]) if self.z is not None else 0.0
 
+    def initial_steer(self) -> float:
+        return float(self.steer_r[0] - self.bias)
+
     def begin(self, segment, plant, dt, speed, X_true=None):
         super().begin(segment, plant, dt, speed)
         veh = plant.vehicle
@@ -123,10 +152,23 @@ class LQR(_TimeIndexed):
         Q = np.diag([position ** -2] * 2 + [heading ** -2] * (p - 2))
         R = np.diag([se ** -2, st ** -2])
         A, B = jacobians(veh, self.Xr[:-1], self.vr, self.steer_r[:-1])
-        I = np.eye(p)
+        self.rate_mode = math.isfinite(plant.max_steer_rate)
+        if self.rate_mode:
+            # the servo's lag matters: the wheel angle becomes a state, its rate the input
+            N = self.N
+            Aa = np.zeros((N, p + 1, p + 1))
+            Aa[:, :p, :p], Aa[:, :p, p] = A, B[:, :, 1]
+            Ba = np.zeros((N, p + 1, 2))
+            Ba[:, :p, 0], Ba[:, p, 1] = B[:, :, 0], 1.0
+            A, B = Aa, Ba
+            Q = np.diag(np.r_[np.diag(Q), st ** -2])
+            R = np.diag([se ** -2, (0.5 * plant.max_steer_rate) ** -2])
+            self.rate_r = np.diff(self.steer_r) / dt
+        m = A.shape[1]
+        I = np.eye(m)
         Ad = I + A * dt + A @ A * (dt * dt / 2)
         Bd = (I * dt + A * (dt * dt / 2)) @ B
-        K = np.empty((self.N, 2, p))
+        K = np.empty((self.N, 2, m))
         P = terminal * Q
         for k in range(self.N - 1, -1, -1):
             a, b = Ad[k], Bd[k]
@@ -142,9 +184,15 @@ class LQR(_TimeIndexed):
         x = self._filter(Xhat) if self.estimate else Xhat[:p]
         e = x - self.Xr[k, :p]
         e[2:] = wrap(e[2:])
-        du = self.K[k] @ e
-        v = self.vr[k] - du[0]
-        command = self.steer_r[k] - du[1] - self.bias
+        if self.rate_mode:
+            wheel = Xhat[-1] + self.bias                     # the steering sensor, corrected
+            du = self.K[k] @ np.r_[e, wheel - self.steer_r[k]]
+            v = self.vr[k] - du[0]
+            command = Xhat[-1] + (self.rate_r[k] - du[1]) * self.dt
+        else:
+            du = self.K[k] @ e
+            v = self.vr[k] - du[0]
+            command = self.steer_r[k] - du[1] - self.bias
         lim = self.plant.vehicle.max_steer
         self._sent = (min(max(v, -self.plant.max_speed), self.plant.max_speed), min(max(command, -lim), lim))
         return v, command
@@ -186,6 +234,9 @@ class _PathFollower:
 
     def _path(self, segment, vehicle):
         return segment.X[:, :3]
+
+    def initial_steer(self) -> float:
+        return float(self.segment.X[0, -1])
 
     def _point(self, Xhat):
         return Xhat[:2]

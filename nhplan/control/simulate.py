@@ -228,7 +228,18 @@ def track(reference: Reference, controller="lqr", *, checker=None, disturbances:
     for seg in reference.segments:
         ctl.begin(seg, plant, dt, speed, X_true=X)
         k = 0
+        first = len(ts)               # this segment's first record (trace row 0 is its state)
         trace = [X[None].copy()]
+        if math.isfinite(plant.max_steer_rate):
+            # standing at the cusp while the servo turns the wheels to the segment's first angle
+            target = min(max(ctl.initial_steer(), -veh.max_steer), veh.max_steer)
+            while abs(X[-1] - target) > 1e-9 and len(ts) < 10 ** 6:
+                ts.append(t)
+                Xs.append(X.copy())
+                Us.append((0.0, target))
+                Rs.append(seg.X[0])
+                X = plant.step(X, 0.0, target, dt, trace=trace)
+                t += dt
         while True:
             Xhat = X.copy()
             if dist.noise[0]:
@@ -250,7 +261,7 @@ def track(reference: Reference, controller="lqr", *, checker=None, disturbances:
         status, event, bad = _check_motion(veh, checker, trace)
         if status:
             # the run ends where the motion first failed: drop the control periods after it
-            keep = len(ts) - k + max(0, bad - 1) // plant.substeps + 1 if bad > 0 else len(ts) - k
+            keep = first + (bad - 1) // plant.substeps + 1 if bad > 0 else first
             del ts[keep:], Xs[keep:], Us[keep:], Rs[keep:]
             t = ts[-1] + dt if ts else 0.0
             X = trace[bad]

@@ -74,8 +74,8 @@ class StabilizeResult:
     reached : bool
         Whether ``distance`` fell to ``tolerance``; ``time_to_tolerance`` when.
     rate : float
-        Fitted exponential convergence rate (1/s): ``-d ln(distance)/dt`` over the run's second
-        half (``inf`` when it reached 0 exactly).
+        Fitted exponential convergence rate (1/s): ``-d ln(distance)/dt`` over the decay from
+        1e-2 to 1e-9 (``inf``: a finite-time law got there within a few samples; 0: not reached).
     brockett : str
         Brockett's verdict at the origin (``fails``: no continuous static feedback stabilises it).
     """
@@ -101,7 +101,7 @@ class StabilizeResult:
     def headline(self) -> str:
         got = (f"reached {self.tolerance:g} at t = {self.time_to_tolerance:.2f} s" if self.reached
                else f"did not reach {self.tolerance:g} (distance {self.distance[-1]:.2e} at t = {self.t[-1]:.1f} s)")
-        rate = "exactly 0" if math.isinf(self.rate) else f"rate {self.rate:.3f} 1/s"
+        rate = "finite time" if math.isinf(self.rate) else f"rate {self.rate:.3f} 1/s"
         return (f"{self.system}, {self.law} time-varying feedback: {got}, {rate}; Brockett: {self.brockett} "
                 f"(no continuous static feedback stabilises this point)" if self.brockett == "fails" else
                 f"{self.system}, {self.law}: {got}, {rate}; Brockett: {self.brockett}")
@@ -328,12 +328,18 @@ def stabilize(system: str, start, *, law: str | None = None, time: float = 40.0,
     reached = not left_domain and bool(dist[-1] <= tolerance)
     # from when on the state stays within the tolerance
     t_tol = (float(T[above[-1] + 1]) if len(above) else 0.0) if reached else None
-    half = T >= 0.5 * T[-1]
-    d = np.maximum(dist[half], 1e-300)
-    if len(d) > 2 and d.min() > 1e-14:
-        rate = -float(np.polyfit(T[half], np.log(d), 1)[0])
-    else:
+    # the rate over the decay from 1e-2 to 1e-9 (after the last time the state was farther out):
+    # a straight line in log distance for exponential convergence; within a sample or two for a
+    # finite-time law (reported as inf)
+    out = np.flatnonzero(dist > 1e-2)
+    after = np.arange(len(T)) > (out[-1] if len(out) else -1)
+    window = after & (dist > 1e-9)
+    if window.sum() > 5 and reached:
+        rate = -float(np.polyfit(T[window], np.log(dist[window]), 1)[0])
+    elif reached:
         rate = math.inf
+    else:
+        rate = 0.0
     verdict, reason = _brockett(system, co.n)
     return StabilizeResult(system, law, co.names, co.inputs_names, T, Q, Z, U, dist, tolerance, reached, t_tol, rate,
                            verdict, reason, Q[:, :2] if system in ("car", "car-steer") else None, params)

@@ -102,3 +102,17 @@ def test_result_json_and_figure(car_steer_park, tmp_path):
     assert (tmp_path / "t.png").exists() is False
     save_figure(r.plot(), tmp_path / "t.png")
     assert (tmp_path / "t.png").stat().st_size > 10_000
+
+
+def test_a_slow_steering_servo_is_waited_for_and_tracked(car_steer_park):
+    """With the servo limited to 30 deg/s the wheels turn standing at each cusp, the speed drops
+    where the plan turns them fast, and the LQR (with the wheel angle as a state) still parks."""
+    spec, veh, ref = car_steer_park
+    cc = CollisionChecker(spec.world, veh)
+    rate = math.radians(30)
+    r = track(ref, "lqr", checker=cc, disturbances=Disturbances(initial_steer=math.radians(3), max_steer_rate=rate))
+    assert r.reached and r.position_error < 0.05
+    steer = r.X[:, -1]
+    assert np.abs(np.diff(steer)).max() <= rate * 0.02 + 1e-9          # the servo's pace, never faster
+    fast = track(ref, "lqr", checker=cc, disturbances=Disturbances(initial_steer=math.radians(3)))
+    assert r.t[-1] > fast.t[-1]                                        # waiting and slowing took time
