@@ -170,7 +170,8 @@ def track(ctx, plan_file, map_file, query, start, goal, vehicle, controllers, sp
         summary = mc.summary()
         say(mc.table())
         doc = {"format": "nhplan-track-mc/1", "trials": int(trials), "seed": int(seed),
-               "disturbances": dist.to_json(), "summary": summary}
+               "disturbances": dist.to_json(), "summary": summary,
+               "runs": {c: [_trial(i, x) for i, x in enumerate(rs)] for c, rs in mc.runs.items()}}
         ok = summary[names[0]]["success_rate"] == 1.0
         figure = (lambda: _plt_mc(mc)) if (png or svg) else None
     if json_out:
@@ -183,6 +184,15 @@ def track(ctx, plan_file, map_file, query, start, goal, vehicle, controllers, sp
         from nhplan.animation import animate_tracking
         say(f"  wrote {animate_tracking(runs, animate)}")
     ctx.exit(0 if ok else 1)
+
+
+def _trial(i, x):
+    """One Monte-Carlo trial in the JSON: its draw and its outcome (to find the failing ones)."""
+    d = x.disturbances
+    return {"trial": i, "status": x.status, "event": x.event, "position_error": x.position_error,
+            "heading_error_deg": math.degrees(x.heading_error), "max_cross_track": x.max_cross_track,
+            "initial_error": [d.initial_error[0], d.initial_error[1], math.degrees(d.initial_error[2])],
+            "steer_bias_deg": math.degrees(d.steer_bias)}
 
 
 def _plt_tracking(runs):

@@ -65,8 +65,23 @@ def test_monte_carlo_summary(plan_json):
     doc = json.loads((d / "mc.json").read_text())
     assert doc["format"] == "nhplan-track-mc/1" and doc["trials"] == 8
     assert set(doc["summary"]) == {"lqr", "open-loop"}
+    trials = doc["runs"]["lqr"]
+    assert [t["trial"] for t in trials] == list(range(8))
+    assert [t["initial_error"] for t in trials] == [t["initial_error"] for t in doc["runs"]["open-loop"]]
+    ok = sum(t["status"] == "reached" for t in trials) / 8
+    assert ok == pytest.approx(doc["summary"]["lqr"]["success_rate"])
     assert r.exit_code == (0 if doc["summary"]["lqr"]["success_rate"] == 1.0 else 1)
     assert (d / "mc.png").exists()
+
+
+def test_animation_of_the_runs(plan_json):
+    m, p, d = plan_json
+    r = run("track", "--plan", p, "--controller", "lqr", "--initial-error", "0,0.3,0", "--animate", d / "a.gif",
+            "-q")
+    assert r.exit_code == 0, r.output
+    from PIL import Image
+    with Image.open(d / "a.gif") as im:
+        assert im.n_frames > 10
 
 
 def test_exit_status_follows_the_first_controller(plan_json):
