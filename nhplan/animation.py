@@ -48,8 +48,7 @@ def animate_plan(result, path, *, frames: int = 100, fps: int = 20, dpi: int = 7
     writer = check_target(path)
     from matplotlib import animation
     from matplotlib.patches import Polygon as MplPolygon
-    from nhplan.plotting import FORWARD, REVERSE, _draw_gear_path, _plt, plot_world
-    plt = _plt()
+    from nhplan.plotting import FORWARD, REVERSE, _draw_gear_path, plot_world
     S, g = result.samples, result.gear
     veh = result.vehicle
     ax = plot_world(result.world, title=f"{result.world.name}" + (f" / {result.query}" if result.query else "")
@@ -70,22 +69,13 @@ def animate_plan(result, path, *, frames: int = 100, fps: int = 20, dpi: int = 7
         poses = veh.body_poses(S[i][:veh.n])
         col = FORWARD if g[i] > 0 else REVERSE
         for body, pose, patch in zip(veh.bodies, poses, patches):
-            if body.radius is not None:
-                th = np.linspace(0, 2 * np.pi, 24)
-                xy = np.c_[pose[0] + body.radius * np.cos(th), pose[1] + body.radius * np.sin(th)]
-            else:
-                xy = body.corners(pose)
-            patch.set_xy(xy)
+            patch.set_xy(_outline(body, pose))
             patch.set_facecolor(col)
         bars.set_data(poses[:, 0], poses[:, 1])
         label.set_text(f"s = {result.s[i]:.1f} m" + (f", t = {result.times[i]:.1f}" if result.times is not None else ""))
         return patches + [bars, label]
-    anim = animation.FuncAnimation(fig, draw, frames=len(idx), interval=1000 / fps, blit=False)
-    out = os.fspath(path)
-    anim.save(out, writer=animation.PillowWriter(fps=fps) if writer == "pillow" else animation.FFMpegWriter(fps=fps),
-              dpi=dpi)
-    plt.close(fig)
-    return out
+    return _save(animation.FuncAnimation(fig, draw, frames=len(idx), interval=1000 / fps, blit=False), fig, path,
+                 writer, fps, dpi)
 
 
 def animate_tracking(results, path, *, frames: int = 120, fps: int = 20, dpi: int = 72) -> str:
@@ -127,19 +117,28 @@ def animate_tracking(results, path, *, frames: int = 120, fps: int = 20, dpi: in
             i = min(int(np.searchsorted(r.t, times[k])), len(r.t) - 1)
             line.set_data(r.X[:i + 1, 0], r.X[:i + 1, 1])
             for body, pose, patch in zip(veh.bodies, veh.body_poses(r.X[i, :veh.n]), patches):
-                if body.radius is not None:
-                    th = np.linspace(0, 2 * np.pi, 24)
-                    xy = np.c_[pose[0] + body.radius * np.cos(th), pose[1] + body.radius * np.sin(th)]
-                else:
-                    xy = body.corners(pose)
-                patch.set_xy(xy)
+                patch.set_xy(_outline(body, pose))
             out += [line] + patches
         label.set_text(f"t = {times[k]:.1f} s")
         return out
-    anim = animation.FuncAnimation(fig, draw, frames=frames, interval=1000 / fps, blit=False)
+    return _save(animation.FuncAnimation(fig, draw, frames=frames, interval=1000 / fps, blit=False), fig, path,
+                 writer, fps, dpi)
+
+
+
+def _outline(body, pose) -> np.ndarray:
+    """A body's outline at an axle pose: its corners, or 24 points round a disc."""
+    if body.radius is None:
+        return body.corners(pose)
+    th = np.linspace(0, 2 * np.pi, 24)
+    return np.c_[pose[0] + body.radius * np.cos(th), pose[1] + body.radius * np.sin(th)]
+
+
+def _save(anim, fig, path, writer, fps, dpi) -> str:
+    from matplotlib import animation
+    from nhplan.plotting import _plt
     out = os.fspath(path)
     anim.save(out, writer=animation.PillowWriter(fps=fps) if writer == "pillow" else animation.FFMpegWriter(fps=fps),
               dpi=dpi)
-    plt.close(fig)
+    _plt().close(fig)
     return out
-

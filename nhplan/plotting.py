@@ -372,7 +372,7 @@ def plot_monte_carlo(mc, title=None):
     plt = _plt()
     names = list(mc.runs)
     first = mc.runs[names[0]][0]
-    vehicle, world, ref = first.vehicle, first.world, first.reference
+    world, ref = first.world, first.reference
     fig, (ax, ax2) = plt.subplots(1, 2, figsize=(13, 5), dpi=110, gridspec_kw={"width_ratios": [2.2, 1]})
     if world is not None:
         plot_world(world, ax=ax, title="")

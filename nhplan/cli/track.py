@@ -110,7 +110,7 @@ def track(ctx, plan_file, map_file, query, start, goal, vehicle, controllers, sp
       nhplan track --plan park.json --controller lqr --controller stanley --json -
     """
     from nhplan.collision import CollisionChecker
-    from nhplan.control import Disturbances, Reference, monte_carlo, track as run_track
+    from nhplan.control import Disturbances, monte_carlo, track as run_track
     from nhplan.control.controllers import make_controller
     from nhplan.errors import NhplanError
 
