@@ -243,14 +243,17 @@ def _reference(ctx, plan_file, map_file, query, start, goal, vehicle, steer_rese
 
 
 def _read_plan(path):
+    """A path JSON file (size-limited, regular files only, no NaN/Infinity), one plan."""
     from nhplan.errors import NhplanError
+    from nhplan.spec import read_text
+    text = read_text(path)
+
+    def refuse(constant):
+        raise ValueError(f"{constant} is not a number")
     try:
-        with open(path, encoding="utf-8") as f:
-            doc = json.load(f, parse_constant=lambda c: (_ for _ in ()).throw(ValueError(f"{c} is not a number")))
-    except FileNotFoundError:
-        raise NhplanError("no such file", file=path) from None
-    except (OSError, UnicodeDecodeError) as e:
-        raise NhplanError(f"cannot read: {e}", file=path) from None
+        doc = json.loads(text, parse_constant=refuse)
+    except RecursionError:
+        raise NhplanError("not valid JSON: nested too deeply", file=path) from None
     except ValueError as e:
         raise NhplanError(f"not valid JSON: {' '.join(str(e).split())[:200]}", file=path) from None
     if isinstance(doc, list):

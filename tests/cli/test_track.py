@@ -119,11 +119,13 @@ def test_bad_options_get_one_line_and_status_2(plan_json, args, words, tmp_path)
     ('{"format": "nhplan-path/1", "status": "no-path"}', "not solved"),
     ('{"format": "nhplan-path/1", "status": "solved", "state_names": ["x", "y", "yaw"], "samples": [[0, 0, NaN]]}',
      "not a number"),
+    ("[" * 100000, "nested too deeply"),
+    ("\xff\xfe", "not a text (UTF-8) file"),
 ])
 def test_bad_plan_files(plan_json, tmp_path, content, words):
     m, p, d = plan_json
     f = tmp_path / "bad.json"
-    f.write_text(content)
+    f.write_bytes(content.encode("latin-1"))
     r = run("track", "--plan", f, "--map", m)
     assert r.exit_code == 2 and words in r.stderr and str(f) in r.stderr, r.output
 
