@@ -3,7 +3,7 @@
 1. The thesis' Fig. 7.1 on nhplan's own car-steer parallel park (`maps/parking-car-steer.yaml`,
    planned as it is, no reserve): a 3 degree initial steering error, every controller.
 2. Monte Carlo, every query of the bundled car maps, each planned for tracking (5 degree steering
-   reserve, 0.1 m room; `nhplan.control.plan_for_tracking`, seed 0, 5 s): trials with an initial
+   reserve, 0.1 m room; `nhplan.control.plan_for_tracking`, seed 0, 5 s; trailers 20 s): trials with an initial
    error of sigma 0.1 m (x and y) and 2 deg, a steering bias uniform in +-3 deg, measurement noise
    sigma 0.02 m and 0.5 deg, 50 Hz; the same draws for every controller (trial i: seed i).
    Success: no collision (exact check of every 5 mm of the executed motion), no jack-knife, final
@@ -56,7 +56,7 @@ def monte_carlo_query(args):
     veh = spec.default_vehicle()
     s0, g0 = spec.query(query).states(veh)
     t = time.perf_counter()
-    r = plan_for_tracking(spec.world, veh, s0, g0, time_limit=5.0, seed=0, query=query)
+    r = plan_for_tracking(spec.world, veh, s0, g0, time_limit=20.0 if veh.trailers else 5.0, seed=0, query=query)
     t_plan = time.perf_counter() - t
     if not r.solved:
         return [{"map": map_name, "query": query, "controller": c, "plan": str(r.status)} for c in CONTROLLERS]
@@ -169,7 +169,8 @@ def main():
         table = []
         for r in rows:
             if r.get("plan") != "solved":
-                table.append([r["map"], r["query"], r["controller"], f"plan: {r['plan']}"] + [""] * 6)
+                table.append([r["map"].replace(".yaml", ""), r["query"], r["controller"], f"plan: {r['plan']}"]
+                         + [""] * 6)
                 continue
             table.append([r["map"].replace(".yaml", ""), r["query"], r["controller"], f"{100 * r['success']:.0f} %",
                           r["collisions"], r["jack_knifes"], f"{r['pos_median']:.3f} / {r['pos_p95']:.3f}",

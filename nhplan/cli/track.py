@@ -58,8 +58,9 @@ from nhplan.control.controllers import CONTROLLERS
 @click.option("--clearance", type=Number(0, 5), default=None,
               help="Planning for tracking: room (m) kept around the footprint. Default: 0.1, or 80%% of the "
                    "start's and goal's clearance when smaller.")
-@click.option("--time", "time_limit", type=Number(0, 86400, lo_open=True), default=5.0, show_default=True,
-              help="Planning time budget (s).")
+@click.option("--time", "time_limit", type=Number(0, 86400, lo_open=True), default=10.0, show_default=True,
+              help="Planning time budget (s); a plan for tracking is harder than a plain one (a wider "
+                   "turn, a bigger footprint).")
 @click.option("--seed", type=Number(0, 2 ** 31 - 1, integer=True), default=0, show_default=True,
               help="Seeds the plan, the draws and the noise: the same seed gives the same runs.")
 @click.option("--json", "json_out", metavar="FILE|-", default=None,

@@ -9,8 +9,8 @@
 """
 
 from nhplan.control.controllers import CONTROLLERS, make_controller
-from nhplan.control.reference import Reference, Segment
+from nhplan.control.reference import Reference, Segment, plan_for_tracking, tracking_vehicle
 from nhplan.control.simulate import TOLERANCE, Disturbances, MonteCarlo, TrackResult, monte_carlo, track
 
 __all__ = ["CONTROLLERS", "Disturbances", "MonteCarlo", "Reference", "Segment", "TOLERANCE", "TrackResult",
-           "make_controller", "monte_carlo", "track"]
+           "make_controller", "monte_carlo", "plan_for_tracking", "track", "tracking_vehicle"]

@@ -334,7 +334,9 @@ def stabilize(system: str, start, *, law: str | None = None, time: float = 40.0,
     out = np.flatnonzero(dist > 1e-2)
     after = np.arange(len(T)) > (out[-1] if len(out) else -1)
     window = after & (dist > 1e-9)
-    if window.sum() > 5 and reached:
+    if law == "sampled" and reached:
+        rate = math.inf          # a finite-time law: no exponential rate to fit
+    elif window.sum() > 5 and reached:
         rate = -float(np.polyfit(T[window], np.log(dist[window]), 1)[0])
     elif reached:
         rate = math.inf
