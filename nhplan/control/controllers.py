@@ -126,6 +126,8 @@ class LQR(_TimeIndexed):
     """
 
     name = "lqr"
+    #: it knows its error, so it rejoins the plan first where carrying the error would collide
+    rejoins = True
 
     def __init__(self, position: float = 0.05, heading: float = math.radians(2.0), speed_effort: float = 0.5,
                  steer_effort: float = math.radians(10.0), terminal: float = 20.0, estimate: bool = True,

@@ -170,7 +170,7 @@ class TrackResult:
 
 def track(reference: Reference, controller="lqr", *, checker=None, disturbances: Disturbances | None = None,
           speed: float = 1.0, seed: int = 0, tolerance=TOLERANCE, substeps: int = 4,
-          controller_options: dict | None = None) -> TrackResult:
+          controller_options: dict | None = None, rejoin: bool | None = None) -> TrackResult:
     """Drive the simulated vehicle along ``reference`` with ``controller``.
 
     Parameters
@@ -186,6 +186,11 @@ def track(reference: Reference, controller="lqr", *, checker=None, disturbances:
         Nominal speed (m/s) along every segment.
     seed : int
         Seeds the trial's draws, the slip and the measurement noise.
+    rejoin : bool, optional
+        Before starting, drive back onto the plan when carrying the initial error along its first
+        metres would hit something (:func:`rejoin_reference`). Default: the controller's choice
+        (``lqr`` rejoins; open loop cannot know the error; the path followers run as their users
+        run them).
 
     Returns
     -------
@@ -220,6 +225,11 @@ def track(reference: Reference, controller="lqr", *, checker=None, disturbances:
                   substeps=substeps)
     X = _initial_state(reference, dist)
     names = plant_names(veh)
+    rejoined = False
+    if rejoin is None:
+        rejoin = getattr(ctl, "rejoins", False)
+    if rejoin and checker is not None:
+        reference, rejoined = rejoin_reference(reference, _standing_estimate(X, dist, rng), checker)
     yaw_cols = [j for j, nm in enumerate(names) if nm.endswith("yaw")]
     ts, Xs, Us, Rs = [], [], [], []
     t = 0.0
@@ -281,7 +291,75 @@ def track(reference: Reference, controller="lqr", *, checker=None, disturbances:
         status = "reached" if ok else "missed"
     return TrackResult(ctl.name, status, veh, checker.world if checker is not None else None, reference, dist,
                        T, XX, UU, RR, pos_err, yaw_err, _cross_track(reference, XX), event, names, tuple(tolerance),
-                       {"bias_estimate": getattr(ctl, "bias", None), "start_redraws": redraws})
+                       {"bias_estimate": getattr(ctl, "bias", None), "start_redraws": redraws, "rejoined": rejoined})
+
+
+#: how far along the plan (m) an initial error is carried when judging whether to rejoin first
+REJOIN_LOOKAHEAD = 6.0
+#: standing still, the vehicle averages this many measurements before judging its start
+STANDING_MEASUREMENTS = 25
+
+
+def _standing_estimate(X, dist: Disturbances, rng) -> np.ndarray:
+    """The start as the standing vehicle measures it: the mean of a few noisy measurements."""
+    E = np.repeat(X[None], STANDING_MEASUREMENTS, axis=0)
+    if dist.noise[0]:
+        E[:, :2] += rng.normal(size=(len(E), 2)) * dist.noise[0]
+    if dist.noise[1]:
+        cols = list(range(2, len(X) - 1))           # the yaws (the steering sensor is exact)
+        E[:, cols] += rng.normal(size=(len(E), len(cols))) * dist.noise[1]
+    return E.mean(axis=0)
+
+
+def _carried(reference: Reference, start) -> np.ndarray:
+    """The plan's first metres moved rigidly by the start's error (what the vehicle would sweep
+    if the feedback removed none of it)."""
+    R = []
+    left = REJOIN_LOOKAHEAD
+    for g in reference.segments:
+        R.append(g.X[g.s <= left])
+        left -= g.length
+        if left <= 0:
+            break
+    R = np.concatenate(R).copy()
+    p0 = reference.start
+    dyaw = float(wrap(start[2] - p0[2]))
+    c, s = math.cos(dyaw), math.sin(dyaw)
+    dx, dy = R[:, 0] - p0[0], R[:, 1] - p0[1]
+    R[:, 0] = start[0] + c * dx - s * dy
+    R[:, 1] = start[1] + s * dx + c * dy
+    for j, nm in enumerate(plant_names(reference.vehicle)):
+        if nm.endswith("yaw"):
+            R[:, j] += dyaw
+    return R
+
+
+def rejoin_reference(reference: Reference, start, checker) -> tuple[Reference, bool]:
+    """The reference to track from ``start`` (a plant state, as measured): the plan itself when
+    its first :data:`REJOIN_LOOKAHEAD` metres, moved rigidly by the start's error, are
+    collision-free (the feedback has room to remove the error); otherwise the steering
+    method's local path from ``start`` to the plan's start (the first of its candidates whose
+    samples pass the exact check and the limits) followed by the plan. Returns the reference
+    and whether a rejoining path was put in front."""
+    from nhplan.planning.chain import PathChain
+    from nhplan.planning.pipeline import steering_for
+    from nhplan.control.reference import STEER_RESERVE, tracking_vehicle
+    veh = reference.vehicle
+    if checker.exact_valid(_carried(reference, start)[:, :veh.n]).all():
+        return reference, False
+    names = veh.configuration_names
+    cols = [plant_names(veh).index(c) for c in names]
+    steering = steering_for(tracking_vehicle(veh, STEER_RESERVE, 0.0))
+    a, b = np.asarray(start, dtype=float)[cols], reference.start[cols]
+    for piece in steering.candidates(a, b):
+        S, g, s = PathChain([piece]).sample(0.05)
+        ok = checker.exact_valid(veh.pose_states(S)).all()
+        if veh.steer_column is not None:
+            ok = ok and bool(np.all(np.abs(S[:, veh.steer_column]) <= veh.max_steer))
+        if ok and len(S) > 1 and s[-1] > 1e-6:
+            head = Reference.from_samples(veh, S, g, s, names)
+            return Reference(veh, head.segments + reference.segments, head.start, reference.goal), True
+    return reference, False
 
 
 def _initial_state(reference: Reference, dist: Disturbances) -> np.ndarray:
