@@ -120,7 +120,11 @@ class LQR(_TimeIndexed):
     ----------
     position, heading : float
         Errors (m, rad) that cost as much as ``speed_effort`` m/s of speed correction or
-        ``steer_effort`` rad of wheel angle (Bryson's rule).
+        ``steer_effort`` rad of wheel angle (Bryson's rule). Defaults: for a car 0.1 m and 1 degree
+        (heading weighs more, so a large initial offset is removed without swinging the body's
+        corners out: on the dead end's Monte-Carlo trials 3 of 100 collided where 5 cm / 2
+        degrees let 8 collide); with trailers 5 cm and 2 degrees (a reversing train's slow
+        modes need the position weight).
     terminal : float
         Weight of the final error relative to the running cost.
     """
@@ -129,7 +133,7 @@ class LQR(_TimeIndexed):
     #: it knows its error, so it rejoins the plan first where carrying the error would collide
     rejoins = True
 
-    def __init__(self, position: float = 0.05, heading: float = math.radians(2.0), speed_effort: float = 0.5,
+    def __init__(self, position: float | None = None, heading: float | None = None, speed_effort: float = 0.5,
                  steer_effort: float = math.radians(10.0), terminal: float = 20.0, estimate: bool = True,
                  measurement_noise=(0.02, math.radians(0.5)), bias_sigma: float = math.radians(3.0)):
         self.weights = (position, heading, speed_effort, steer_effort, terminal)
@@ -151,6 +155,10 @@ class LQR(_TimeIndexed):
         veh = plant.vehicle
         p = pose_count(veh)
         position, heading, se, st, terminal = self.weights
+        if position is None:
+            position = 0.05 if veh.trailers else 0.1
+        if heading is None:
+            heading = math.radians(2.0 if veh.trailers else 1.0)
         Q = np.diag([position ** -2] * 2 + [heading ** -2] * (p - 2))
         R = np.diag([se ** -2, st ** -2])
         A, B = jacobians(veh, self.Xr[:-1], self.vr, self.steer_r[:-1])
