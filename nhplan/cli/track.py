@@ -88,7 +88,9 @@ def track(ctx, plan_file, map_file, query, start, goal, vehicle, controllers, sp
       lqr           time-varying LQR on the linearisation along each segment
                     (Riccati backwards over it), with an extended Kalman filter
                     for the pose and the steering bias; forwards and reversing,
-                    car, car-steer and trailers
+                    car, car-steer and trailers; where carrying the start's
+                    error along the plan would hit something, it first drives
+                    the steering method's local path back to the plan's start
       pure-pursuit  regulated pure pursuit, as Nav2's (one car)
       stanley       the Stanley controller, as PythonRobotics' (one car)
 
