@@ -296,6 +296,8 @@ def track(reference: Reference, controller="lqr", *, checker=None, disturbances:
 
 #: how far along the plan (m) an initial error is carried when judging whether to rejoin first
 REJOIN_LOOKAHEAD = 6.0
+#: planning budget (s) when the vehicle has to plan again from where it stands
+REPLAN_TIME = 5.0
 #: standing still, the vehicle averages this many measurements before judging its start
 STANDING_MEASUREMENTS = 25
 
@@ -339,8 +341,9 @@ def rejoin_reference(reference: Reference, start, checker) -> tuple[Reference, b
     its first :data:`REJOIN_LOOKAHEAD` metres, moved rigidly by the start's error, are
     collision-free (the feedback has room to remove the error); otherwise the steering
     method's local path from ``start`` to the plan's start (the first of its candidates whose
-    samples pass the exact check and the limits) followed by the plan. Returns the reference
-    and whether a rejoining path was put in front."""
+    samples pass the exact check and the limits) followed by the plan; and when there is none,
+    a new plan for tracking from ``start`` to the goal (:data:`REPLAN_TIME` seconds). Returns the
+    reference and whether it changed."""
     from nhplan.planning.chain import PathChain
     from nhplan.planning.pipeline import steering_for
     from nhplan.control.reference import STEER_RESERVE, tracking_vehicle
@@ -359,6 +362,11 @@ def rejoin_reference(reference: Reference, start, checker) -> tuple[Reference, b
         if ok and len(S) > 1 and s[-1] > 1e-6:
             head = Reference.from_samples(veh, S, g, s, names)
             return Reference(veh, head.segments + reference.segments, head.start, reference.goal), True
+    # no local way back: plan again from where the vehicle is (what a driver would do)
+    from nhplan.control.reference import plan_for_tracking
+    r = plan_for_tracking(checker.world, veh, a, reference.goal[cols], time_limit=REPLAN_TIME, seed=0)
+    if r.solved:
+        return Reference.from_plan(r), True
     return reference, False
 
 
