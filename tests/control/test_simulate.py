@@ -116,3 +116,23 @@ def test_a_slow_steering_servo_is_waited_for_and_tracked(car_steer_park):
     assert np.abs(np.diff(steer)).max() <= rate * 0.02 + 1e-9          # the servo's pace, never faster
     fast = track(ref, "lqr", checker=cc, disturbances=Disturbances(initial_steer=math.radians(3)))
     assert r.t[-1] > fast.t[-1]                                        # waiting and slowing took time
+
+
+def test_lqr_drives_back_onto_the_plan_where_its_error_would_collide():
+    """A post 0.15 m beside the car's path, 0.2 m ahead of its front: started 0.25 m towards it, the
+    feedback has no room to remove the error before the post, so the LQR first drives the
+    Reeds-Shepp path back to the plan's start (or plans again); told not to, it hits the post."""
+    car = Vehicle.preset("car")
+    ref, _ = driven_reference(car, 1, length=15.0, steer=lambda s: 0.0, start=[3.0, 5.0, 0.0, 0.0])
+    world = World((0, 0, 30, 12), [shapely.box(6.8, 3.6, 7.2, 3.95)])
+    cc = CollisionChecker(world, car)
+    assert cc.exact_valid(ref.states()[:, :3]).all()
+    off = Disturbances(initial_error=(0.0, -0.25, 0.0))
+    r = track(ref, "lqr", checker=cc, disturbances=off)
+    assert r.stats["rejoined"] and r.status == "reached"
+    assert cc.exact_valid(r.X[:, :3]).all()
+    blind = track(ref, "lqr", checker=cc, disturbances=off, rejoin=False)
+    assert blind.status == "collision" and not blind.stats["rejoined"]
+    # with room to spare, it just tracks the plan
+    calm = track(ref, "lqr", checker=cc, disturbances=Disturbances(initial_error=(0.0, 0.25, 0.0)))
+    assert not calm.stats["rejoined"] and calm.reached
