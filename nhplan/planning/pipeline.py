@@ -37,6 +37,10 @@ from nhplan.result import PlanResult, PlanStatus
 from nhplan.steering import Dubins, ReedsShepp
 from nhplan.world import MAX_COORDINATE
 
+#: a certified path within this share of a proven lower bound on the cost is final (no
+#: optimisation, no restarts)
+LOWER_BOUND_TOLERANCE = 1e-3
+
 #: models the planner handles: Reeds-Shepp or Dubins steering, or sinusoids on the chained form
 PLANNABLE = ("car", "dubins", "car-steer", "trailers")
 
@@ -329,9 +333,13 @@ def _plan(world, vehicle, start, goal, *, planner: str = "auto", time_limit: flo
             continue
         if q.first is None:
             q.certify_first(chain)
+        if q.at_lower_bound():
+            break                                  # nothing can be shorter: optimal already
         if optimize:
             chain = q.optimized(chain, k, rounds=rounds, patience=patience, optimize_time=optimize_time)
         q.keep_if_cheaper(chain)
+        if q.at_lower_bound():
+            break
     return q.result()
 
 
@@ -500,6 +508,21 @@ class _Query:
         self.times["optimize"] += time.perf_counter() - t0
         self.stats.setdefault("optimization", info)
         return chain
+
+    def at_lower_bound(self) -> bool:
+        """Whether the best certified path costs no more than a proven lower bound on every
+        path's cost (to :data:`LOWER_BOUND_TOLERANCE`): for a car, the Reeds-Shepp distance from
+        start to goal, the length of the shortest path with no obstacles at all (cusps cost
+        extra, never less). Then optimising or restarting cannot improve it; ``stats["stopped"]``
+        says so."""
+        if self.best is None or not self.steer.reversible or self.vehicle.model != "car":
+            return False
+        if "lower_bound" not in self.stats:
+            self.stats["lower_bound"] = float(self.steer.distance(self.start, self.goal))
+        if self.best[0].cost(self.cusp_cost) <= self.stats["lower_bound"] * (1 + LOWER_BOUND_TOLERANCE) + 1e-9:
+            self.stats["stopped"] = "lower bound: the Reeds-Shepp distance (no path is shorter)"
+            return True
+        return False
 
     def keep_if_cheaper(self, chain):
         c = chain.cost(self.cusp_cost)
