@@ -125,6 +125,8 @@ class PlanResult:
                              f"{st['pieces_before']} pieces -> {m.get('pieces', '?')} after shortcuts")
             if self.message:
                 lines.append(f"  note: {self.message}")
+            if st.get("stopped"):
+                lines.append(f"  stopped at the {st['stopped']}")
         if t:
             lines.append("  time " + ", ".join(f"{k} {v:.3f} s" for k, v in t.items()))
         if self.stats.get("warm_up_s", 0) > 1.0:
