@@ -273,7 +273,9 @@ class _PathFollower:
         xy = self._point(Xhat)
         heading = self._travel_heading(end[2])
         past = (xy[0] - end[0]) * math.cos(heading) + (xy[1] - end[1]) * math.sin(heading)
-        return self.i >= len(self.ref) - 1 and past >= -0.005 or past > 0.0 and self.i > 0.5 * len(self.ref)
+        at_end = self.i >= len(self.ref) - 1 and past >= -0.005
+        overshot = past > 0.0 and self.i > 0.5 * len(self.ref)      # passed the end line late in the segment
+        return at_end or overshot
 
     def _steer(self, curvature):
         """The wheel angle that gives the reference point this path curvature in its travel

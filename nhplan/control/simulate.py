@@ -81,8 +81,7 @@ class Disturbances:
                        steer_bias=float(bias), steer_bias_range=0.0)
 
     def to_json(self) -> dict:
-        def deg(a):
-            return math.degrees(a)
+        deg = math.degrees
         return {"initial_error": [self.initial_error[0], self.initial_error[1], deg(self.initial_error[2])],
                 "initial_sigma": [self.initial_sigma[0], deg(self.initial_sigma[1])],
                 "initial_steer_deg": deg(self.initial_steer), "steer_bias_deg": deg(self.steer_bias),
@@ -162,8 +161,9 @@ class TrackResult:
                 "angle_unit": "rad", "t": self.t.tolist(), "states": self.X.tolist(),
                 "commands": self.U.tolist(), "reference": self.reference_X.tolist()}
 
-    def plot(self, ax=None, title=None):
-        """The reference and the executed path on the map, and the tracking errors over time."""
+    def plot(self, title=None):
+        """The reference and the executed path on the map, and the tracking errors over time
+        (a new figure)."""
         from nhplan.plotting import plot_tracking
         return plot_tracking([self], title=title)
 
