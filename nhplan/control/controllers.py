@@ -83,7 +83,7 @@ class OpenLoop(_TimeIndexed):
         super().begin(segment, plant, dt, speed)
         if self._offset is None:
             self._offset = 0.0
-            if plant.vehicle.model != "car" and plant.vehicle.model != "dubins" and X_true is not None:
+            if plant.vehicle.steer_column is not None and X_true is not None:   # steering is a state
                 self._offset = float(X_true[-1] - segment.X[0, -1])
 
     def command(self, k, Xhat):
