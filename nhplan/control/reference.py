@@ -127,6 +127,7 @@ class Reference:
         gear = np.asarray(gear, dtype=int)
         s = np.asarray(s, dtype=float)
         names = tuple(names)
+        derived = "steer" not in names          # the car: its wheel angle comes from the path
         X = np.empty((len(S), len(plant_names(vehicle))))
         for j, nm in enumerate(plant_names(vehicle)):
             if nm in names:
@@ -147,7 +148,7 @@ class Reference:
             if s[b] - s[a] <= 1e-9:
                 continue
             Xs = X[a:b + 1].copy()
-            if vehicle.model == "car" or vehicle.model == "dubins":
+            if derived:
                 # the last sample's wheel angle: the one that ends the segment's last interval
                 Xs[-1, -1] = Xs[-2, -1]
             segments.append(Segment(s[a:b + 1] - s[a], Xs, int(gear[a])))

@@ -133,7 +133,8 @@ class ChainedCoordinates:
                 raise NhplanError(f"expected chained:N with an integer N >= 3, got {system!r}", entry="system") from None
             if not 3 <= n <= 8:
                 raise NhplanError(f"chained:N needs 3 <= N <= 8, got {n}", entry="system")
-            self.n = n
+            from nhplan.steering.chained import IdentityChain
+            self.n, self.chain = n, IdentityChain(n)
             self.names = tuple(f"z{i + 1}" for i in range(n))
             self.inputs_names = ("v1", "v2")
             self.angles = ()
@@ -169,10 +170,7 @@ class ChainedCoordinates:
             z = self.chain.to_chained(q)
             u = self.chain.inputs(q, z, v)[0]
             return self.chain.rhs(q, u), u
-        out = np.empty(self.n)
-        out[0], out[1] = v[0], v[1]
-        out[2:] = q[1:-1] * v[0]
-        return out, np.asarray(v, dtype=float)
+        return self.chain.rhs(q, v), np.asarray(v, dtype=float)
 
 
 class _Domain(Exception):
@@ -300,10 +298,10 @@ def stabilize(system: str, start, *, law: str | None = None, time: float = 40.0,
         while t0 < time - 1e-9 and not left_domain:
             z = co.to_chained(q)
             w = z[1:]
-            c = -(1.0 if z[0] >= 0 else -1.0) * (abs(z[0]) + reach * _homogeneous_norm(w)) / tau
             if np.abs(z).max() < 1e-12:       # at the origin (to rounding): stay
                 c, v2 = 0.0, (lambda s: 0.0)  # noqa: E731
             else:
+                c = -(1.0 if z[0] >= 0 else -1.0) * (abs(z[0]) + reach * _homogeneous_norm(w)) / tau
                 v2 = _gramian_steer(c, w, tau)
             t_mid = min(t0 + tau, time)
             q = run(t0, t_mid, q, lambda t, zz, c=c, v2=v2, t0=t0: np.array([c, v2(t - t0)]))
