@@ -122,9 +122,9 @@ class LQR(_TimeIndexed):
         Errors (m, rad) that cost as much as ``speed_effort`` m/s of speed correction or
         ``steer_effort`` rad of wheel angle (Bryson's rule). Defaults: for a car 0.1 m and 1 degree
         (heading weighs more, so a large initial offset is removed without swinging the body's
-        corners out: on the dead end's Monte-Carlo trials 3 of 100 collided where 5 cm / 2
-        degrees let 8 collide); with trailers 5 cm and 2 degrees (a reversing train's slow
-        modes need the position weight).
+        corners out: on one dead-end plan's 100 Monte-Carlo trials, before the rejoin existed, 3
+        collided where 5 cm / 2 degrees let 8 collide); with trailers 5 cm and 2 degrees (a
+        reversing train's slow modes need the position weight).
     terminal : float
         Weight of the final error relative to the running cost.
     """
