@@ -433,6 +433,8 @@ class MapSpec:
     path: str = ""
     angles: str = "deg"
     description: str = ""
+    #: a file beside the map that its queries came from (Bench-MR worlds' ``NAME_queries.json``)
+    sidecar: str = ""
 
     @property
     def offset(self) -> tuple[float, float]:
@@ -843,7 +845,13 @@ def _load_yaml(path: str) -> MapSpec:
 
 #: map loaders by file suffix; each takes the path and returns a MapSpec
 LOADERS: dict[str, Callable[[str], MapSpec]] = {
-    ".yaml": _load_yaml, ".yml": _load_yaml, ".map": load_movingai, ".csv": load_tpcap}
+    ".yaml": _load_yaml, ".yml": _load_yaml, ".map": load_movingai, ".csv": load_tpcap,
+    ".svg": lambda p: _load_svg(p)}
+
+
+def _load_svg(path: str) -> MapSpec:
+    from nhplan.svgworld import load_svg
+    return load_svg(path)
 
 
 def load_map(path: str | os.PathLike) -> MapSpec:
@@ -861,7 +869,7 @@ def load_map(path: str | os.PathLike) -> MapSpec:
     loader = LOADERS.get(ext)
     if loader is None:
         raise MapError(f"unknown map format {ext!r}; expected .yaml (nhplan or ROS), .map (MovingAI) "
-                       "or .csv (TPCAP)", file=p)
+                       "or .csv (TPCAP) or .svg (Bench-MR)", file=p)
     try:
         return loader(p)
     except NhplanError as e:
