@@ -118,12 +118,13 @@ def main(ctx, verbose, quiet):
       nhplan steer --from 0,0,0 --to 0,2,0 --png sideways.png
       nhplan track --map maps/parking-car-steer.yaml --initial-steer 3 --png fig71.png
       nhplan stabilize --system car --from 1,0.5,20 --png car.png
+      nhplan batch maps/ --planner nhplan --planner ompl:rrtconnect --seeds 3
     """
     ctx.ensure_object(dict)
     set_verbosity(ctx, verbose=verbose, quiet=quiet)
 
 
-from nhplan.cli import analyze, check, plan, stabilize, steer, track  # noqa: E402,F401
+from nhplan.cli import analyze, batch, check, plan, stabilize, steer, track  # noqa: E402,F401
 
 main.add_command(check.check)
 main.add_command(steer.steer)
@@ -131,3 +132,4 @@ main.add_command(plan.plan)
 main.add_command(analyze.analyze)
 main.add_command(track.track)
 main.add_command(stabilize.stabilize)
+main.add_command(batch.batch)
