@@ -198,16 +198,26 @@ def expand_paths(items) -> list[str]:
     return unique
 
 
-def _is_sidecar(path: str) -> bool:
-    """A vehicle or study YAML beside the maps, not a map (``nhplan-batch``/``vehicle`` at the top)."""
-    if not path.lower().endswith((".yaml", ".yml")):
-        return False
+def _head_lines(path: str) -> list[str]:
     try:
         with open(path, "rb") as fh:
-            head = fh.read(4096).decode("utf-8", "replace")
+            return fh.read(4096).decode("utf-8", "replace").splitlines()
     except OSError:
+        return []
+
+
+def is_study_file(path: str) -> bool:
+    """A batch file (``nhplan-batch:`` at the top)."""
+    return path.lower().endswith((".yaml", ".yml")) and any(
+        ln.startswith("nhplan-batch:") for ln in _head_lines(path))
+
+
+def _is_sidecar(path: str) -> bool:
+    """A YAML beside the maps that is not a map (a batch or vehicle file: neither ``nhplan:`` nor a
+    ROS ``image:`` at the top)."""
+    if not path.lower().endswith((".yaml", ".yml")):
         return False
-    return any(line.startswith(("nhplan-batch:", "vehicle:")) for line in head.splitlines())
+    return not any(ln.startswith(("nhplan:", "image:")) for ln in _head_lines(path))
 
 
 def select_queries(queries: list, limit: int | None, sample: int | None, sample_seed: int = 0) -> list:

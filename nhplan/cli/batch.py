@@ -88,7 +88,7 @@ def run(ctx, scenarios, scen, limit, sample, vehicles, planners, seeds, seed_lis
     by Ctrl-C (what finished is kept).
     """
     from nhplan.batch import ResultsDB, load_study, make_study, run_study
-    from nhplan.batch.study import StudyError, _is_sidecar
+    from nhplan.batch.study import StudyError, is_study_file
     if seeds is not None and seed_list is not None:
         raise StudyError("give --seeds or --seed-list, not both", entry="--seed-list")
     seed_values = None
@@ -100,7 +100,7 @@ def run(ctx, scenarios, scen, limit, sample, vehicles, planners, seeds, seed_lis
                              entry="--seed-list") from None
     elif seeds is not None:
         seed_values = list(range(int(seeds)))
-    if len(scenarios) == 1 and scenarios[0].endswith((".yaml", ".yml")) and _is_sidecar(scenarios[0]):
+    if len(scenarios) == 1 and is_study_file(scenarios[0]):
         if scen or limit or sample:
             raise StudyError("--scen/--limit/--sample go in the batch file's scenario sets", entry="--scen")
         study = load_study(scenarios[0], vehicles=list(vehicles) or None, planners=list(planners) or None,
