@@ -212,7 +212,7 @@ def _run_dask(study, todo, by_path, address, record):
                               retries=0)
             futs[f] = run
         try:
-            for f in as_completed(list(futs)):
+            for f in as_completed(list(futs), loop=client.loop):
                 run = futs[f]
                 try:
                     row = f.result()
