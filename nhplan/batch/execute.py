@@ -49,7 +49,7 @@ def prepare_worker() -> None:
     from nhplan.collision import warm_up
     warm_up()
     import ompl.base  # noqa: F401  - the import, once; objects only in the children
-    import ompl.geometric  # noqa: F401
+    import ompl.geometric  # noqa: F401 - pyflakes: unused on purpose
     import nhplan.planning.pipeline  # noqa: F401
     _ready.append(True)
 

@@ -100,9 +100,9 @@ def run_study(study, db, *, workers: int | None = None, dask: str | None = None,
     db : ResultsDB
     workers : int, optional
         Local worker processes (default: the number of cores). Ignored with ``dask``.
-    dask : str, optional
-        Address of a Dask distributed scheduler (``tcp://host:8786``); the maps go to its workers
-        with the tasks, so they need nhplan installed but no shared file system.
+    dask : str or distributed.Client, optional
+        Address of a Dask distributed scheduler (``tcp://host:8786``), or a client; the maps go to
+        its workers with the tasks, so they need nhplan installed but no shared file system.
     quiet : bool
         No progress bar.
     on_row : callable, optional
@@ -191,17 +191,24 @@ def _run_local(study, todo, by_path, workers, record):
     ex.shutdown(wait=True)
 
 
-def _run_dask(study, todo, by_path, address, record):
+def connect_dask(address: str):
+    """A ``distributed.Client`` for the scheduler at ``address`` (one clear error if unreachable)."""
     try:
-        from distributed import Client, as_completed
+        from distributed import Client
     except ImportError:
         raise NhplanError("needs Dask distributed: pip install 'nhplan[cluster]'", entry="--dask") from None
-    from nhplan.batch.execute import error_row, execute
     try:
-        client = Client(address, timeout=10, set_as_default=False)
-    except (OSError, TimeoutError) as e:
+        return Client(address, timeout=10, set_as_default=False)
+    except (OSError, TimeoutError, ValueError) as e:
         raise NhplanError(f"cannot reach the Dask scheduler at {address}: {' '.join(str(e).split())[:120]}",
                           entry="--dask") from None
+
+
+def _run_dask(study, todo, by_path, dask, record):
+    from distributed import as_completed
+    from nhplan.batch.execute import error_row, execute
+    own = isinstance(dask, str)
+    client = connect_dask(dask) if own else dask
     try:
         specs = {}
         for path in {r.scenario for r in todo}:
@@ -224,4 +231,5 @@ def _run_dask(study, todo, by_path, address, record):
             client.cancel(list(futs))
             raise
     finally:
-        client.close()
+        if own:
+            client.close()

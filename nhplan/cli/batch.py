@@ -86,8 +86,16 @@ def run(ctx, scenarios, scen, limit, sample, vehicles, planners, seeds, seed_lis
 
     Exit status: 0 the study is done, 2 bad input (nothing ran), 130 stopped
     by Ctrl-C (what finished is kept).
+
+    \b
+    Examples:
+      nhplan batch maps/ --seeds 3                       # every bundled map, 3 seeds
+      nhplan batch maps/parking.yaml --planner nhplan --planner "nhplan:restarts=0" \\
+          --planner ompl:rrtconnect --planner ompl:rrtstar --time 10
+      nhplan batch Berlin_0_256.map --sample 200 --vehicle car --seeds 3
+      nhplan batch study.yaml --dask tcp://scheduler:8786 --db study.db
     """
-    from nhplan.batch import ResultsDB, load_study, make_study, run_study
+    from nhplan.batch import load_study, make_study
     from nhplan.batch.study import StudyError, is_study_file
     if seeds is not None and seed_list is not None:
         raise StudyError("give --seeds or --seed-list, not both", entry="--seed-list")
@@ -113,11 +121,15 @@ def run(ctx, scenarios, scen, limit, sample, vehicles, planners, seeds, seed_lis
     quiet = bool(ctx.obj.get("quiet"))
     for veh, label, why in study.skipped:
         echo(ctx, f"note: {label} is not run for {veh}: {why}", err=True)
-    with ResultsDB(db_path, fresh=not resume) as db:
-        n = len(study.runs())
-        echo(ctx, f"{len(study.scenarios)} scenario file(s), {sum(len(s.queries) for s in study.scenarios)} "
-                  f"queries, {n} runs -> {db_path}" + (f" (Dask at {dask})" if dask else ""), err=True)
-        summary = run_study(study, db, workers=None if workers is None else int(workers), dask=dask, quiet=quiet)
+    client = None
+    if dask:
+        from nhplan.batch.runner import connect_dask
+        client = connect_dask(dask)          # before the database: an unreachable cluster leaves nothing
+    try:
+        summary = _run(ctx, study, db_path, resume, workers, dask, client, quiet)
+    finally:
+        if client is not None:
+            client.close()
     done = ", ".join(f"{v} {k}" for k, v in sorted(summary.statuses.items(), key=lambda kv: -kv[1])) or "nothing new"
     echo(ctx, f"{summary.finished} runs recorded in {summary.wall_s:.1f} s ({done}); {summary.skipped} were "
               f"recorded before")
@@ -128,6 +140,15 @@ def run(ctx, scenarios, scen, limit, sample, vehicles, planners, seeds, seed_lis
         click.echo(f"interrupted: {summary.finished} runs recorded, {left} not run; the same command resumes",
                    err=True)
         ctx.exit(130)
+
+
+def _run(ctx, study, db_path, resume, workers, dask, client, quiet):
+    from nhplan.batch import ResultsDB, run_study
+    with ResultsDB(db_path, fresh=not resume) as db:
+        n = len(study.runs())
+        echo(ctx, f"{len(study.scenarios)} scenario file(s), {sum(len(s.queries) for s in study.scenarios)} "
+                  f"queries, {n} runs -> {db_path}" + (f" (Dask at {dask})" if dask else ""), err=True)
+        return run_study(study, db, workers=None if workers is None else int(workers), dask=client, quiet=quiet)
 
 
 @batch.command("report")
