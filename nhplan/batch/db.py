@@ -46,7 +46,8 @@ RUN_COLUMNS = [
     ("time_first_path", "REAL"), ("time_total", "REAL"),
     ("cusps", "INTEGER"), ("max_curvature", "REAL"), ("mean_curvature", "REAL"), ("aol", "REAL"),
     ("min_clearance", "REAL"), ("mean_clearance", "REAL"), ("pieces", "INTEGER"), ("steering_calls", "INTEGER"),
-    ("peak_memory_mb", "REAL"), ("message", "TEXT"), ("path", "BLOB"), ("worker", "TEXT"), ("finished", "DATETIME"),
+    ("peak_memory_mb", "REAL"), ("run_overhead", "REAL"), ("message", "TEXT"), ("path", "BLOB"), ("worker", "TEXT"),
+    ("finished", "DATETIME"),
 ]
 RUN_NAMES = [c for c, _ in RUN_COLUMNS]
 

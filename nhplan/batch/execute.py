@@ -163,7 +163,9 @@ def run_forked(run, spec, vehicle, cc) -> dict:
     except Exception:  # noqa: BLE001
         return error_row(run, "crashed", f"the run's process exited with status {os.WEXITSTATUS(status)} "
                                          "without a result", elapsed)
-    row["overhead"] = elapsed - row.get("time", 0.0)
+    # what isolation and measurement cost on top of the planner's own time (fork, metrics, the pipe)
+    own = row.get("time_total")
+    row["run_overhead"] = elapsed - (own if own is not None else row.get("time", 0.0))
     return row
 
 

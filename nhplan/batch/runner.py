@@ -24,6 +24,7 @@ class BatchSummary:
     interrupted: bool = False
     wall_s: float = 0.0
     rows: list = field(default_factory=list)      # (RunSpec, row) of this batch
+    record_s: list = field(default_factory=list)  # seconds each row took to commit
 
     @property
     def solved(self) -> int:
@@ -129,7 +130,10 @@ def run_study(study, db, *, workers: int | None = None, dask: str | None = None,
     by_path = {sc.path: sc for sc in study.scenarios}
 
     def record(run, row):
-        if db.add(run, row):
+        tr = time.perf_counter()
+        added = db.add(run, row)
+        summary.record_s.append(time.perf_counter() - tr)
+        if added:
             summary.finished += 1
             st = row["nhplan_status"]
             summary.statuses[st] = summary.statuses.get(st, 0) + 1
