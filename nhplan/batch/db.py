@@ -206,7 +206,8 @@ class ResultsDB:
                 return False
             eid, pid = self._experiment(run), self._planner(run.planner)
             vals = dict(row)
-            vals.update(run_key=run.key, scenario=run.scenario, scenario_hash=run.digest, query=run.query,
+            from nhplan import __version__
+            vals.update(run_key=run.key, nhplan_version=__version__, scenario=run.scenario, scenario_hash=run.digest, query=run.query,
                         vehicle=run.vehicle, planner=run.planner.label,
                         planner_options=json.dumps(dict(run.planner.options)), time_limit=run.time_limit,
                         seed=run.seed, finished=time.strftime("%Y-%m-%d %H:%M:%S"))

@@ -48,6 +48,8 @@ def prepare_worker() -> None:
     numba.config.THREADING_LAYER = "workqueue"    # GNU OpenMP refuses fork() after it started
     from nhplan.collision import warm_up
     warm_up()
+    from nhplan.steering import Dubins                # a kernel the shared warm-up leaves out
+    Dubins(1.0).path(np.zeros(3), np.array([3.0, 1.0, 0.5])).sample(0.1)
     import ompl.base  # noqa: F401  - the import, once; objects only in the children
     import ompl.geometric  # noqa: F401 - pyflakes: unused on purpose
     import nhplan.planning.pipeline  # noqa: F401

@@ -91,14 +91,16 @@ def _clock(s: float) -> str:
     return f"{s // 3600}:{s // 60 % 60:02d}:{s % 60:02d}" if s >= 3600 else f"{s // 60}:{s % 60:02d}"
 
 
-def run_study(study, db, *, workers: int | None = None, dask: str | None = None, quiet: bool = True,
+def run_study(study, db=None, *, workers: int | None = None, dask: str | None = None, quiet: bool = True,
               progress_stream=None, on_row=None) -> BatchSummary:
     """Run every run of ``study`` that ``db`` has not recorded; record each as it finishes.
 
     Parameters
     ----------
     study : Study
-    db : ResultsDB
+    db : ResultsDB, optional
+        Where the rows go; default a temporary database, removed afterwards (the rows are in the
+        summary).
     workers : int, optional
         Local worker processes (default: the number of cores). Ignored with ``dask``.
     dask : str or distributed.Client, optional
@@ -120,7 +122,14 @@ def run_study(study, db, *, workers: int | None = None, dask: str | None = None,
     >>> study = make_study(["maps/parking.yaml"], seeds=[0, 1])          # doctest: +SKIP
     >>> with ResultsDB("parking.db") as db:                              # doctest: +SKIP
     ...     print(run_study(study, db).table())
+    >>> rows = [row for run, row in run_study(study).rows]                # doctest: +SKIP
     """
+    if db is None:
+        import tempfile
+        from nhplan.batch.db import ResultsDB
+        with tempfile.TemporaryDirectory(prefix="nhplan-batch-") as d, ResultsDB(os.path.join(d, "batch.db")) as tmp:
+            return run_study(study, tmp, workers=workers, dask=dask, quiet=quiet, progress_stream=progress_stream,
+                             on_row=on_row)
     runs = study.runs()
     done = db.done_keys()
     todo = [r for r in runs if r.key not in done]

@@ -54,6 +54,17 @@ def test_every_run_is_one_row_in_ompls_schema(one_worker):
     assert c.execute("SELECT COUNT(*) FROM runs r JOIN enums e ON e.name='status' AND e.value=r.status "
                      "WHERE r.solved=1 AND e.description='Exact solution'").fetchone()[0] == summary.solved
     assert c.execute("PRAGMA journal_mode").fetchone()[0] == "wal"
+    from nhplan import __version__
+    assert {v for (v,) in c.execute("SELECT DISTINCT nhplan_version FROM runs")} == {__version__}
+    assert c.execute("SELECT COUNT(*) FROM runs WHERE time_limit != 5 OR scenario_hash IS NULL").fetchone()[0] == 0
+
+
+def test_a_notebook_gets_the_rows_without_a_database_file():
+    st = make_study([str(MAPS / "perpendicular.yaml")], planners=[QUICK], seeds=[0])
+    seen = []
+    s = run_study(st, workers=1, on_row=lambda run, row: seen.append(run.key))
+    assert [r.key for r, _ in s.rows] == seen and len(seen) == 2
+    assert all(row["nhplan_status"] == "solved" for _, row in s.rows)
 
 
 def test_ompls_own_view_computation_runs_on_the_database(one_worker, tmp_path):
