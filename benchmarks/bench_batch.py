@@ -4,8 +4,9 @@
    fork of a warmed-up worker; per run, (the worker's time from fork to row + the database commit)
    minus plan()'s own total. The other side: what a user scripting it would do, a fresh
    ``nhplan plan`` process per run (its wall time minus its plan() total), 20 runs.
-2. Throughput: the same study (bundled car maps, nhplan with restarts=0, 4 seeds) with 1 and 2
-   local workers.
+2. Throughput: the same study (bundled car maps, nhplan with restarts=0, 4 seeds) with 1, 2 and
+   again 1 local worker; the speed-up is over the faster 1-worker run, and the summed path
+   lengths show the three gave the same paths.
 3. A MovingAI street map with its scenarios: Berlin_0_256 (bundled in tests/data), 200 sampled
    queries, the car, nhplan and OMPL RRTConnect in the Reeds-Shepp space, 3 seeds; its report.
 
@@ -63,11 +64,12 @@ def throughput(seeds: int, tmp: str):
     maps = [os.path.join(ROOT, "maps", m) for m in ("perpendicular.yaml", "deadend.yaml", "parking.yaml",
                                                      "warehouse.yaml", "cluttered.yaml")]
     out = {}
-    for w in (1, 2):
+    for k, w in enumerate((1, 2, 1)):         # 1 worker before and after, so a slow spell shows
         st = make_study(maps, vehicles=["car"], planners=["nhplan:restarts=0"], seeds=list(range(seeds)), time_limit=5)
-        with ResultsDB(os.path.join(tmp, f"tp{w}.db")) as db:
+        with ResultsDB(os.path.join(tmp, f"tp{k}.db")) as db:
             s = run_study(st, db, workers=w)
-            out[w] = (s.finished, s.wall_s, s.solved)
+            lengths = round(sum(r["solution_length"] or 0.0 for r in db.rows()), 6)
+            out.setdefault(w, []).append((s.finished, s.wall_s, s.solved, lengths))
     return out
 
 
@@ -98,8 +100,10 @@ def main():
              f"| overhead per run beyond plan() (median of {ov['runs']} quick runs) | {1000 * ov['batch_median']:.1f} ms "
              f"(p90 {1000 * ov['batch_p90']:.1f} ms; plan() itself {1000 * ov['plan_median']:.1f} ms) | "
              f"a fresh `nhplan plan` process per run: {1000 * ov['fresh_median']:.0f} ms (median of {ov['fresh_runs']}) |",
-             f"| throughput, {tp[1][0]} runs on the bundled car maps | 2 workers: {tp[2][1]:.1f} s | "
-             f"1 worker: {tp[1][1]:.1f} s (speed-up {tp[1][1] / tp[2][1]:.2f}x) |",
+             f"| throughput, {tp[2][0][0]} runs on the bundled car maps (nhplan:restarts=0) | 2 workers: "
+             f"{tp[2][0][1]:.1f} s | 1 worker: {tp[1][0][1]:.1f} s before, {tp[1][1][1]:.1f} s after (speed-up "
+             f"{min(t[1] for t in tp[1]) / tp[2][0][1]:.2f}x over the faster; the same paths: "
+             f"{'yes' if len({t[3] for t in tp[1] + tp[2]}) == 1 else 'NO'}) |",
              f"| Berlin_0_256, {bs.finished} runs | {bs.wall_s:.0f} s on {os.cpu_count()} workers, "
              f"{bs.solved} solved | |", "",
              "Berlin_0_256.map (MovingAI street map, 1 m cells, 200 sampled queries from its .scen, the car):", "",
