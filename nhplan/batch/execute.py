@@ -17,6 +17,7 @@ import os
 import pickle
 import select
 import signal
+import struct
 import time
 from collections import OrderedDict
 
@@ -50,6 +51,7 @@ def prepare_worker() -> None:
     warm_up()
     from nhplan.steering import Dubins                # a kernel the shared warm-up leaves out
     Dubins(1.0).path(np.zeros(3), np.array([3.0, 1.0, 0.5])).sample(0.1)
+    _load_libc()                                      # once, for the children
     import ompl.base  # noqa: F401  - the import, once; objects only in the children
     import ompl.geometric  # noqa: F401 - pyflakes: unused on purpose
     import nhplan.planning.pipeline  # noqa: F401
@@ -63,13 +65,23 @@ def host_initializer() -> None:
     prepare_worker()
 
 
+_libc: list = []
+
+
+def _load_libc() -> None:
+    if not _libc:
+        try:
+            import ctypes
+            _libc.append(ctypes.CDLL("libc.so.6", use_errno=True))
+        except OSError:
+            _libc.append(None)
+
+
 def _die_with_parent() -> None:
-    try:
-        import ctypes
-        libc = ctypes.CDLL("libc.so.6", use_errno=True)
-        libc.prctl(1, signal.SIGKILL)          # PR_SET_PDEATHSIG
-    except (OSError, AttributeError):
-        pass
+    """Ask the kernel to kill this process when its parent dies (Linux ``PR_SET_PDEATHSIG``)."""
+    _load_libc()
+    if _libc[0] is not None:
+        _libc[0].prctl(1, signal.SIGKILL)
 
 
 def _setup(digest: str, source, vehicle):
@@ -112,8 +124,27 @@ def _worker_name() -> str:
     return f"{socket.gethostname()}:{os.getpid()}"
 
 
+_HEADER = struct.Struct("<Q")
+#: children that sent their row and are still exiting (reaped later, without waiting)
+_exiting: list = []
+
+
+def _reap(block: bool = False) -> None:
+    for pid in list(_exiting):
+        try:
+            done, _ = os.waitpid(pid, 0 if block else os.WNOHANG)
+        except ChildProcessError:
+            done = pid
+        if done:
+            _exiting.remove(pid)
+
+
 def run_forked(run, spec, vehicle, cc) -> dict:
-    """Fork, run in the child, collect its row or record how it ended."""
+    """Fork, run in the child, collect its row or record how it ended.
+
+    The child sends its row length-prefixed, so the worker goes on as soon as it has the row and
+    reaps the child (whose exit unmaps the copied worker) afterwards."""
+    _reap()
     r, w = os.pipe()
     t0 = time.perf_counter()
     pid = os.fork()
@@ -125,7 +156,7 @@ def run_forked(run, spec, vehicle, cc) -> dict:
             _die_with_parent()
             row = child_row(run, spec, vehicle, cc)
             data = pickle.dumps(row, protocol=pickle.HIGHEST_PROTOCOL)
-            view = memoryview(data)
+            view = memoryview(_HEADER.pack(len(data)) + data)
             while view:
                 n = os.write(w, view)
                 view = view[n:]
@@ -135,9 +166,9 @@ def run_forked(run, spec, vehicle, cc) -> dict:
             os._exit(code)
     os.close(w)
     limit = t0 + deadline(run.time_limit)
-    chunks, killed = [], False
+    buf, need, killed = bytearray(), None, False
     try:
-        while True:
+        while need is None or len(buf) < need:
             left = limit - time.perf_counter()
             if left <= 0:
                 os.kill(pid, signal.SIGKILL)
@@ -147,22 +178,32 @@ def run_forked(run, spec, vehicle, cc) -> dict:
             if ready:
                 b = os.read(r, 1 << 20)
                 if not b:
-                    break
-                chunks.append(b)
+                    break                              # the child ended before sending all of it
+                buf += b
+                if need is None and len(buf) >= _HEADER.size:
+                    need = _HEADER.size + _HEADER.unpack_from(buf)[0]
     finally:
         os.close(r)
-        _, status = os.waitpid(pid, 0)
     elapsed = time.perf_counter() - t0
-    if killed:
-        return error_row(run, "timeout", f"killed after {elapsed:.1f} s (time limit {run.time_limit:g} s + grace)",
-                         elapsed)
-    if os.WIFSIGNALED(status):
-        sig = os.WTERMSIG(status)
-        return error_row(run, "crashed", f"the run's process died of signal {sig} ({signal.Signals(sig).name})",
-                         elapsed)
-    try:
-        row = pickle.loads(b"".join(chunks))
-    except Exception:  # noqa: BLE001
+    complete = need is not None and len(buf) >= need
+    if complete:
+        _exiting.append(pid)
+        try:
+            row = pickle.loads(bytes(buf[_HEADER.size:need]))
+        except Exception:  # noqa: BLE001
+            complete = False
+    if not complete:
+        if pid in _exiting:
+            _exiting.remove(pid)
+        _, status = os.waitpid(pid, 0)
+        elapsed = time.perf_counter() - t0
+        if killed:
+            return error_row(run, "timeout", f"killed after {elapsed:.1f} s (time limit {run.time_limit:g} s + "
+                                             "grace)", elapsed)
+        if os.WIFSIGNALED(status):
+            sig = os.WTERMSIG(status)
+            return error_row(run, "crashed", f"the run's process died of signal {sig} "
+                                             f"({signal.Signals(sig).name})", elapsed)
         return error_row(run, "crashed", f"the run's process exited with status {os.WEXITSTATUS(status)} "
                                          "without a result", elapsed)
     # what isolation and measurement cost on top of the planner's own time (fork, metrics, the pipe)
