@@ -4,9 +4,9 @@
    fork of a warmed-up worker; per run, (the worker's time from fork to row + the database commit)
    minus plan()'s own total. The other side: what a user scripting it would do, a fresh
    ``nhplan plan`` process per run (its wall time minus its plan() total), 20 runs.
-2. Throughput: the same study (bundled car maps, nhplan with restarts=0, 4 seeds) with 1, 2 and
-   again 1 local worker; the speed-up is over the faster 1-worker run, and the summed path
-   lengths show the three gave the same paths.
+2. Throughput: the same study (bundled car maps, nhplan with restarts=0, 2 seeds) with 1 and 2
+   local workers alternately (1, 2, 1, 2, 1, 2, 1); each 2-worker run against the mean of the two
+   1-worker runs beside it; the summed path lengths show every run gave the same paths.
 3. A MovingAI street map with its scenarios: Berlin_0_256 (bundled in tests/data), 200 sampled
    queries, the car, nhplan and OMPL RRTConnect in the Reeds-Shepp space, 3 seeds; its report.
 
@@ -64,12 +64,16 @@ def throughput(seeds: int, tmp: str):
     maps = [os.path.join(ROOT, "maps", m) for m in ("perpendicular.yaml", "deadend.yaml", "parking.yaml",
                                                      "warehouse.yaml", "cluttered.yaml")]
     out = {}
-    for k, w in enumerate((1, 2, 1)):         # 1 worker before and after, so a slow spell shows
+    # alternately, three times: this VM's speed drifts by tens of per cent over minutes, so each
+    # 2-worker run is compared with the 1-worker runs beside it
+    for k, w in enumerate((1, 2, 1, 2, 1, 2, 1)):
         st = make_study(maps, vehicles=["car"], planners=["nhplan:restarts=0"], seeds=list(range(seeds)), time_limit=5)
         with ResultsDB(os.path.join(tmp, f"tp{k}.db")) as db:
             s = run_study(st, db, workers=w)
             lengths = round(sum(r["solution_length"] or 0.0 for r in db.rows()), 6)
             out.setdefault(w, []).append((s.finished, s.wall_s, s.solved, lengths))
+    one = [t[1] for t in out[1]]
+    out["ratios"] = [(one[i] + one[i + 1]) / 2 / out[2][i][1] for i in range(len(out[2]))]
     return out
 
 
@@ -93,17 +97,19 @@ def main():
     os.makedirs(os.path.join(HERE, "results"), exist_ok=True)
     with tempfile.TemporaryDirectory() as tmp:
         ov = overhead(20 if args.quick else 100, 5 if args.quick else 20, tmp)
-        tp = throughput(1 if args.quick else 4, tmp)
+        tp = throughput(1 if args.quick else 2, tmp)
         bs, btable = berlin(20 if args.quick else 200, 1 if args.quick else 3, tmp)
     lines = [f"Machine: {machine()}, {time.strftime('%Y-%m-%d')}.", "",
              "| measure | nhplan batch | the other side |", "|---|---|---|",
              f"| overhead per run beyond plan() (median of {ov['runs']} quick runs) | {1000 * ov['batch_median']:.1f} ms "
              f"(p90 {1000 * ov['batch_p90']:.1f} ms; plan() itself {1000 * ov['plan_median']:.1f} ms) | "
              f"a fresh `nhplan plan` process per run: {1000 * ov['fresh_median']:.0f} ms (median of {ov['fresh_runs']}) |",
-             f"| throughput, {tp[2][0][0]} runs on the bundled car maps (nhplan:restarts=0) | 2 workers: "
-             f"{tp[2][0][1]:.1f} s | 1 worker: {tp[1][0][1]:.1f} s before, {tp[1][1][1]:.1f} s after (speed-up "
-             f"{min(t[1] for t in tp[1]) / tp[2][0][1]:.2f}x over the faster; the same paths: "
-             f"{'yes' if len({t[3] for t in tp[1] + tp[2]}) == 1 else 'NO'}) |",
+             f"| throughput, {tp[2][0][0]} runs on the bundled car maps (nhplan:restarts=0), 1 and 2 workers "
+             f"alternately | 2 workers: {', '.join(f'{t[1]:.1f}' for t in tp[2])} s | 1 worker: "
+             f"{', '.join(f'{t[1]:.1f}' for t in tp[1])} s; speed-up (2 workers vs the mean of the 1-worker "
+             f"runs beside it) {', '.join(f'{x:.2f}' for x in tp['ratios'])}x, median "
+             f"{statistics.median(tp['ratios']):.2f}x; the same paths every time: "
+             f"{'yes' if len({t[3] for t in tp[1] + tp[2]}) == 1 else 'NO'} |",
              f"| Berlin_0_256, {bs.finished} runs | {bs.wall_s:.0f} s on {os.cpu_count()} workers, "
              f"{bs.solved} solved | |", "",
              "Berlin_0_256.map (MovingAI street map, 1 m cells, 200 sampled queries from its .scen, the car):", "",

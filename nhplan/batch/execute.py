@@ -49,6 +49,8 @@ def prepare_worker() -> None:
     numba.config.THREADING_LAYER = "workqueue"    # GNU OpenMP refuses fork() after it started
     from nhplan.collision import warm_up
     warm_up()
+    # a batch is parallel over runs: a run's own kernel threads would only oversubscribe the cores
+    numba.set_num_threads(1)
     from nhplan.steering import Dubins                # a kernel the shared warm-up leaves out
     Dubins(1.0).path(np.zeros(3), np.array([3.0, 1.0, 0.5])).sample(0.1)
     _load_libc()                                      # once, for the children
