@@ -98,6 +98,8 @@ class PathChain:
         mid = [(q, l) for q, l in mid if l > 0]
         pieces = self.pieces[:k0] + [q for q, _ in mid] + self.pieces[k1 + 1:]
         lengths = self._lengths[:k0] + [l for _, l in mid] + self._lengths[k1 + 1:]
+        if not pieces:              # a closed loop replaced whole: keep where it starts (and ends)
+            pieces, lengths = [new_piece], [0.0]
         return PathChain(pieces, lengths)
 
     def subchain(self, s0: float, s1: float) -> list:

@@ -3,7 +3,7 @@
 import math
 
 import numpy as np
-from hypothesis import given, settings, strategies as st
+from hypothesis import example, given, settings, strategies as st
 
 from nhplan.planning.chain import PathChain
 from nhplan.steering import ReedsShepp
@@ -44,6 +44,7 @@ def test_reversed_drives_back(a, b):
 
 @settings(max_examples=40, deadline=None)
 @given(ps=st.lists(pose, min_size=3, max_size=5), u=st.floats(0, 1), v=st.floats(0, 1))
+@example(ps=[(1.0, 0.0, 0.0), (0.0, 0.0, 0.0), (1.0, 0.0, 0.0)], u=0.0, v=1.0)   # a closed loop, replaced whole
 def test_replace_and_subchain(ps, u, v):
     ch = chain_of(ps)
     if ch.length == 0:
