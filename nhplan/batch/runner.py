@@ -175,8 +175,7 @@ def _run_local(study, todo, by_path, workers, record):
         raise NhplanError(f"expected at least 1 worker, got {workers}", entry="--workers")
     import multiprocessing as mp
     from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
-    from nhplan.batch.execute import host_initializer
-    from nhplan.batch.execute import execute
+    from nhplan.batch.execute import error_row, execute, host_initializer
     ex = ProcessPoolExecutor(max_workers=min(workers, len(todo)), mp_context=mp.get_context("spawn"),
                              initializer=host_initializer)
     pending = {}
@@ -193,7 +192,6 @@ def _run_local(study, todo, by_path, workers, record):
                 try:
                     row = f.result()
                 except Exception as e:  # noqa: BLE001 - a worker process that died
-                    from nhplan.batch.execute import error_row
                     row = error_row(run, "crashed", f"the worker process died: {type(e).__name__}")
                 record(run, row)
     except BaseException:

@@ -165,9 +165,8 @@ def _sources(path: str, spec, scen: str | None) -> list[str]:
     extra = scen or (path + ".scen" if path.endswith(".map") and os.path.exists(path + ".scen") else None)
     if extra:
         out.append(extra)
-    side = getattr(spec, "sidecar", None)
-    if side and os.path.exists(side):
-        out.append(side)
+    if spec.sidecar and os.path.exists(spec.sidecar):
+        out.append(spec.sidecar)
     return out
 
 
@@ -497,7 +496,8 @@ def load_study(path: str, **overrides) -> Study:
         if study is None:
             study = part
         else:
-            study.scenarios += [s for s in part.scenarios if s.digest not in {x.digest for x in study.scenarios}]
+            have = {x.digest for x in study.scenarios}
+            study.scenarios += [s for s in part.scenarios if s.digest not in have]
             study.skipped += [s for s in part.skipped if s not in study.skipped]
             study._vehicles.update(part._vehicles)
     return study
