@@ -116,9 +116,13 @@ def execute(run, source, vehicle) -> dict:
     return run_forked(run, spec, vehicle, cc)
 
 
+#: the OMPL flags of a run without a certified path
+UNSOLVED = {"solved": False, "correct_solution": False, "approximate_solution": False}
+
+
 def error_row(run, status: str, message: str, t: float = math.nan) -> dict:
-    return {"nhplan_status": status, "solved": False, "correct_solution": False, "approximate_solution": False,
-            "message": message[:1000], "time": t, "time_total": t, "worker": _worker_name()}
+    return {"nhplan_status": status, **UNSOLVED, "message": message[:1000], "time": t, "time_total": t,
+            "worker": _worker_name()}
 
 
 def _worker_name() -> str:
@@ -260,7 +264,7 @@ def _nhplan_row(run, spec, vehicle, cc, s0, g0) -> dict:
         if run.store_paths:
             row["path"] = _compressed(r.to_json())
     else:
-        row.update(solved=False, correct_solution=False, approximate_solution=False)
+        row.update(UNSOLVED)
     return row
 
 
@@ -274,18 +278,16 @@ def _ompl_row(run, spec, vehicle, cc, s0, g0) -> dict:
     t0 = time.perf_counter()
     cc, _, refusal = check_ends(spec.world, vehicle, s0, g0, cc)
     if refusal is not None:
-        return {"nhplan_status": str(refusal[0]), "message": refusal[1], "solved": False,
-                "correct_solution": False, "approximate_solution": False}
+        return {"nhplan_status": str(refusal[0]), "message": refusal[1], **UNSOLVED}
     steer = steering_for(vehicle)
     d = direct_path(cc, s0, g0, steer, planner=run.planner.planner, time_limit=run.time_limit, seed=run.seed,
                     iterations=10 ** 9 if run.planner.anytime else None, ompl_validator=True,
-                    simplify=dict(run.planner.options).get("simplify", False))
+                    simplify=run.planner.kwargs.get("simplify", False))
     t_plan = time.perf_counter() - t0
     row = {"time_global": d.time, "message": d.message or ""}
     if d.chain is None:
         status = {"timeout": PlanStatus.TIMEOUT, "no-path": PlanStatus.NO_PATH}.get(d.status, PlanStatus.NO_PATH)
-        row.update(nhplan_status=str(status), solved=False, correct_solution=False, approximate_solution=False,
-                   time_total=t_plan)
+        row.update(UNSOLVED, nhplan_status=str(status), time_total=t_plan)
         return row
     tc = time.perf_counter()
     cert = certify(d.chain, cc, s0, g0, radius=steer.radius, forward_only=not steer.locally_controllable)
@@ -293,7 +295,7 @@ def _ompl_row(run, spec, vehicle, cc, s0, g0) -> dict:
     row["time_total"] = time.perf_counter() - t0
     row["pieces"] = len(d.chain)
     if not cert.ok:
-        row.update(nhplan_status="no-path", solved=False, correct_solution=False, approximate_solution=False,
+        row.update(UNSOLVED, nhplan_status="no-path",
                    message="the peer's path failed the certificate: " + "; ".join(cert.problems)[:500])
         return row
     from nhplan.export import path_metrics

@@ -17,7 +17,8 @@ def _pct(v, q):
     return float(np.percentile(v, q)) if v else math.nan
 
 
-def _med(v):
+def median(v):
+    """The median of the values that are numbers (None and NaN skipped); NaN when none are."""
     v = [x for x in v if x is not None and x == x]
     return statistics.median(v) if v else math.nan
 
@@ -55,10 +56,10 @@ def summarize(rows) -> list[dict]:
                 fails[r["nhplan_status"]] = fails.get(r["nhplan_status"], 0) + 1
         out.append({"planner": planner, "scenarios": scen, "runs": len(rs), "solved": len(ok),
                     "solved_pct": 100.0 * len(ok) / len(rs),
-                    "first_path_median": _med([r["time_first_path"] for r in ok]),
+                    "first_path_median": median([r["time_first_path"] for r in ok]),
                     "first_path_p90": _pct([r["time_first_path"] for r in ok], 90),
-                    "length_ratio_median": _med([q for _, q in items]),
-                    "cusps_median": _med([r["cusps"] for r in ok]),
+                    "length_ratio_median": median([q for _, q in items]),
+                    "cusps_median": median([r["cusps"] for r in ok]),
                     "not_solved": ", ".join(f"{k} {v}" for k, v in sorted(fails.items()))})
     return out
 

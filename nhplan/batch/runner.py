@@ -3,9 +3,7 @@ client alone writes the database, one committed row per finished run."""
 
 from __future__ import annotations
 
-import math
 import os
-import statistics
 import sys
 import time
 from dataclasses import dataclass, field
@@ -32,6 +30,7 @@ class BatchSummary:
 
     def table(self) -> str:
         """Per planner: runs, solved, median time to the first certified path, median length."""
+        from nhplan.batch.report import median as _median
         by = {}
         for run, row in self.rows:
             by.setdefault(run.planner.label, []).append(row)
@@ -46,14 +45,9 @@ class BatchSummary:
         return "\n".join(lines)
 
 
-def _median(v):
-    v = [x for x in v if x is not None and x == x]
-    return statistics.median(v) if v else math.nan
-
-
 class Progress:
-    """A one-line progress bar on a terminal (ETA, solved, failures); silent when ``quiet`` or
-    not a terminal (then one line every 10 % instead)."""
+    """A one-line progress bar on a terminal (ETA, solved, failures); off a terminal one line every
+    10 %; nothing when ``quiet``."""
 
     def __init__(self, total: int, quiet: bool = False, stream=None):
         self.total, self.quiet = total, quiet
