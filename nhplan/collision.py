@@ -135,6 +135,19 @@ class CollisionChecker:
             ok &= self.within_limits(s)
         return ok
 
+    def kernel_args(self, margin: float | None = None):
+        """The fast check's tables for a compiled caller that tests poses of a one-body vehicle
+        (``S, nx, ny, x0, y0, inv, bdx, bdr, dx, dy, r, m``, as in :meth:`valid`), or None for a
+        vehicle of several bodies or with limits beyond its collision check."""
+        v = self.vehicle
+        if len(v.bodies) != 1 or v.trailers or v.model == "car-steer":
+            return None
+        m = self.margin if margin is None else float(margin)
+        starts, dx, dy, r, bd = self._pack()
+        f = self.field
+        return (f.safe_flat, f.shape[1], f.shape[0], f.x0, f.y0, 1.0 / f.h, float(bd[0, 0]), float(bd[0, 1]),
+                dx, dy, r, m)
+
     def segment_free(self, a, b, reach: float, step: float, margin: float | None = None) -> bool:
         """Fast check of the SE(2) straight motion ``a -> b`` (yaw along the shorter arc) for a
         single-body vehicle: states no more than ``step`` apart for any body point (``reach`` is
@@ -480,5 +493,7 @@ def warm_up() -> float:
     cc.valid(s)
     cc.clearance_lb(s)
     cc.segment_free(s[0], s[0] + 0.01, 1.0, 0.05, 0.0)
+    from nhplan.planning._edges import warm_up as edges_warm_up
+    edges_warm_up()
     _warm.append(True)
     return time.perf_counter() - t

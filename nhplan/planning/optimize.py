@@ -21,6 +21,10 @@ import numpy as np
 from nhplan.planning.chain import PathChain
 
 
+#: a round (or a window of ``patience`` random attempts) must lower the cost by more than this share
+#: for the stage to go on
+IMPROVEMENT_TOL = 1e-3
+
 #: the roadmap's sampler draws from its own stream (seed + a prime), apart from the random shortcuts'
 ROADMAP_SEED_OFFSET = 7919
 
@@ -33,12 +37,19 @@ def optimize(chain: PathChain, steering, space, checker, *, seed: int = 0, step:
     if not steering.splittable:
         return shortcut_ends(chain, steering, space, checker, step=step, cusp_cost=cusp_cost, seed=seed,
                              deadline=deadline)
+    t0, c0 = time.perf_counter(), chain.cost(cusp_cost)
     o, vinfo = vertex_shortcut(chain, steering, checker, step=step, cusp_cost=cusp_cost, deadline=deadline)
+    t1 = time.perf_counter()
     o, rinfo = roadmap_shortcut(o, steering, checker, seed=seed, step=step, cusp_cost=cusp_cost, deadline=deadline)
+    t2 = time.perf_counter()
     o, sst = shortcut(o, steering, checker, seed=seed, step=step, rounds=rounds, patience=patience,
                       cusp_cost=cusp_cost, deadline=deadline)
+    t3 = time.perf_counter()
+    vinfo.update(cost=[c0, vinfo.pop("_cost")], time_s=t1 - t0)
+    rinfo.update(cost=[vinfo["cost"][1], rinfo.pop("_cost")], time_s=t2 - t1)
     return o, {"vertex": vinfo, "roadmap": rinfo,
-               "random": {"attempts": sst.attempts, "accepted": sst.accepted, "stopped": sst.stopped}}
+               "random": {"attempts": sst.attempts, "accepted": sst.accepted, "stopped": sst.stopped,
+                          "cost": [rinfo["cost"][1], o.cost(cusp_cost)], "time_s": t3 - t2}}
 
 
 def shortcut_ends(chain: PathChain, steering, space, checker, *, step, cusp_cost, seed, rounds: int = 60,
@@ -51,11 +62,22 @@ def shortcut_ends(chain: PathChain, steering, space, checker, *, step, cusp_cost
     fails = attempts = accepted = 0
     cur = PathChain(pieces).cost(cusp_cost)
     tried = set()
-    while attempts < rounds and fails < patience and time.perf_counter() < deadline and len(pieces) > 1:
+    stopped = "a single piece"
+    while len(pieces) > 1:
+        if attempts >= rounds:
+            stopped = f"{rounds} attempts"
+            break
+        if fails >= patience:
+            stopped = f"{patience} attempts in a row without improvement"
+            break
+        if time.perf_counter() > deadline:
+            stopped = "time budget"
+            break
         attempts += 1
         pairs = [(i, j) for i in range(len(pieces)) for j in range(i + 2, len(pieces) + 1)
                  if (id(pieces[i]), id(pieces[j - 1])) not in tried]
         if not pairs:
+            stopped = "every pair of piece ends tried"
             break
         i, j = pairs[int(rng.integers(len(pairs)))]
         tried.add((id(pieces[i]), id(pieces[j - 1])))
@@ -72,7 +94,7 @@ def shortcut_ends(chain: PathChain, steering, space, checker, *, step, cusp_cost
         pieces, cur = best
         accepted += 1
         fails = 0
-    return PathChain(pieces), {"attempts": attempts, "accepted": accepted}
+    return PathChain(pieces), {"attempts": attempts, "accepted": accepted, "stopped": stopped}
 
 
 @dataclass
@@ -88,38 +110,81 @@ class ShortcutStats:
 
 def shortcut(chain: PathChain, steering, checker, *, seed: int = 0, step: float = 0.05,
              rounds: int = 1500, patience: int = 300, cusp_cost: float = 1.0,
-             local_span: float | None = None, deadline: float = math.inf) -> tuple[PathChain, ShortcutStats]:
+             local_span: float | None = None, deadline: float = math.inf,
+             batch: int = 24) -> tuple[PathChain, ShortcutStats]:
     """Random shortcuts until ``patience`` attempts in a row fail, ``rounds`` are spent or time is up.
 
     A third of the attempts join two cusps a few cusps apart (or a cusp and an
     end), a third two uniformly random points of the path, and the rest points
     at most ``local_span`` apart (default 6 turning radii), which succeed more
-    often among obstacles.
+    often among obstacles. Attempts are drawn ``batch`` at a time on the current path
+    and weighed together (:func:`_curves`: one compiled call for the curves, one for the
+    collision checks of those that would lower the cost); the one that lowers it most is kept.
     """
     rng = np.random.default_rng(seed)
     span = float(local_span or 6.0 * getattr(steering, "radius", 1.0))
     st = ShortcutStats(length_before=chain.length, cusps_before=chain.cusps)
-    best = chain.cost(cusp_cost)
+    best = window = chain.cost(cusp_cost)
     fails = 0
     while True:
         if st.attempts >= rounds:
             st.stopped = f"{rounds} attempts"
             break
         if fails >= patience:
-            st.stopped = f"{patience} attempts in a row without improvement"
+            st.stopped = f"{patience} attempts in a row gained no more than {IMPROVEMENT_TOL:.1%}"
             break
         if time.perf_counter() > deadline:
             st.stopped = "time budget"
             break
-        st.attempts += 1
         L = chain.length
         if L <= 0 or len(chain) == 0:
+            st.stopped = "an empty path"
             break
+        m = min(batch, rounds - st.attempts)
+        st.attempts += m
+        pairs = _draw_pairs(rng, chain, m, span)
+        if not pairs:
+            fails += m
+            continue
+        A = np.array([chain.state(s0) for s0, _ in pairs])
+        B = np.array([chain.state(s1) for _, s1 in pairs])
+        length, cusps, free = _curves(steering, checker, A, B, step, None)
+        # the cost the stretch has now, against the curve's (the junctions' cusps are counted
+        # exactly below, for the candidates that get that far)
+        old = np.array([s1 - s0 + cusp_cost * chain.cusps_between(s0, s1) for s0, s1 in pairs])
+        gain = old - (length + cusp_cost * cusps)
+        maybe = np.flatnonzero((gain > 1e-9) | ((length < old - 1e-9) & (cusps == 0)))
+        if len(maybe):
+            _, _, free = _curves(steering, checker, A[maybe], B[maybe], step, True)
+            maybe = maybe[free]
+        accepted = False
+        for k in maybe[np.argsort(-gain[maybe], kind="stable")].tolist():
+            s0, s1 = pairs[k]
+            cand = chain.replace(s0, s1, steering.path(A[k], B[k]))
+            c = cand.cost(cusp_cost)
+            if c < best - 1e-9:
+                chain, best, accepted = cand, c, True
+                st.accepted += 1
+                break
+        # the window restarts at a gain above the tolerance, not at every hair's improvement
+        if accepted and best < window * (1.0 - IMPROVEMENT_TOL):
+            fails, window = 0, best
+        else:
+            fails += m
+    st.length_after, st.cusps_after = chain.length, chain.cusps
+    return chain, st
+
+
+def _draw_pairs(rng, chain, m, span):
+    """``m`` random stretches ``(s0, s1)`` of the path (see :func:`shortcut`), the empty ones dropped."""
+    L = chain.length
+    cusp_s = chain.cusp_positions()
+    c = np.concatenate([[0.0], cusp_s, [L]])
+    out = []
+    for _ in range(m):
         u = rng.random()
-        cusp_s = chain.cusp_positions() if u < 0.35 else ()
-        if len(cusp_s):
+        if u < 0.35 and len(cusp_s):
             # join two cusps (or a cusp and an end) a few cusps apart: removes manoeuvres
-            c = np.concatenate([[0.0], cusp_s, [L]])
             i = int(rng.integers(0, len(c) - 1))
             j = min(len(c) - 1, i + 1 + int(rng.integers(0, 3)))
             s0, s1 = c[i], c[j]
@@ -133,32 +198,28 @@ def shortcut(chain: PathChain, steering, checker, *, seed: int = 0, step: float 
             s0 = 0.0
         if s1 > 0.98 * L:
             s1 = L
-        if s1 - s0 < 1e-6:
-            fails += 1
-            continue
-        a, b = chain.state(s0), chain.state(s1)
-        p = steering.path(a, b)
-        if p.length >= s1 - s0 - 1e-9 and p.cusps >= chain.cusps_between(s0, s1):
-            fails += 1
-            continue
-        cand = chain.replace(s0, s1, p)
-        c = cand.cost(cusp_cost)
-        if c >= best - 1e-9:
-            fails += 1
-            continue
-        S = p.sample(step)[0]
-        if not checker.valid(S, 0.0).all():
-            fails += 1
-            continue
-        chain, best = cand, c
-        st.accepted += 1
-        fails = 0
-    st.length_after, st.cusps_after = chain.length, chain.cusps
-    return chain, st
+        if s1 - s0 >= 1e-6:
+            out.append((float(s0), float(s1)))
+    return out
+
+
+def _curves(steering, checker, A, B, step, check):
+    """The steering's curves ``A[k] -> B[k]``: lengths, cusps and (``check``) whether each is
+    collision-free (else an all-False array); compiled where :func:`~nhplan.planning._edges.batch_supported`."""
+    from nhplan.planning._edges import EdgeBatch, batch_supported
+    n = len(A)
+    if batch_supported(steering, checker):
+        V = np.concatenate([A, B])
+        eb = EdgeBatch(steering, checker, V, np.arange(n), n + np.arange(n), step, check=bool(check))
+        return eb.length, eb.cusps, eb.free
+    paths = [steering.path(a, b) for a, b in zip(A, B)]
+    free = np.array([bool(check) and checker.valid(p.sample(step)[0], 0.0).all() for p in paths], dtype=bool)
+    return (np.array([p.length for p in paths]), np.array([p.cusps for p in paths], dtype=np.int64),
+            free.reshape(n))
 
 
 def vertex_shortcut(chain: PathChain, steering, checker, *, step: float = 0.05, vertices: int = 80,
-                    cusp_cost: float = 1.0, rounds: int = 4, deadline: float = math.inf):
+                    cusp_cost: float = 1.0, rounds: int = 10, deadline: float = math.inf):
     """The cheapest path through configurations of the path, joined by the steering method.
 
     ``vertices`` configurations are taken on the path (cusps first, then evenly
@@ -180,99 +241,134 @@ def vertex_shortcut(chain: PathChain, steering, checker, *, step: float = 0.05, 
                                                             info, deadline), rounds, cusp_cost, deadline)
 
 
-def _improve(chain, one_round, rounds, cusp_cost, deadline):
-    """Repeat ``one_round(chain, info) -> chain`` while it lowers the cost (and time remains)."""
-    info = {"rounds": 0, "edges_checked": 0, "edges_free": 0}
+def _improve(chain, one_round, rounds, cusp_cost, deadline, patience=1):
+    """Repeat ``one_round(chain, info) -> chain`` until ``patience`` rounds in a row gain no
+    more than :data:`IMPROVEMENT_TOL` (a gain is kept all the same), ``rounds`` are spent or time
+    is up; ``info["stopped"]`` says which rule ended it."""
+    info = {"rounds": 0, "edges_checked": 0, "edges_free": 0, "stopped": f"{rounds} rounds"}
     c_old = chain.cost(cusp_cost)
+    idle = 0
     for _ in range(rounds):
-        if time.perf_counter() > deadline or chain.length <= 0:
+        if time.perf_counter() > deadline:
+            info["stopped"] = "time budget"
+            break
+        if chain.length <= 0:
+            info["stopped"] = "an empty path"
             break
         new = one_round(chain, info)
         info["rounds"] += 1
         c_new = new.cost(cusp_cost)
-        if c_new < c_old - 1e-9:
+        gain = c_old - c_new
+        if gain > 1e-9:
             chain, c_old = new, c_new
-        else:
+        idle = 0 if gain > IMPROVEMENT_TOL * c_new else idle + 1
+        if idle >= patience:
+            info["stopped"] = (f"{patience} round{'s' * (patience > 1)} in a row gained no more than "
+                               f"{IMPROVEMENT_TOL:.1%}")
             break
+    info["_cost"] = c_old
     return chain, info
 
 
 def _vertex_round(chain, steering, checker, step, nv, cusp_cost, info, deadline):
     s, Q = _path_vertices(chain, nv)
     n = len(s)
-    # the original path between consecutive vertices: cost, first and last gear
-    subs, edges = [], {}
-    for k in range(n - 1):
-        sub = PathChain(chain.subchain(s[k], s[k + 1]))
-        g = sub.gears()
-        subs.append(sub)
-        edges[(k, k + 1)] = (sub.length + cusp_cost * sub.cusps, g[0] if g else 1, g[-1] if g else 1, None)
+    g = _Graph(n, chain, s, cusp_cost)
     # candidate edges: the steering's length below the path's own length between the vertices
     I, J = np.triu_indices(n, 2)
     d = steering.distance(Q[I], Q[J])
     keep = d < (s[J] - s[I]) - 1e-6
-    pairs = list(zip(I[keep].tolist(), J[keep].tolist()))
-    batch, samples = [], []
-    for idx, (i, j) in enumerate(pairs):
-        p = steering.path(Q[i], Q[j])
+    g.add(_free_edges(steering, checker, Q, I[keep], J[keep], step, cusp_cost, info, deadline))
+    return g.route(0, n - 1) or chain
+
+
+class _Edges:
+    """Edges ``I[k] -> J[k]`` of cost ``C[k]`` (length + cusp_cost x cusps) leaving in gear
+    ``G0[k]``, arriving in ``G1[k]``; ``pieces(k)`` builds edge ``k``'s pieces (only the edges a
+    route takes are built)."""
+
+    def __init__(self, I, J, C, G0, G1, pieces):
+        self.I, self.J = np.asarray(I, dtype=np.int64), np.asarray(J, dtype=np.int64)
+        self.C = np.asarray(C, dtype=float)
+        self.G0, self.G1 = np.asarray(G0, dtype=np.int64), np.asarray(G1, dtype=np.int64)
+        self.pieces = pieces
+
+    def reversed(self):
+        """The same curves driven backwards (``J -> I``), for a reversible steering."""
+        return _Edges(self.J, self.I, self.C, -self.G1, -self.G0,
+                      lambda k: [p.reversed() for p in reversed(self.pieces(k))])
+
+
+class _Graph:
+    """The route search of a shortcut round: the path's own stretches between its vertices
+    ``s`` (so a round never makes the path worse), plus the edges a stage adds; the cheapest
+    route by :func:`~nhplan.planning._edges.cheapest_route`."""
+
+    def __init__(self, n, chain, s, cusp_cost):
+        subs = [PathChain(chain.subchain(s[k], s[k + 1])) for k in range(len(s) - 1)]
+        gears = [sub.gears() or [1] for sub in subs]
+        self.n, self.cusp_cost = n, cusp_cost
+        self.sets = [_Edges(np.arange(len(subs)), np.arange(1, len(subs) + 1),
+                            [sub.length + cusp_cost * sub.cusps for sub in subs],
+                            [gg[0] for gg in gears], [gg[-1] for gg in gears], lambda k: subs[k].pieces)]
+
+    def add(self, edges):
+        if len(edges.I):
+            self.sets.append(edges)
+
+    def route(self, source, goal):
+        """The cheapest route's chain, or None when the goal cannot be reached."""
+        from nhplan.planning._edges import cheapest_route
+        cat = np.concatenate
+        which = cat([np.full(len(e.I), i) for i, e in enumerate(self.sets)])
+        local = cat([np.arange(len(e.I)) for e in self.sets])
+        seq = cheapest_route(self.n, cat([e.I for e in self.sets]), cat([e.J for e in self.sets]),
+                             cat([e.C for e in self.sets]), cat([e.G0 for e in self.sets]),
+                             cat([e.G1 for e in self.sets]), float(self.cusp_cost), source, goal)
+        if not len(seq):
+            return None
+        pieces = []
+        for e in seq.tolist():
+            pieces += self.sets[which[e]].pieces(int(local[e]))
+        return PathChain(pieces)
+
+
+def _free_edges(steering, checker, V, I, J, step, cusp_cost, info, deadline) -> _Edges:
+    """The collision-free local paths ``V[i] -> V[j]`` among the pairs ``(I[k], J[k])``.
+    Compiled in one batch where the steering and vehicle allow
+    (:mod:`~nhplan.planning._edges`), else path by path in batches of 256."""
+    from nhplan.planning._edges import EdgeBatch, batch_supported
+    I, J = np.asarray(I, dtype=np.int64), np.asarray(J, dtype=np.int64)
+    if batch_supported(steering, checker) and len(I):
+        eb = EdgeBatch(steering, checker, V, I, J, step)
+        info["edges_checked"] += len(I)
+        ok = np.flatnonzero(eb.free & (eb.length > 0))
+        info["edges_free"] += len(ok)
+        Iok, Jok = I[ok], J[ok]
+        return _Edges(Iok, Jok, eb.length[ok] + cusp_cost * eb.cusps[ok], eb.first_gear[ok], eb.last_gear[ok],
+                      lambda k: [steering.path(V[Iok[k]], V[Jok[k]])])
+    out, batch, samples = [], [], []
+    for idx, (i, j) in enumerate(zip(I.tolist(), J.tolist())):
+        p = steering.path(V[i], V[j])
         if len(p.lengths):
             batch.append((i, j, p))
             samples.append(p.sample(step)[0])
-        if len(batch) >= 256 or (idx == len(pairs) - 1 and batch):
+        if batch and (len(batch) >= 256 or idx == len(I) - 1):
             ok = checker.valid(np.concatenate(samples), 0.0)
             ends = np.cumsum([len(x) for x in samples])
-            starts = np.r_[0, ends[:-1]]
             info["edges_checked"] += len(batch)
-            for (bi, bj, bp), a, b in zip(batch, starts, ends):
-                if ok[a:b].all():
-                    info["edges_free"] += 1
-                    edges[(bi, bj)] = (bp.length + cusp_cost * bp.cusps, bp.first_gear, bp.last_gear, bp)
+            out += [e for e, a, b in zip(batch, np.r_[0, ends[:-1]], ends) if ok[a:b].all()]
             batch, samples = [], []
             if time.perf_counter() > deadline:
                 break
-    seq = _dp(n, edges, cusp_cost)
-    pieces = []
-    for i, j in seq:
-        p = edges[(i, j)][3]
-        pieces += subs[i].pieces if p is None else [p]
-    return PathChain(pieces)
-
-
-def _dp(n, edges, cusp_cost):
-    """Cheapest path 0 -> n-1 over (vertex, incoming gear) in the DAG of ``edges``."""
-    INF = math.inf
-    into = {}
-    for (i, j), e in edges.items():
-        into.setdefault(j, []).append((i, e[0], e[1], e[2]))
-    best = [[INF, INF] for _ in range(n)]     # [arrived reversing, arrived forward]
-    back = [[None, None] for _ in range(n)]
-    for j in range(1, n):
-        bj, kj = best[j], back[j]
-        for i, c, g0, g1 in into.get(j, ()):
-            go = 1 if g1 > 0 else 0
-            if i == 0:
-                cands = ((c, 0),)
-            else:
-                bi = best[i]
-                cands = ((bi[0] + c + (cusp_cost if g0 > 0 else 0.0), 0),
-                         (bi[1] + c + (cusp_cost if g0 < 0 else 0.0), 1))
-            for v, gi in cands:
-                if v < bj[go] - 1e-12:
-                    bj[go] = v
-                    kj[go] = (i, gi)
-    j = n - 1
-    g = 0 if best[j][0] < best[j][1] else 1
-    seq = []
-    while j > 0:
-        i, gi = back[j][g]
-        seq.append((i, j))
-        j, g = i, gi
-    return seq[::-1]
+    info["edges_free"] += len(out)
+    return _Edges([e[0] for e in out], [e[1] for e in out], [e[2].length + cusp_cost * e[2].cusps for e in out],
+                  [e[2].first_gear for e in out], [e[2].last_gear for e in out], lambda k: [out[k][2]])
 
 
 def roadmap_shortcut(chain: PathChain, steering, checker, *, seed: int = 0, step: float = 0.05,
                      vertices: int = 60, samples: int = 160, neighbours: int = 12, spread: float | None = None,
-                     cusp_cost: float = 1.0, rounds: int = 3, deadline: float = math.inf):
+                     cusp_cost: float = 1.0, rounds: int = 8, patience: int = 1, deadline: float = math.inf):
     """Escape the path's local minimum with a small roadmap around it.
 
     Vertices are configurations of the path (cusps first, then evenly spaced) and
@@ -290,7 +386,7 @@ def roadmap_shortcut(chain: PathChain, steering, checker, *, seed: int = 0, step
     spread = float(spread or 2.0 * getattr(steering, "radius", 1.0))
     return _improve(chain, lambda ch, info: _roadmap_round(ch, steering, checker, rng, step, vertices, samples,
                                                              neighbours, spread, cusp_cost, info, deadline),
-                    rounds, cusp_cost, deadline)
+                    rounds, cusp_cost, deadline, patience)
 
 
 def _path_vertices(chain, nv):
@@ -304,12 +400,32 @@ def _path_vertices(chain, nv):
     return s, Q
 
 
+def _nearest(steering, V, k):
+    """Rows ``i`` -> the ``k`` rows nearest ``V[i]`` by the steering distance (from ``V[i]`` for a
+    steering that is not reversible), ``-1`` padded; (N, k) int."""
+    from nhplan.planning._edges import DUBINS, REEDS_SHEPP, nearest_by_curve
+    if steering.name in ("reeds-shepp", "dubins"):
+        return nearest_by_curve(np.ascontiguousarray(V[:, :3], dtype=float), k,
+                                REEDS_SHEPP if steering.reversible else DUBINS, float(steering.radius))
+    n = len(V)
+    I, J = np.meshgrid(np.arange(n), np.arange(n), indexing="ij")
+    I, J = I.ravel(), J.ravel()
+    off = I != J
+    D = np.full((n, n), np.inf)
+    D[I[off], J[off]] = steering.distance(V[I[off]], V[J[off]])
+    Dk = np.minimum(D, D.T) if steering.reversible else D
+    out = np.argsort(Dk, axis=1, kind="stable")[:, :k]
+    return np.where(np.isfinite(np.take_along_axis(Dk, out, 1)), out, -1)
+
+
 def _roadmap_round(chain, steering, checker, rng, step, nv, ns, k, spread, cusp_cost, info, deadline):
-    import heapq
     s, P = _path_vertices(chain, nv)
     n_path = len(s)
     # collision-free configurations near the path
     S_path = chain.sample(max(step, chain.length / 400))[0]
+    # a third of the samples around the start and the goal, where parking manoeuvres happen
+    ends = np.array([chain.pieces[0].q0[:3], chain.pieces[-1].q1[:3]])
+    S_path = np.concatenate([S_path, np.repeat(ends, max(1, len(S_path) // 4), axis=0)])
     extra = []
     for _ in range(8):
         if sum(len(e) for e in extra) >= ns:
@@ -327,83 +443,19 @@ def _roadmap_round(chain, steering, checker, rng, step, nv, ns, k, spread, cusp_
     X = np.concatenate(extra)[:ns] if extra else np.zeros((0, 3))
     V = np.concatenate([P, X])
     n = len(V)
-    # k nearest by the steering distance (both directions for non-reversible steering)
-    I, J = np.meshgrid(np.arange(n), np.arange(n), indexing="ij")
-    I, J = I.ravel(), J.ravel()
-    off = I != J
-    I, J = I[off], J[off]
-    D = np.full((n, n), np.inf)
-    D[I, J] = steering.distance(V[I], V[J])
     sym = steering.reversible
-    Dk = np.minimum(D, D.T) if sym else D
-    edges = {}   # (i, j) -> (cost, first gear, last gear, path or None)
-    for a in range(n_path - 1):
-        sub = PathChain(chain.subchain(s[a], s[a + 1]))
-        g = sub.gears()
-        edges[(a, a + 1)] = (sub.length + cusp_cost * sub.cusps, g[0] if g else 1, g[-1] if g else 1,
-                             sub.pieces)
-    want = set()
-    for i in range(n):
-        for j in np.argsort(Dk[i])[:k].tolist():
-            if i == j or not math.isfinite(Dk[i, j]):
-                continue
-            want.add((min(i, j), max(i, j)) if sym else (i, j))
-    want = sorted(want)
-    batch, smp = [], []
-    for idx, (i, j) in enumerate(want):
-        p = steering.path(V[i], V[j])
-        if len(p.lengths):
-            batch.append((i, j, p))
-            smp.append(p.sample(step)[0])
-        if batch and (len(batch) >= 256 or idx == len(want) - 1):
-            ok = checker.valid(np.concatenate(smp), 0.0)
-            ends = np.cumsum([len(x) for x in smp])
-            info["edges_checked"] += len(batch)
-            for (bi, bj, bp), a, b in zip(batch, np.r_[0, ends[:-1]], ends):
-                if not ok[a:b].all():
-                    continue
-                info["edges_free"] += 1
-                c = bp.length + cusp_cost * bp.cusps
-                if (bi, bj) not in edges or edges[(bi, bj)][0] > c:
-                    edges[(bi, bj)] = (c, bp.first_gear, bp.last_gear, [bp])
-                if sym:
-                    rp = bp.reversed()
-                    if (bj, bi) not in edges or edges[(bj, bi)][0] > c:
-                        edges[(bj, bi)] = (c, rp.first_gear, rp.last_gear, [rp])
-            batch, smp = [], []
-            if time.perf_counter() > deadline:
-                return chain
-    out = {}
-    for (i, j), e in edges.items():
-        out.setdefault(i, []).append((j, e))
-    # Dijkstra over (vertex, gear of arrival); gear 0 = at the start, no motion yet
-    goal = n_path - 1
-    dist = {(0, 0): 0.0}
-    prev = {}
-    heap = [(0.0, 0, 0)]
-    end = None
-    while heap:
-        d, v, g = heapq.heappop(heap)
-        if d > dist.get((v, g), math.inf):
-            continue
-        if v == goal:
-            end = (v, g)
-            break
-        for j, (c, g0, g1, _) in out.get(v, ()):
-            nd = d + c + (cusp_cost if g and g != g0 else 0.0)
-            key = (j, g1)
-            if nd < dist.get(key, math.inf) - 1e-12:
-                dist[key] = nd
-                prev[key] = (v, g)
-                heapq.heappush(heap, (nd, j, g1))
-    if end is None:
+    neighbours = _nearest(steering, V, k)
+    g = _Graph(n, chain, s, cusp_cost)
+    want = np.column_stack([np.repeat(np.arange(n), neighbours.shape[1]), neighbours.ravel()])
+    want = want[want[:, 1] >= 0]
+    if sym:                               # one check per pair: the curve is driven either way
+        want = np.sort(want, axis=1)
+    want = np.unique(want, axis=0).reshape(-1, 2)
+    edges = _free_edges(steering, checker, V, want[:, 0], want[:, 1], step, cusp_cost, info, deadline)
+    if time.perf_counter() > deadline:
         return chain
-    seq, key = [], end
-    while key in prev:
-        pv = prev[key]
-        seq.append((pv[0], key[0]))
-        key = pv
-    pieces = []
-    for i, j in reversed(seq):
-        pieces += edges[(i, j)][3]
-    return PathChain(pieces)
+    g.add(edges)
+    if sym:
+        g.add(edges.reversed())
+    return g.route(0, n_path - 1) or chain
+

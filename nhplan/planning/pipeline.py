@@ -240,6 +240,12 @@ CAR_BUDGET = Budget(max_depth=18, max_steers=20000, extra_attempts=0, first_shar
 #: articulated vehicles: a sinusoid costs ~100 x a Reeds-Shepp curve, and a holonomic path whose
 #: lift is poor is better replaced than subdivided deeply
 ARTICULATED_BUDGET = Budget(max_depth=14, max_steers=6000, extra_attempts=4, first_share=0.35)
+#: holonomic paths a restart may draw to find one in a homotopy class not yet optimised, and the
+#: seed stride between them
+HOMOTOPY_TRIES, HOMOTOPY_SEED = 4, 1009
+#: ... and a restart in a class already optimised is made only while the best path costs more than
+#: (1 + ROOM) x the lower bound (the local optima of one class differ by more than noise)
+ROOM = 0.5
 #: a car-steer's holonomic path is the Reeds-Shepp car's path with this x its turning radius
 CAR_STEER_SLACK = 1.3
 
@@ -338,6 +344,7 @@ def _plan(world, vehicle, start, goal, *, planner: str = "auto", time_limit: flo
         if optimize:
             chain = q.optimized(chain, k, rounds=rounds, patience=patience, optimize_time=optimize_time)
         q.keep_if_cheaper(chain)
+        q.note_class(chain)
         if q.at_lower_bound():
             break
     return q.result()
@@ -380,6 +387,10 @@ class _Query:
         self.holo = None
         self.costs = []
         self.k = self.n_attempts = 0
+        # a car's restarts explore homotopy classes (signatures of the paths seen so far)
+        self.classes = [] if vehicle.model == "car" else None
+        self.obstacle_points = None
+        self.exhausted = False
 
     # -- the stages ----------------------------------------------------------------------
     def validate(self, checker, margin):
@@ -408,6 +419,9 @@ class _Query:
     def done(self, k, restarts, optimize) -> bool:
         self.k = k
         if self.best is not None and (k > restarts or not optimize):
+            self.stats.setdefault("stopped", f"{restarts} restarts done" if optimize else "not optimising")
+            return True
+        if self.exhausted:
             return True
         if k and self.hard - time.perf_counter() < self.budget.min_attempt:
             self.stats["restarts_skipped"] = max(0, restarts - k + 1)
@@ -416,14 +430,69 @@ class _Query:
         return False
 
     def feasible_path(self, k):
-        """Attempt ``k`` (see :meth:`_attempt`); None when it failed (the first failure is kept)."""
+        """Attempt ``k`` (see :meth:`_attempt`); None when it failed (the first failure is kept).
+
+        A car's restart (an attempt after a certified path) starts from a holonomic path in a
+        homotopy class no attempt has ended in or started from (:mod:`~nhplan.planning.homotopy`),
+        drawing up to :data:`HOMOTOPY_TRIES` of them; when every one is in a class already
+        optimised, the restarts end (``stats["stopped"]`` says so)."""
+        hp = None
+        if self.classes is not None and self.best is not None and k > 0:
+            hp = self._path_in_new_class(k)
+            if hp is None:
+                self.exhausted = True
+                return None
         chain, self.holo, why = self._attempt(k, self.best is None, k == self.n_attempts - 1,
-                                              self.stats if self.first is None else {})
+                                              self.stats if self.first is None else {}, hp=hp)
         if chain is None:
             self.failure = self.failure or why
         return chain
 
-    def _attempt(self, k, searching, last, stats):
+    def _path_in_new_class(self, k):
+        """A holonomic path whose class is new (see :meth:`feasible_path`), or None."""
+        from nhplan.planning.homotopy import signature
+        room = self.best[0].cost(self.cusp_cost) / max(self._lower_bound(), 1e-9) - 1.0
+        last = None
+        for t in range(HOMOTOPY_TRIES):
+            left = self.hard - time.perf_counter()
+            if left < self.budget.min_attempt:
+                self.stats["stopped"] = "time budget"
+                return None
+            t0 = time.perf_counter()
+            hp = holonomic_path(self.cc, self.start, self.goal, margin=self.margin, space=self.space,
+                                planner=self.planner, time_limit=left, seed=self.seed + k + HOMOTOPY_SEED * t,
+                                direct=False)
+            self.times["global"] += time.perf_counter() - t0
+            self.stats["homotopy_tries"] = self.stats.get("homotopy_tries", 0) + 1
+            if hp.states is None:
+                continue
+            if self._new_class(signature(hp.states, self.obstacle_points)):
+                return hp
+            last = hp
+        if last is not None and room > ROOM:
+            return last           # no new class, but the lower bound leaves room: the same class again
+        self.stats["stopped"] = (f"restarts: {HOMOTOPY_TRIES} holonomic paths all in homotopy classes already "
+                                 f"optimised, and the best path is within {ROOM:.0%} of the lower bound")
+        return None
+
+    def _new_class(self, sig) -> bool:
+        from nhplan.planning.homotopy import same_class
+        return not any(same_class(sig, c) for c in self.classes)
+
+    def note_class(self, chain):
+        """Remember the classes of this attempt's holonomic path and of its optimised path."""
+        if self.classes is None:
+            return
+        from nhplan.planning.homotopy import obstacle_points, signature
+        if self.obstacle_points is None:
+            self.obstacle_points = obstacle_points(self.world)
+        for xy in ((self.holo,) if self.holo is not None else ()) + (chain.sample(0.25)[0],):
+            sig = signature(xy, self.obstacle_points)
+            if self._new_class(sig):
+                self.classes.append(sig)
+        self.stats["classes"] = len(self.classes)
+
+    def _attempt(self, k, searching, last, stats, hp=None):
         """Attempt ``k``: holonomic path -> lift -> subdivide; or, for a steering that is not locally
         controllable, OMPL in its own space. ``searching``: no attempt has succeeded yet; ``last``:
         this is the last attempt. Returns ``(chain, holonomic states, None)`` or
@@ -455,8 +524,9 @@ class _Query:
                 runs = reeds_shepp_runs(space, r.samples, r.gear, car.min_turning_radius)
                 raw, iterations = len(r.samples), 0
         if runs is None:
-            hp = holonomic_path(cc, start, goal, margin=margin, space=space, planner=planner,
-                                time_limit=max(hard - time.perf_counter(), 0.1), seed=seed + k, direct=k == 0)
+            if hp is None:
+                hp = holonomic_path(cc, start, goal, margin=margin, space=space, planner=planner,
+                                    time_limit=max(hard - time.perf_counter(), 0.1), seed=seed + k, direct=k == 0)
             if hp.states is None:
                 times["global"] += time.perf_counter() - t0
                 return None, None, (PlanStatus.TIMEOUT if hp.status == "timeout" else PlanStatus.NO_PATH,
@@ -506,7 +576,9 @@ class _Query:
         if time.perf_counter() > cap:
             self.stats["time_capped"] = True
         self.times["optimize"] += time.perf_counter() - t0
-        self.stats.setdefault("optimization", info)
+        info["attempt"] = k
+        info["time_s"] = time.perf_counter() - t0
+        self.stats.setdefault("optimization", []).append(info)
         return chain
 
     def at_lower_bound(self) -> bool:
@@ -517,12 +589,16 @@ class _Query:
         says so."""
         if self.best is None or not self.steer.reversible or self.vehicle.model != "car":
             return False
-        if "lower_bound" not in self.stats:
-            self.stats["lower_bound"] = float(self.steer.distance(self.start, self.goal))
-        if self.best[0].cost(self.cusp_cost) <= self.stats["lower_bound"] * (1 + LOWER_BOUND_TOLERANCE) + 1e-9:
+        if self.best[0].cost(self.cusp_cost) <= self._lower_bound() * (1 + LOWER_BOUND_TOLERANCE) + 1e-9:
             self.stats["stopped"] = "lower bound: the Reeds-Shepp distance (no path is shorter)"
             return True
         return False
+
+    def _lower_bound(self) -> float:
+        """The car's Reeds-Shepp distance from start to goal (recorded in ``stats["lower_bound"]``)."""
+        if "lower_bound" not in self.stats:
+            self.stats["lower_bound"] = float(self.steer.distance(self.start, self.goal))
+        return self.stats["lower_bound"]
 
     def keep_if_cheaper(self, chain):
         c = chain.cost(self.cusp_cost)

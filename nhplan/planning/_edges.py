@@ -1,0 +1,323 @@
+"""Compiled batches of local paths for the shortcut stages: many (start, end) pairs solved,
+measured and collision-checked in one call, without a Python object per pair.
+
+The vertex and roadmap shortcuts (:mod:`~nhplan.planning.optimize`) weigh thousands of
+candidate edges per round; building a :class:`~nhplan.steering.base.LocalPath` and a sample
+array for each took most of ``plan()``'s time. Here the curve is solved (Reeds-Shepp or Dubins,
+the same kernels as the steering), sampled every ``step`` metres exactly as
+:func:`~nhplan.steering._kernels.sample_segments` samples it, and each sample tested against the
+fast check's clearance field (bounding disk first, then the cover disks, the same test as
+``CollisionChecker.valid``), stopping at the first sample that may collide. Only the edges a
+stage keeps become local paths.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit, prange
+
+from nhplan.collision import _at
+from nhplan.steering._kernels import DUBINS_TYPES, RS_TYPES, _local, dubins_solve, rs_solve
+
+#: the curve families the kernel solves
+REEDS_SHEPP, DUBINS = 0, 1
+
+
+@njit(cache=True, inline="always")
+def _free(px, py, th, S, nx, ny, x0, y0, inv, bdx, bdr, dx, dy, dr, m):
+    c, s = math.cos(th), math.sin(th)
+    if _at(S, nx, ny, x0, y0, inv, px + bdx * c, py + bdx * s) > bdr + m:
+        return True
+    for q in range(len(dr)):
+        if not _at(S, nx, ny, x0, y0, inv, px + dx[q] * c - dy[q] * s, py + dx[q] * s + dy[q] * c) > dr[q] + m:
+            return False
+    return True
+
+
+@njit(cache=True, inline="always")
+def _room(px, py, th, S, nx, ny, x0, y0, inv, bdx, bdr, dx, dy, dr, m, r):
+    """Arc length (m) the body provably stays free from this pose on any curve of radius >= r:
+    -1 when the fast check refuses the pose. The field is a lower bound on the distance to the
+    obstacles and 1-Lipschitz, and a disk's centre at distance c from the reference point moves at
+    most 1 + c / r metres per metre of arc, so a disk with room e to spare stays free for
+    e / (1 + c / r) m."""
+    cs, sn = math.cos(th), math.sin(th)
+    e = _at(S, nx, ny, x0, y0, inv, px + bdx * cs, py + bdx * sn) - bdr - m
+    if e > 0.0:
+        return e / (1.0 + abs(bdx) / r)
+    best = np.inf
+    for q in range(len(dr)):
+        e = _at(S, nx, ny, x0, y0, inv, px + dx[q] * cs - dy[q] * sn, py + dx[q] * sn + dy[q] * cs) - dr[q] - m
+        if not e > 0.0:
+            return -1.0
+        e = e / (1.0 + math.sqrt(dx[q] * dx[q] + dy[q] * dy[q]) / r)
+        if e < best:
+            best = e
+    return best
+
+
+@njit(cache=True, inline="always")
+def _edge(ax, ay, ath, bx, by, bth, family, r, step, check, S, nx, ny, x0, y0, inv, bdx, bdr, dx, dy, dr, m):
+    """One pair: (length, cusps, first gear, last gear, free); see :func:`curve_edges`."""
+    seg = np.zeros(5)
+    if family == REEDS_SHEPP:
+        lx, ly, phi = _local(ax, ay, ath, bx, by, bth, r)
+        typ, _ = rs_solve(lx, ly, phi, seg)
+        codes = RS_TYPES[typ]
+        nseg = 5
+    else:
+        typ, _ = dubins_solve(ax, ay, ath, bx, by, bth, r, seg)
+        if typ < 0:
+            return np.inf, 0, 1, 1, False
+        codes = DUBINS_TYPES[typ]
+        nseg = 3
+    total = 0.0
+    last = 0
+    first = 0
+    nc = 0
+    for i in range(nseg):
+        l = seg[i] * r
+        if codes[i] == 0 or abs(l) < 1e-12:          # as the steering's unpacking drops them
+            continue
+        total += abs(l)
+        g = 1 if l > 0 else -1
+        if first == 0:
+            first = g
+        elif g != last:
+            nc += 1
+        last = g
+    if first == 0:
+        first = last = 1
+    if not check:
+        return total, nc, first, last, False
+    ok = (_free(ax, ay, ath, S, nx, ny, x0, y0, inv, bdx, bdr, dx, dy, dr, m)
+          and _free(bx, by, bth, S, nx, ny, x0, y0, inv, bdx, bdr, dx, dy, dr, m))
+    x, y, th = ax, ay, ath
+    skip = 0.0           # arc length (m) ahead that is known free
+    for i in range(nseg):
+        if not ok:
+            break
+        l = seg[i] * r
+        c = codes[i]
+        if c == 0 or abs(l) < 1e-12:
+            continue
+        ns = max(1, int(math.ceil(abs(l) / step - 1e-9)))
+        h = abs(l) / ns
+        for j in range(1, ns + 1):
+            d = l * j / ns
+            if c == 2:
+                px, py, pt = x + d * math.cos(th), y + d * math.sin(th), th
+            elif c == 1:
+                ph = d / r
+                px = x + r * (math.sin(th + ph) - math.sin(th))
+                py = y - r * (math.cos(th + ph) - math.cos(th))
+                pt = th + ph
+            else:
+                ph = -d / r
+                px = x - r * (math.sin(th + ph) - math.sin(th))
+                py = y + r * (math.cos(th + ph) - math.cos(th))
+                pt = th + ph
+            skip -= h
+            if skip <= 0.0:
+                skip = _room(px, py, pt, S, nx, ny, x0, y0, inv, bdx, bdr, dx, dy, dr, m, r)
+                if skip < 0.0:
+                    ok = False
+                    break
+            if j == ns:
+                x, y, th = px, py, pt
+    return total, nc, first, last, ok
+
+
+@njit(cache=True, nogil=True)
+def curve_edges_serial(q0, q1, family, r, step, check, S, nx, ny, x0, y0, inv, bdx, bdr, dx, dy, dr, m):
+    n = q0.shape[0]
+    length = np.empty(n)
+    cusps = np.zeros(n, dtype=np.int64)
+    g_first = np.ones(n, dtype=np.int64)
+    g_last = np.ones(n, dtype=np.int64)
+    free = np.zeros(n, dtype=np.bool_)
+    for k in range(n):
+        length[k], cusps[k], g_first[k], g_last[k], free[k] = _edge(
+            q0[k, 0], q0[k, 1], q0[k, 2], q1[k, 0], q1[k, 1], q1[k, 2], family, r, step, check[k],
+            S, nx, ny, x0, y0, inv, bdx, bdr, dx, dy, dr, m)
+    return length, cusps, g_first, g_last, free
+
+
+@njit(cache=True, nogil=True, parallel=True)
+def curve_edges_parallel(q0, q1, family, r, step, check, S, nx, ny, x0, y0, inv, bdx, bdr, dx, dy, dr, m):
+    n = q0.shape[0]
+    length = np.empty(n)
+    cusps = np.zeros(n, dtype=np.int64)
+    g_first = np.ones(n, dtype=np.int64)
+    g_last = np.ones(n, dtype=np.int64)
+    free = np.zeros(n, dtype=np.bool_)
+    for k in prange(n):
+        length[k], cusps[k], g_first[k], g_last[k], free[k] = _edge(
+            q0[k, 0], q0[k, 1], q0[k, 2], q1[k, 0], q1[k, 1], q1[k, 2], family, r, step, check[k],
+            S, nx, ny, x0, y0, inv, bdx, bdr, dx, dy, dr, m)
+    return length, cusps, g_first, g_last, free
+
+
+#: batches at least this large are split over the cores (a thread start costs tens of microseconds)
+PARALLEL_BATCH = 256
+
+
+def curve_edges(q0, q1, family, r, step, check, *field):
+    """For rows ``k`` of ``q0``, ``q1`` (N, 3): the shortest curve's length (m), cusps, first and
+    last gear, and - where ``check[k]`` - whether it is free (else False): every sample every
+    ``step`` m passes the fast check, except those :func:`_room` proves free from an earlier
+    sample, which are skipped. ``field``: ``CollisionChecker.kernel_args``."""
+    f = curve_edges_parallel if len(q0) >= PARALLEL_BATCH else curve_edges_serial
+    return f(q0, q1, family, r, step, check, *field)
+
+
+@njit(cache=True, nogil=True)
+def nearest_by_curve(V, k, family, r):
+    """For each row ``i`` of ``V`` (N, 3): the ``k`` rows nearest by the curve length from ``V[i]``
+    (Reeds-Shepp: symmetric; Dubins: from ``i`` to them), ``-1`` where fewer exist; (N, k).
+
+    Exact, and far cheaper than all N^2 lengths: every curve is at least as long as the plane
+    distance between its ends and as ``r`` times the heading change (wrapped to [-pi, pi]: the
+    heading turns only on arcs, at 1/r per metre), so the candidates are visited in order of the
+    larger of the two and the search stops as soon as it reaches the k-th best length found."""
+    n = V.shape[0]
+    out = np.full((n, k), -1, dtype=np.int64)
+    best = np.empty(k)
+    seg = np.zeros(5)
+    e = np.empty(n)
+    for i in range(n):
+        for j in range(n):
+            dth = (V[j, 2] - V[i, 2] + math.pi) % (2.0 * math.pi) - math.pi
+            e[j] = max(math.hypot(V[j, 0] - V[i, 0], V[j, 1] - V[i, 1]), r * abs(dth) * (1.0 - 1e-12))
+        order = np.argsort(e, kind="mergesort")
+        best[:] = np.inf
+        idx = out[i]
+        for t in range(n):
+            j = order[t]
+            if j == i:
+                continue
+            if e[j] >= best[k - 1]:
+                break
+            if family == REEDS_SHEPP:
+                lx, ly, phi = _local(V[i, 0], V[i, 1], V[i, 2], V[j, 0], V[j, 1], V[j, 2], r)
+                _, L = rs_solve(lx, ly, phi, seg)
+            else:
+                _, L = dubins_solve(V[i, 0], V[i, 1], V[i, 2], V[j, 0], V[j, 1], V[j, 2], r, seg)
+            d = r * L
+            if not d < best[k - 1]:
+                continue
+            p = k - 1                     # insertion into the sorted k best
+            while p > 0 and best[p - 1] > d:
+                best[p] = best[p - 1]
+                idx[p] = idx[p - 1]
+                p -= 1
+            best[p] = d
+            idx[p] = j
+    return out
+
+
+@njit(cache=True, nogil=True)
+def cheapest_route(n, I, J, C, G0, G1, cusp_cost, source, goal):
+    """Dijkstra over (vertex, gear of arrival) for edges ``I[e] -> J[e]`` of cost ``C[e]`` that
+    leave in gear ``G0[e]`` and arrive in ``G1[e]`` (+1/-1): a change of gear at a vertex (a
+    cusp) costs ``cusp_cost``; the source is left in any gear. Returns the edges of the cheapest
+    route from ``source`` to ``goal`` in order, or an empty array when there is none.
+
+    Dense (no heap): the graphs here have a few hundred vertices."""
+    m = I.shape[0]
+    first = np.zeros(n + 1, dtype=np.int64)
+    for e in range(m):
+        first[I[e] + 1] += 1
+    for v in range(n):
+        first[v + 1] += first[v]
+    adj = np.empty(m, dtype=np.int64)
+    fill = first[:n].copy()
+    for e in range(m):
+        adj[fill[I[e]]] = e
+        fill[I[e]] += 1
+    N = 3 * n                                   # state 3 v + gear + 1; gear 0: not moved yet
+    dist = np.full(N, np.inf)
+    via = np.full(N, -1, dtype=np.int64)
+    back = np.full(N, -1, dtype=np.int64)
+    done = np.zeros(N, dtype=np.bool_)
+    dist[3 * source + 1] = 0.0
+    end = -1
+    for _ in range(N):
+        u = -1
+        du = np.inf
+        for x in range(N):
+            if not done[x] and dist[x] < du:
+                du = dist[x]
+                u = x
+        if u < 0:
+            break
+        done[u] = True
+        v, g = u // 3, u % 3 - 1
+        if v == goal:
+            end = u
+            break
+        for t in range(first[v], first[v + 1]):
+            e = adj[t]
+            nd = du + C[e] + (cusp_cost if g != 0 and g != G0[e] else 0.0)
+            w = 3 * J[e] + G1[e] + 1
+            if nd < dist[w] - 1e-12:
+                dist[w] = nd
+                via[w] = e
+                back[w] = u
+    if end < 0:
+        return np.empty(0, dtype=np.int64)
+    k = 0
+    x = end
+    while via[x] >= 0:
+        k += 1
+        x = back[x]
+    out = np.empty(k, dtype=np.int64)
+    x = end
+    while via[x] >= 0:
+        k -= 1
+        out[k] = via[x]
+        x = back[x]
+    return out
+
+
+class EdgeBatch:
+    """Edges ``(i, j)`` between rows of ``V``, solved and checked by :func:`curve_edges`.
+
+    Attributes
+    ----------
+    length, cusps, first_gear, last_gear : ndarray (K,)
+    free : ndarray (K,) bool
+    """
+
+    def __init__(self, steering, checker, V, I, J, step, check=True):
+        V = np.ascontiguousarray(V[:, :3], dtype=float)
+        a, b = np.ascontiguousarray(V[I]), np.ascontiguousarray(V[J])
+        args = checker.kernel_args(0.0)
+        fam = REEDS_SHEPP if steering.reversible else DUBINS
+        chk = np.full(len(a), bool(check))
+        self.length, self.cusps, self.first_gear, self.last_gear, self.free = curve_edges(
+            a, b, fam, float(steering.radius), float(step), chk, *args)
+
+
+def batch_supported(steering, checker) -> bool:
+    """Whether :class:`EdgeBatch` serves this steering and vehicle: Reeds-Shepp or Dubins curves,
+    and a vehicle of one body whose validity is its collision check alone."""
+    return getattr(steering, "name", "") in ("reeds-shepp", "dubins") and checker.kernel_args(0.0) is not None
+
+
+def warm_up() -> float:
+    import time
+    t = time.perf_counter()
+    q = np.zeros((1, 3))
+    S = np.ones(4, dtype=np.float32)       # the field's safe copy is float32
+    e = np.zeros(1)
+    for fam in (REEDS_SHEPP, DUBINS):
+        nearest_by_curve(np.zeros((3, 3)), 2, fam, 1.0)
+        for f in (curve_edges_serial, curve_edges_parallel):
+            f(q, q + 1.0, fam, 1.0, 0.1, np.ones(1, dtype=np.bool_), S, 2, 2, 0.0, 0.0, 1.0, 0.0, 0.1,
+              e, e, e + 0.1, 0.0)
+    z = np.zeros(1, dtype=np.int64)
+    cheapest_route(2, z, z + 1, np.ones(1), z + 1, z + 1, 1.0, 0, 1)
+    return time.perf_counter() - t

@@ -1,0 +1,89 @@
+"""The compiled edge batches of the shortcut stages against the steering's own local paths and the
+checks they stand for: the same curve (length, cusps, gears), a free edge free by the exact check
+at dense samples, a refused edge refused by the fast check at one of its samples, and the nearest
+neighbours equal to a brute-force search."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from hypothesis import given, settings, strategies as st
+
+from conftest import random_world
+from nhplan.collision import CollisionChecker
+from nhplan.planning._edges import DUBINS, REEDS_SHEPP, EdgeBatch, batch_supported, nearest_by_curve
+from nhplan.steering import Dubins, ReedsShepp
+from nhplan.vehicles import Vehicle
+
+CAR = Vehicle.preset("car")
+WORLD = random_world(3, size=30.0, n_rect=20, n_circ=8)
+CC = CollisionChecker(WORLD, CAR)
+STEERINGS = [ReedsShepp(CAR.min_turning_radius), Dubins(CAR.min_turning_radius)]
+
+
+def _free_states(rng, n):
+    out = []
+    while len(out) < n:
+        q = np.column_stack([rng.uniform(0, 30, 4 * n), rng.uniform(0, 30, 4 * n), rng.uniform(-np.pi, np.pi, 4 * n)])
+        out.extend(q[CC.valid(q, 0.0)])
+    return np.array(out[:n])
+
+
+@pytest.mark.parametrize("steer", STEERINGS, ids=lambda s: s.name)
+@settings(max_examples=40, deadline=None)
+@given(seed=st.integers(0, 10_000))
+def test_the_batch_solves_the_steerings_curve(steer, seed):
+    rng = np.random.default_rng(seed)
+    V = np.column_stack([rng.uniform(-15, 15, 40), rng.uniform(-15, 15, 40), rng.uniform(-7, 7, 40)])
+    I, J = rng.integers(0, 40, 60), rng.integers(0, 40, 60)
+    eb = EdgeBatch(steer, CC, V, I, J, 0.05, check=False)
+    for k in range(len(I)):
+        p = steer.path(V[I[k]], V[J[k]])
+        assert eb.length[k] == pytest.approx(p.length, abs=1e-6)
+        if p.length > 1e-9:
+            assert (eb.cusps[k], eb.first_gear[k], eb.last_gear[k]) == (p.cusps, p.first_gear, p.last_gear)
+    assert not eb.free.any()                     # nothing checked, nothing called free
+
+
+@pytest.mark.parametrize("steer", STEERINGS, ids=lambda s: s.name)
+@pytest.mark.parametrize("seed", range(3))
+def test_free_means_free_and_refused_means_a_sample_fails(steer, seed):
+    rng = np.random.default_rng(seed)
+    V = _free_states(rng, 60)
+    I, J = np.triu_indices(60, 1)
+    near = np.hypot(*(V[I, :2] - V[J, :2]).T) < 9.0
+    I, J = I[near], J[near]
+    eb = EdgeBatch(steer, CC, V, I, J, 0.05)
+    assert 0 < eb.free.sum() < len(I)            # the scene has both kinds
+    for k in range(len(I)):
+        p = steer.path(V[I[k]], V[J[k]])
+        if eb.free[k]:
+            # sound beyond its samples: dense states (5 x finer) free by the exact check
+            assert CC.exact_valid(p.sample(0.01)[0]).all()
+        else:
+            assert not CC.valid(p.sample(0.05)[0], 0.0).all()
+
+
+def test_only_curve_steerings_of_one_body_are_batched():
+    from nhplan.steering.vehicle import ChainedSteering
+    truck = Vehicle.preset("truck-trailer")
+    assert batch_supported(STEERINGS[0], CC) and batch_supported(STEERINGS[1], CC)
+    assert not batch_supported(ChainedSteering(truck), CollisionChecker(WORLD, truck))
+    assert not batch_supported(STEERINGS[0], CollisionChecker(WORLD, truck))
+
+
+@pytest.mark.parametrize("steer", STEERINGS, ids=lambda s: s.name)
+@settings(max_examples=30, deadline=None)
+@given(seed=st.integers(0, 10_000), k=st.integers(1, 15), n=st.integers(1, 60))
+def test_nearest_by_curve_is_the_brute_force_answer(steer, seed, k, n):
+    rng = np.random.default_rng(seed)
+    V = np.column_stack([rng.uniform(0, 10, n), rng.uniform(0, 10, n), rng.uniform(-np.pi, np.pi, n)])
+    fam = REEDS_SHEPP if steer.reversible else DUBINS
+    out = nearest_by_curve(V, k, fam, steer.radius)
+    for i in range(n):
+        d = np.array([steer.distance(V[i], V[j]) if j != i else np.inf for j in range(n)])
+        want = np.sort(d)[:k]
+        want = want[np.isfinite(want)]
+        got = out[i][out[i] >= 0]
+        assert i not in got and len(set(got.tolist())) == len(got)
+        assert np.allclose(np.sort(d[got]), want, atol=1e-9)
