@@ -495,5 +495,7 @@ def warm_up() -> float:
     cc.segment_free(s[0], s[0] + 0.01, 1.0, 0.05, 0.0)
     from nhplan.planning._edges import warm_up as edges_warm_up
     edges_warm_up()
+    from nhplan.planning.approach import warm_up as approach_warm_up
+    approach_warm_up()
     _warm.append(True)
     return time.perf_counter() - t

@@ -173,49 +173,59 @@ def curve_edges(q0, q1, family, r, step, check, *field):
     return f(q0, q1, family, r, step, check, *field)
 
 
-@njit(cache=True, nogil=True)
-def nearest_by_curve(V, k, family, r):
-    """For each row ``i`` of ``V`` (N, 3): the ``k`` rows nearest by the curve length from ``V[i]``
-    (Reeds-Shepp: symmetric; Dubins: from ``i`` to them), ``-1`` where fewer exist; (N, k).
+@njit(cache=True, nogil=True, parallel=True)
+def nearest_among(A, B, k, family, r, same):
+    """For each row ``i`` of ``A`` (N, 3): the ``k`` rows of ``B`` (M, 3) nearest by the curve
+    length from ``A[i]`` (Reeds-Shepp: symmetric; Dubins: from ``A[i]`` to them), ``-1`` where
+    fewer exist; (N, k). ``same``: ``A`` is ``B`` (a row is not its own neighbour).
 
-    Exact, and far cheaper than all N^2 lengths: every curve is at least as long as the plane
+    Exact, and far cheaper than all N M lengths: every curve is at least as long as the plane
     distance between its ends and as ``r`` times the heading change (wrapped to [-pi, pi]: the
     heading turns only on arcs, at 1/r per metre), so the candidates are visited in order of the
     larger of the two and the search stops as soon as it reaches the k-th best length found."""
-    n = V.shape[0]
+    n = A.shape[0]
     out = np.full((n, k), -1, dtype=np.int64)
-    best = np.empty(k)
-    seg = np.zeros(5)
-    e = np.empty(n)
-    for i in range(n):
-        for j in range(n):
-            dth = (V[j, 2] - V[i, 2] + math.pi) % (2.0 * math.pi) - math.pi
-            e[j] = max(math.hypot(V[j, 0] - V[i, 0], V[j, 1] - V[i, 1]), r * abs(dth) * (1.0 - 1e-12))
-        order = np.argsort(e, kind="mergesort")
-        best[:] = np.inf
-        idx = out[i]
-        for t in range(n):
-            j = order[t]
-            if j == i:
-                continue
-            if e[j] >= best[k - 1]:
-                break
-            if family == REEDS_SHEPP:
-                lx, ly, phi = _local(V[i, 0], V[i, 1], V[i, 2], V[j, 0], V[j, 1], V[j, 2], r)
-                _, L = rs_solve(lx, ly, phi, seg)
-            else:
-                _, L = dubins_solve(V[i, 0], V[i, 1], V[i, 2], V[j, 0], V[j, 1], V[j, 2], r, seg)
-            d = r * L
-            if not d < best[k - 1]:
-                continue
-            p = k - 1                     # insertion into the sorted k best
-            while p > 0 and best[p - 1] > d:
-                best[p] = best[p - 1]
-                idx[p] = idx[p - 1]
-                p -= 1
-            best[p] = d
-            idx[p] = j
+    for i in prange(n):
+        _nearest_row(A, B, i, k, family, r, same, out[i])
     return out
+
+
+@njit(cache=True, nogil=True)
+def _nearest_row(A, B, i, k, family, r, same, idx):
+    nb = B.shape[0]
+    best = np.full(k, np.inf)
+    seg = np.zeros(5)
+    e = np.empty(nb)
+    for j in range(nb):
+        dth = (B[j, 2] - A[i, 2] + math.pi) % (2.0 * math.pi) - math.pi
+        e[j] = max(math.hypot(B[j, 0] - A[i, 0], B[j, 1] - A[i, 1]), r * abs(dth) * (1.0 - 1e-12))
+    order = np.argsort(e, kind="mergesort")
+    for t in range(nb):
+        j = order[t]
+        if same and j == i:
+            continue
+        if e[j] >= best[k - 1]:
+            break
+        if family == REEDS_SHEPP:
+            lx, ly, phi = _local(A[i, 0], A[i, 1], A[i, 2], B[j, 0], B[j, 1], B[j, 2], r)
+            _, L = rs_solve(lx, ly, phi, seg)
+        else:
+            _, L = dubins_solve(A[i, 0], A[i, 1], A[i, 2], B[j, 0], B[j, 1], B[j, 2], r, seg)
+        d = r * L
+        if not d < best[k - 1]:
+            continue
+        p = k - 1                     # insertion into the sorted k best
+        while p > 0 and best[p - 1] > d:
+            best[p] = best[p - 1]
+            idx[p] = idx[p - 1]
+            p -= 1
+        best[p] = d
+        idx[p] = j
+
+
+def nearest_by_curve(V, k, family, r):
+    """:func:`nearest_among` of the rows of ``V`` among themselves."""
+    return nearest_among(V, V, k, family, r, True)
 
 
 @njit(cache=True, nogil=True)
@@ -314,7 +324,7 @@ def warm_up() -> float:
     S = np.ones(4, dtype=np.float32)       # the field's safe copy is float32
     e = np.zeros(1)
     for fam in (REEDS_SHEPP, DUBINS):
-        nearest_by_curve(np.zeros((3, 3)), 2, fam, 1.0)
+        nearest_among(np.zeros((3, 3)), np.zeros((3, 3)), 2, fam, 1.0, True)
         for f in (curve_edges_serial, curve_edges_parallel):
             f(q, q + 1.0, fam, 1.0, 0.1, np.ones(1, dtype=np.bool_), S, 2, 2, 0.0, 0.0, 1.0, 0.0, 0.1,
               e, e, e + 0.1, 0.0)

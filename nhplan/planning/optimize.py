@@ -40,7 +40,10 @@ def optimize(chain: PathChain, steering, space, checker, *, seed: int = 0, step:
     t0, c0 = time.perf_counter(), chain.cost(cusp_cost)
     o, vinfo = vertex_shortcut(chain, steering, checker, step=step, cusp_cost=cusp_cost, deadline=deadline)
     t1 = time.perf_counter()
-    o, rinfo = roadmap_shortcut(o, steering, checker, seed=seed, step=step, cusp_cost=cusp_cost, deadline=deadline)
+    trees = manoeuvre_trees(chain, steering, checker, step=step)
+    o, rinfo = roadmap_shortcut(o, steering, checker, seed=seed, step=step, cusp_cost=cusp_cost, deadline=deadline,
+                                trees=trees)
+    rinfo["manoeuvre_trees"] = [len(t) for t in trees]
     t2 = time.perf_counter()
     o, sst = shortcut(o, steering, checker, seed=seed, step=step, rounds=rounds, patience=patience,
                       cusp_cost=cusp_cost, deadline=deadline)
@@ -50,6 +53,19 @@ def optimize(chain: PathChain, steering, space, checker, *, seed: int = 0, step:
     return o, {"vertex": vinfo, "roadmap": rinfo,
                "random": {"attempts": sst.attempts, "accepted": sst.accepted, "stopped": sst.stopped,
                           "cost": [rinfo["cost"][1], o.cost(cusp_cost)], "time_s": t3 - t2}}
+
+
+def manoeuvre_trees(chain, steering, checker, *, step):
+    """:func:`~nhplan.planning.approach.manoeuvre_tree` of the path's start and of its goal, for
+    those closer than :data:`~nhplan.planning.approach.TIGHT_CLEARANCE` to an obstacle (where the
+    manoeuvres are); none for a steering the compiled checks do not serve."""
+    from nhplan.planning._edges import batch_supported
+    from nhplan.planning.approach import TIGHT_CLEARANCE, manoeuvre_tree
+    if not len(chain) or not batch_supported(steering, checker):
+        return []
+    ends = [chain.pieces[0].q0[:3], chain.pieces[-1].q1[:3]]
+    return [manoeuvre_tree(q, steering, checker, step=step) for q in ends
+            if float(np.min(checker.clearance(q))) < TIGHT_CLEARANCE]
 
 
 def shortcut_ends(chain: PathChain, steering, space, checker, *, step, cusp_cost, seed, rounds: int = 60,
@@ -278,8 +294,15 @@ def _vertex_round(chain, steering, checker, step, nv, cusp_cost, info, deadline)
     I, J = np.triu_indices(n, 2)
     d = steering.distance(Q[I], Q[J])
     keep = d < (s[J] - s[I]) - 1e-6
-    g.add(_free_edges(steering, checker, Q, I[keep], J[keep], step, cusp_cost, info, deadline))
+    g.add(_free_edges(steering, checker, Q, I[keep], J[keep], step, cusp_cost, info, deadline,
+                      bound=_bounds(steering, Q, chain.cost(cusp_cost))))
     return g.route(0, n - 1) or chain
+
+
+def _bounds(steering, V, cost):
+    """``(to_start, to_goal, cost)`` for :func:`_free_edges`: the steering distance from ``V[0]``
+    (the start) to every vertex and from every vertex to ``V[-1]`` (the goal)."""
+    return (steering.distance(V[0], V), steering.distance(V, V[-1]), cost)
 
 
 class _Edges:
@@ -333,12 +356,28 @@ class _Graph:
         return PathChain(pieces)
 
 
-def _free_edges(steering, checker, V, I, J, step, cusp_cost, info, deadline) -> _Edges:
+def _free_edges(steering, checker, V, I, J, step, cusp_cost, info, deadline, bound=None,
+                both_ways=False) -> _Edges:
     """The collision-free local paths ``V[i] -> V[j]`` among the pairs ``(I[k], J[k])``.
     Compiled in one batch where the steering and vehicle allow
-    (:mod:`~nhplan.planning._edges`), else path by path in batches of 256."""
+    (:mod:`~nhplan.planning._edges`), else path by path in batches of 256.
+
+    ``bound = (to_start, to_goal, cost)``: lower bounds on the cost from the start to each vertex
+    and from each vertex to the goal (the steering distance: no path is shorter), and the cost of
+    the path the round must beat. An edge no route through which can beat it
+    (``to_start[i] + cost(i, j) + to_goal[j] >= cost``, either way round when ``both_ways``) is
+    dropped before its collision check (``info["edges_pruned"]``): it cannot change the answer."""
     from nhplan.planning._edges import EdgeBatch, batch_supported
     I, J = np.asarray(I, dtype=np.int64), np.asarray(J, dtype=np.int64)
+    if batch_supported(steering, checker) and len(I) and bound is not None:
+        to_start, to_goal, best = bound
+        eb = EdgeBatch(steering, checker, V, I, J, step, check=False)
+        via = to_start[I] + eb.length + to_goal[J]
+        if both_ways:
+            via = np.minimum(via, to_start[J] + eb.length + to_goal[I])
+        useful = via < best - 1e-9
+        info["edges_pruned"] = info.get("edges_pruned", 0) + int((~useful).sum())
+        I, J = I[useful], J[useful]
     if batch_supported(steering, checker) and len(I):
         eb = EdgeBatch(steering, checker, V, I, J, step)
         info["edges_checked"] += len(I)
@@ -368,7 +407,8 @@ def _free_edges(steering, checker, V, I, J, step, cusp_cost, info, deadline) -> 
 
 def roadmap_shortcut(chain: PathChain, steering, checker, *, seed: int = 0, step: float = 0.05,
                      vertices: int = 60, samples: int = 160, neighbours: int = 12, spread: float | None = None,
-                     cusp_cost: float = 1.0, rounds: int = 8, patience: int = 1, deadline: float = math.inf):
+                     cusp_cost: float = 1.0, rounds: int = 8, patience: int = 1, deadline: float = math.inf,
+                     trees=()):
     """Escape the path's local minimum with a small roadmap around it.
 
     Vertices are configurations of the path (cusps first, then evenly spaced) and
@@ -380,12 +420,13 @@ def roadmap_shortcut(chain: PathChain, steering, checker, *, seed: int = 0, step
     the cheapest route; the path's own stretches between its vertices are edges
     too, so the result is never worse. Repeated around the new path for
     ``rounds`` while it improves. This is what finds a three-point turn where the
-    holonomic path turned on the spot.
+    holonomic path turned on the spot. ``trees`` (:class:`~nhplan.planning.approach.ManoeuvreTree`)
+    join the roadmap: their nodes as vertices, their arcs as edges.
     """
     rng = np.random.default_rng(seed + ROADMAP_SEED_OFFSET)
     spread = float(spread or 2.0 * getattr(steering, "radius", 1.0))
     return _improve(chain, lambda ch, info: _roadmap_round(ch, steering, checker, rng, step, vertices, samples,
-                                                             neighbours, spread, cusp_cost, info, deadline),
+                                                             neighbours, spread, cusp_cost, info, deadline, trees),
                     rounds, cusp_cost, deadline, patience)
 
 
@@ -418,7 +459,25 @@ def _nearest(steering, V, k):
     return np.where(np.isfinite(np.take_along_axis(Dk, out, 1)), out, -1)
 
 
-def _roadmap_round(chain, steering, checker, rng, step, nv, ns, k, spread, cusp_cost, info, deadline):
+def _nearest_across(steering, V, A, B, k):
+    """Pairs ``(a, b)``: each ``a`` of ``A`` with its ``k`` nearest ``b`` of ``B`` by the steering
+    distance (from ``a`` for a steering that is not reversible), (M, 2) int."""
+    from nhplan.planning._edges import DUBINS, REEDS_SHEPP, nearest_among
+    if not len(A) or not len(B):
+        return np.zeros((0, 2), dtype=np.int64)
+    if steering.name in ("reeds-shepp", "dubins"):
+        near = nearest_among(np.ascontiguousarray(V[A, :3]), np.ascontiguousarray(V[B, :3]), k,
+                             REEDS_SHEPP if steering.reversible else DUBINS, float(steering.radius), False)
+    else:
+        I, J = np.repeat(A, len(B)), np.tile(B, len(A))
+        near = np.argsort(steering.distance(V[I], V[J]).reshape(len(A), len(B)), axis=1, kind="stable")[:, :k]
+    pairs = np.column_stack([np.repeat(A, near.shape[1]), near.ravel()])
+    pairs = pairs[pairs[:, 1] >= 0]
+    pairs[:, 1] = B[pairs[:, 1]]
+    return pairs.astype(np.int64)
+
+
+def _roadmap_round(chain, steering, checker, rng, step, nv, ns, k, spread, cusp_cost, info, deadline, trees=()):
     s, P = _path_vertices(chain, nv)
     n_path = len(s)
     # collision-free configurations near the path
@@ -441,7 +500,8 @@ def _roadmap_round(chain, steering, checker, rng, step, nv, ns, k, spread, cusp_
                                 base[:, 1] + rng.normal(0, spread, len(base)), yaw])
         extra.append(cand[checker.valid(cand, 0.0)])
     X = np.concatenate(extra)[:ns] if extra else np.zeros((0, 3))
-    V = np.concatenate([P, X])
+    V = np.concatenate([P, X] + [t.V for t in trees])
+    offsets = np.cumsum([len(P) + len(X)] + [len(t) for t in trees])[:-1]
     n = len(V)
     sym = steering.reversible
     neighbours = _nearest(steering, V, k)
@@ -450,12 +510,41 @@ def _roadmap_round(chain, steering, checker, rng, step, nv, ns, k, spread, cusp_
     want = want[want[:, 1] >= 0]
     if sym:                               # one check per pair: the curve is driven either way
         want = np.sort(want, axis=1)
+    # a tree's nodes also to their nearest vertices of the path and of the samples: where a
+    # manoeuvre reaches open space, the route may leave the path for it
+    for t, off in zip(trees, offsets.tolist()):
+        want = np.concatenate([want, _nearest_across(steering, V, np.arange(off + 1, off + len(t)),
+                                                     np.arange(len(P) + len(X)), k)])
+    # and every vertex straight to the start and to the goal (Hybrid A*'s analytic expansion)
+    rest = np.arange(1, n)
+    want = np.concatenate([want, np.column_stack([np.zeros_like(rest), rest]),
+                           np.column_stack([rest, np.full_like(rest, n_path - 1)])])
+    want = want[want[:, 0] != want[:, 1]]
+    if sym:
+        want = np.sort(want, axis=1)
     want = np.unique(want, axis=0).reshape(-1, 2)
-    edges = _free_edges(steering, checker, V, want[:, 0], want[:, 1], step, cusp_cost, info, deadline)
+    start, goal = V[0], V[n_path - 1]
+    edges = _free_edges(steering, checker, V, want[:, 0], want[:, 1], step, cusp_cost, info, deadline,
+                        bound=(steering.distance(start, V), steering.distance(V, goal), chain.cost(cusp_cost)),
+                        both_ways=sym)
     if time.perf_counter() > deadline:
         return chain
     g.add(edges)
     if sym:
         g.add(edges.reversed())
+    for t, off in zip(trees, offsets.tolist()):
+        arcs = _tree_edges(t, off, cusp_cost)
+        g.add(arcs)
+        if sym:
+            g.add(arcs.reversed())
     return g.route(0, n_path - 1) or chain
+
+
+def _tree_edges(tree, offset, cusp_cost):
+    """A manoeuvre tree's arcs as edges parent -> child between roadmap vertices ``offset + i``."""
+    kids = np.arange(1, len(tree))
+    arcs = tree.arcs
+    return _Edges(offset + tree.parent[kids], offset + kids, [arcs[i].length for i in kids],
+                  [arcs[i].first_gear for i in kids], [arcs[i].last_gear for i in kids],
+                  lambda k: [arcs[int(kids[k])]])
 

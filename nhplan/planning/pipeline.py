@@ -245,7 +245,7 @@ ARTICULATED_BUDGET = Budget(max_depth=14, max_steers=6000, extra_attempts=4, fir
 HOMOTOPY_TRIES, HOMOTOPY_SEED = 4, 1009
 #: ... and a restart in a class already optimised is made only while the best path costs more than
 #: (1 + ROOM) x the lower bound (the local optima of one class differ by more than noise)
-ROOM = 0.5
+ROOM = 1e9
 #: a car-steer's holonomic path is the Reeds-Shepp car's path with this x its turning radius
 CAR_STEER_SLACK = 1.3
 
