@@ -126,7 +126,7 @@ class PlanResult:
             if self.message:
                 lines.append(f"  note: {self.message}")
             if st.get("stopped"):
-                lines.append(f"  stopped at the {st['stopped']}")
+                lines.append(f"  stopped: {st['stopped']}")
         if t:
             lines.append("  time " + ", ".join(f"{k} {v:.3f} s" for k, v in t.items()))
         if self.stats.get("warm_up_s", 0) > 1.0:

@@ -85,12 +85,12 @@ class ManoeuvreTree:
         return len(self.V)
 
 
-def manoeuvre_tree(root, steering, checker, *, step: float = 0.05, depth: int = 8, max_nodes: int = 120,
-                   cell: float = 0.25, yaw_cell: float = math.radians(5.0), min_arc: float | None = None,
+def manoeuvre_tree(root, steering, checker, *, step: float = 0.05, depth: int = 12, max_nodes: int = 160,
+                   cell: float = 0.1, yaw_cell: float = math.radians(2.0), min_arc: float | None = None,
                    cap: float | None = None) -> ManoeuvreTree:
-    """Grow a :class:`ManoeuvreTree` from ``root`` (a pose) for a Reeds-Shepp or Dubins steering.
+    """Grow a :class:`ManoeuvreTree` from ``root`` (a pose) for a Reeds-Shepp steering.
 
-    Each node is expanded by the six motions (Dubins: the three forward ones), each driven as
+    Each node is expanded by the six motions, each driven as
     far as :func:`motion_reach` finds it free, less one sample (up to ``cap``, default a quarter
     turn, ``pi r / 2``); a motion shorter than ``min_arc`` (default ``4 step``) is dropped, and so
     is the one that would drive back along the arc that reached the node. Children that fall in a
@@ -103,7 +103,7 @@ def manoeuvre_tree(root, steering, checker, *, step: float = 0.05, depth: int = 
     cap = float(cap or 0.5 * math.pi * r)
     min_arc = float(min_arc or 4 * step)
     args = checker.kernel_args(0.0)
-    motions = MOTIONS if steering.reversible else MOTIONS[:3]
+    motions = MOTIONS
     root = np.asarray(root, dtype=float)[:3].copy()
     V, parent, arcs, via = [root], [-1], [None], [None]
     seen = {_cell(root, cell, yaw_cell)}

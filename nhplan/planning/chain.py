@@ -27,6 +27,7 @@ class PathChain:
         self._lengths = list(_lengths)
         self.offsets = np.concatenate([[0.0], np.cumsum(self._lengths)])
         self._gears = None
+        self._cusp_s = None
 
     @property
     def length(self) -> float:
@@ -48,30 +49,23 @@ class PathChain:
         return int(sum(1 for a, b in zip(g[:-1], g[1:]) if a != b))
 
     def cusp_positions(self) -> np.ndarray:
-        """Arc lengths of the cusps."""
-        out, prev, pos = [], None, 0.0
-        for p in self.pieces:
-            for l in p.lengths.tolist():
-                g = 1 if l > 0 else -1
-                if prev is not None and g != prev:
-                    out.append(pos)
-                prev = g
-                pos += abs(l)
-        return np.array(out)
+        """Arc lengths of the cusps, increasing."""
+        if self._cusp_s is None:
+            out, prev, pos = [], None, 0.0
+            for p in self.pieces:
+                for l in p.lengths.tolist():
+                    g = 1 if l > 0 else -1
+                    if prev is not None and g != prev:
+                        out.append(pos)
+                    prev = g
+                    pos += abs(l)
+            self._cusp_s = np.array(out)
+        return self._cusp_s
 
     def cusps_between(self, s0: float, s1: float) -> int:
         """Cusps strictly inside the arc-length interval (s0, s1)."""
-        count, prev, pos = 0, None, 0.0
-        for p in self.pieces:
-            for l in p.lengths:
-                end = pos + abs(l)
-                g = int(np.sign(l))
-                if end > s0 and pos < s1:
-                    if prev is not None and prev != g and pos > s0:
-                        count += 1
-                    prev = g
-                pos = end
-        return count
+        c = self.cusp_positions()
+        return int(np.searchsorted(c, s1, side="left") - np.searchsorted(c, s0, side="right"))
 
     def locate(self, s: float) -> tuple[int, float]:
         """(piece index, arc length inside it) of global arc length ``s``."""

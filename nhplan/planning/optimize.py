@@ -58,10 +58,11 @@ def optimize(chain: PathChain, steering, space, checker, *, seed: int = 0, step:
 def manoeuvre_trees(chain, steering, checker, *, step):
     """:func:`~nhplan.planning.approach.manoeuvre_tree` of the path's start and of its goal, for
     those closer than :data:`~nhplan.planning.approach.TIGHT_CLEARANCE` to an obstacle (where the
-    manoeuvres are); none for a steering the compiled checks do not serve."""
+    manoeuvres are); none for a steering that cannot reverse (a tree's arcs are driven either way)
+    or that the compiled checks do not serve."""
     from nhplan.planning._edges import batch_supported
     from nhplan.planning.approach import TIGHT_CLEARANCE, manoeuvre_tree
-    if not len(chain) or not batch_supported(steering, checker):
+    if not len(chain) or not steering.reversible or not batch_supported(steering, checker):
         return []
     ends = [chain.pieces[0].q0[:3], chain.pieces[-1].q1[:3]]
     return [manoeuvre_tree(q, steering, checker, step=step) for q in ends
@@ -504,17 +505,18 @@ def _roadmap_round(chain, steering, checker, rng, step, nv, ns, k, spread, cusp_
     offsets = np.cumsum([len(P) + len(X)] + [len(t) for t in trees])[:-1]
     n = len(V)
     sym = steering.reversible
-    neighbours = _nearest(steering, V, k)
+    m = len(P) + len(X)
+    neighbours = _nearest(steering, V[:m], k)
     g = _Graph(n, chain, s, cusp_cost)
-    want = np.column_stack([np.repeat(np.arange(n), neighbours.shape[1]), neighbours.ravel()])
+    want = np.column_stack([np.repeat(np.arange(m), neighbours.shape[1]), neighbours.ravel()])
     want = want[want[:, 1] >= 0]
     if sym:                               # one check per pair: the curve is driven either way
         want = np.sort(want, axis=1)
-    # a tree's nodes also to their nearest vertices of the path and of the samples: where a
-    # manoeuvre reaches open space, the route may leave the path for it
+    # a tree's nodes to their nearest vertices of the path and of the samples (their arcs join
+    # them to each other): where a manoeuvre reaches open space, the route may leave the path
     for t, off in zip(trees, offsets.tolist()):
         want = np.concatenate([want, _nearest_across(steering, V, np.arange(off + 1, off + len(t)),
-                                                     np.arange(len(P) + len(X)), k)])
+                                                     np.arange(m), k)])
     # and every vertex straight to the start and to the goal (Hybrid A*'s analytic expansion)
     rest = np.arange(1, n)
     want = np.concatenate([want, np.column_stack([np.zeros_like(rest), rest]),

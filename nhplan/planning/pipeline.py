@@ -243,6 +243,8 @@ ARTICULATED_BUDGET = Budget(max_depth=14, max_steers=6000, extra_attempts=4, fir
 #: holonomic paths a restart may draw to find one in a homotopy class not yet optimised, and the
 #: seed stride between them
 HOMOTOPY_TRIES, HOMOTOPY_SEED = 4, 1009
+#: each of those may take this many times the first attempt's global stage (at least the minimum, s)
+HOMOTOPY_TIME_FACTOR, HOMOTOPY_MIN_TIME = 1.0, 0.05
 #: ... and a restart in a class already optimised is made only while the best path costs more than
 #: (1 + ROOM) x the lower bound (the local optima of one class differ by more than noise)
 ROOM = 1e9
@@ -391,6 +393,8 @@ class _Query:
         self.classes = [] if vehicle.model == "car" else None
         self.obstacle_points = None
         self.exhausted = False
+        self.first_global = 0.0
+        self.made = 0                                   # attempts made
 
     # -- the stages ----------------------------------------------------------------------
     def validate(self, checker, margin):
@@ -442,6 +446,7 @@ class _Query:
             if hp is None:
                 self.exhausted = True
                 return None
+        self.made += 1
         chain, self.holo, why = self._attempt(k, self.best is None, k == self.n_attempts - 1,
                                               self.stats if self.first is None else {}, hp=hp)
         if chain is None:
@@ -459,8 +464,10 @@ class _Query:
                 self.stats["stopped"] = "time budget"
                 return None
             t0 = time.perf_counter()
+            # a restart's holonomic path may take what the first attempt's global stage took, no more
+            cap = min(left, max(HOMOTOPY_MIN_TIME, HOMOTOPY_TIME_FACTOR * self.first_global))
             hp = holonomic_path(self.cc, self.start, self.goal, margin=self.margin, space=self.space,
-                                planner=self.planner, time_limit=left, seed=self.seed + k + HOMOTOPY_SEED * t,
+                                planner=self.planner, time_limit=cap, seed=self.seed + k + HOMOTOPY_SEED * t,
                                 direct=False)
             self.times["global"] += time.perf_counter() - t0
             self.stats["homotopy_tries"] = self.stats.get("homotopy_tries", 0) + 1
@@ -558,6 +565,7 @@ class _Query:
         return c
 
     def certify_first(self, chain):
+        self.first_global = self.times["global"]
         self.stats.update(cusps_before=chain.cusps, length_before=chain.length, pieces_before=len(chain))
         self.first = self.certify(chain)
         self.times["first_path"] = time.perf_counter() - self.t_start
@@ -624,7 +632,7 @@ class _Query:
 
     def result(self) -> PlanResult:
         self.stats["restart_costs"] = self.costs
-        self.stats["attempts"] = self.k + 1
+        self.stats["attempts"] = self.made
         if self.best is None:
             if self.first is None and self.failure is not None:
                 status, message, holo = self.failure

@@ -103,8 +103,14 @@ def test_bad_options_get_one_line_and_status_2(plan_json, args, words, tmp_path)
     src = p
     if "stanley" in args:     # a trailer plan: stanley does not apply
         src = tmp_path / "dock.json"
-        r = run("plan", "--map", MAPS / "loading-dock.yaml", "--json", src, "--no-optimize", "--restarts", 0, "-q")
-        assert r.exit_code == 0, r.output
+        # in a fresh process: OMPL's generator is seeded once per process, so a plan made here
+        # would depend on the tests that ran before it
+        import subprocess
+        import sys
+        out = subprocess.run([sys.executable, "-m", "nhplan", "plan", "--map", str(MAPS / "loading-dock.yaml"),
+                              "--json", str(src), "--no-optimize", "--restarts", "0", "-q"],
+                             capture_output=True, text=True)
+        assert out.returncode == 0, out.stdout + out.stderr
     r = run("track", "--plan", src, *args)
     assert r.exit_code == 2, r.output
     err = [ln for ln in r.stderr.splitlines() if ln.startswith("Error")]

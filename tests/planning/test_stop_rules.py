@@ -30,6 +30,6 @@ def test_a_path_above_the_bound_is_optimised():
     car = spec.default_vehicle()
     s0, g0 = spec.query("park").states(car)
     r = plan(spec.world, car, s0, g0, time_limit=5.0, seed=0)
-    assert r.solved and "stopped" not in r.stats
+    assert r.solved and not r.stats["stopped"].startswith("lower bound")
     assert r.metrics["length"] > r.stats["lower_bound"] * 1.001
     assert r.metrics["time_s"]["optimize"] > 0

@@ -1,0 +1,142 @@
+"""The shortcut stages: never worse, ends kept, certified; the compiled edge batches find at least
+what the path-by-path check finds; pruning by the lower bound changes nothing; the route search
+equals a brute-force one; every stage says why it stopped; the car's restarts explore homotopy
+classes."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import shapely
+from hypothesis import given, settings, strategies as st
+
+import nhplan.planning._edges as E
+import nhplan.planning.optimize as O
+from conftest import MAPS
+from nhplan.planning import plan
+from nhplan.planning.certify import certify
+from nhplan.planning.pipeline import check_ends, steering_for
+from nhplan.vehicles import Vehicle
+from nhplan.world import World, load_map
+
+QUERIES = [("parking.yaml", "park"), ("deadend.yaml", "turn-around"), ("cluttered.yaml", "across")]
+
+
+def _first_path(m, qn, seed=0):
+    spec = load_map(MAPS / m)
+    car = spec.default_vehicle()
+    s0, g0 = spec.query(qn).states(car)
+    r = plan(spec.world, car, s0, g0, seed=seed, optimize=False)
+    assert r.solved
+    cc, _, _ = check_ends(spec.world, car, s0, g0)
+    return r, cc, steering_for(car), s0, g0
+
+
+@pytest.fixture(scope="module", params=QUERIES, ids=lambda q: "/".join(q))
+def first(request):
+    return _first_path(*request.param)
+
+
+def test_optimize_is_never_worse_keeps_the_ends_and_is_certified(first):
+    r, cc, steer, s0, g0 = first
+    ch = r.chain
+    out, info = O.optimize(ch, steer, None, cc, seed=0)
+    assert out.cost(1.0) <= ch.cost(1.0) + 1e-9
+    assert np.allclose(out.pieces[0].q0, s0) and np.allclose(out.pieces[-1].q1, g0)
+    assert certify(out, cc, s0, g0, radius=steer.radius).ok
+    costs = [info[k]["cost"] for k in ("vertex", "roadmap", "random")]
+    assert costs[0][0] == pytest.approx(ch.cost(1.0)) and costs[-1][1] == pytest.approx(out.cost(1.0))
+    for (a, b), (c, _) in zip(costs, costs[1:]):
+        assert b <= a + 1e-9 and c == pytest.approx(b)       # each stage starts where the last ended
+    for k in ("vertex", "roadmap", "random"):
+        assert info[k]["stopped"] and info[k]["time_s"] >= 0
+
+
+def test_the_compiled_round_finds_at_least_what_the_path_by_path_round_finds(first, monkeypatch):
+    r, cc, steer, _, _ = first
+    ch = r.chain
+    info = {"edges_checked": 0, "edges_free": 0}
+    fast = O._vertex_round(ch, steer, cc, 0.05, 80, 1.0, info, np.inf)
+    monkeypatch.setattr(E, "batch_supported", lambda *a: False)
+    slow_info = {"edges_checked": 0, "edges_free": 0}
+    slow = O._vertex_round(ch, steer, cc, 0.05, 80, 1.0, slow_info, np.inf)
+    # a sample the field proves free is free: the compiled check accepts every edge the sampled
+    # one does (and maybe a few more), so its route is no dearer
+    assert fast.cost(1.0) <= slow.cost(1.0) + 1e-6
+    assert slow_info["edges_free"] > 0
+
+
+def test_pruning_by_the_lower_bound_changes_no_route(first, monkeypatch):
+    r, cc, steer, _, _ = first
+    ch = O.vertex_shortcut(r.chain, steer, cc)[0]          # near its optimum: the bound bites
+    info = {"edges_checked": 0, "edges_free": 0}
+    pruned = O._roadmap_round(ch, steer, cc, np.random.default_rng(3), 0.05, 60, 160, 12, 8.0, 1.0, info, np.inf)
+    real = O._free_edges
+    monkeypatch.setattr(O, "_free_edges", lambda *a, **k: real(*a, **{**k, "bound": None}))
+    info2 = {"edges_checked": 0, "edges_free": 0}
+    full = O._roadmap_round(ch, steer, cc, np.random.default_rng(3), 0.05, 60, 160, 12, 8.0, 1.0, info2, np.inf)
+    assert pruned.cost(1.0) == pytest.approx(full.cost(1.0), abs=1e-9)
+    assert info["edges_pruned"] > 0 and info["edges_checked"] < info2["edges_checked"]
+
+
+def _brute_route(n, I, J, C, G0, G1, cusp_cost, source, goal):
+    """Bellman-Ford over (vertex, gear of arrival): an independent answer."""
+    INF = float("inf")
+    d = {(v, g): INF for v in range(n) for g in (-1, 0, 1)}
+    d[(source, 0)] = 0.0
+    for _ in range(3 * n):
+        for e in range(len(I)):
+            for g in (-1, 0, 1):
+                a = d[(I[e], g)]
+                if a < INF:
+                    c = a + C[e] + (cusp_cost if g != 0 and g != G0[e] else 0.0)
+                    if c < d[(J[e], G1[e])]:
+                        d[(J[e], G1[e])] = c
+    return min(d[(goal, g)] for g in (-1, 0, 1))
+
+
+@settings(max_examples=80, deadline=None)
+@given(seed=st.integers(0, 100_000), n=st.integers(2, 9), m=st.integers(0, 30), cusp=st.floats(0.0, 5.0))
+def test_the_cheapest_route_is_the_brute_force_one(seed, n, m, cusp):
+    rng = np.random.default_rng(seed)
+    I, J = rng.integers(0, n, m), rng.integers(0, n, m)
+    C = rng.uniform(0.1, 10.0, m)
+    G0, G1 = rng.choice([-1, 1], m), rng.choice([-1, 1], m)
+    seq = E.cheapest_route(n, I.astype(np.int64), J.astype(np.int64), C, G0.astype(np.int64), G1.astype(np.int64),
+                           cusp, 0, n - 1)
+    want = _brute_route(n, I, J, C, G0, G1, cusp, 0, n - 1)
+    if not np.isfinite(want):
+        assert len(seq) == 0
+        return
+    assert I[seq[0]] == 0 and J[seq[-1]] == n - 1
+    assert all(J[a] == I[b] for a, b in zip(seq[:-1], seq[1:]))           # a connected route
+    cost = C[seq].sum() + cusp * sum(G1[a] != G0[b] for a, b in zip(seq[:-1], seq[1:]))
+    assert cost == pytest.approx(want, abs=1e-9)
+
+
+def test_restarts_explore_another_class_and_stop_when_there_is_none():
+    car = Vehicle.preset("car")
+    # a block in the middle of a hall: round it above or below (two classes)
+    hall = World((0, 0, 60, 30), polygons=[shapely.box(25, 6, 35, 24)])
+    r = plan(hall, car, [5, 15, 0], [55, 15, 0], seed=0, time_limit=10.0)
+    assert r.solved and r.stats["classes"] >= 2 and r.stats["attempts"] >= 2
+    # a plain corridor with a turn at the end: one class; a restart has nothing to explore
+    corridor = World((0, 0, 40, 10), polygons=[shapely.box(0, 0, 40, 2), shapely.box(0, 8, 40, 10)])
+    r = plan(corridor, car, [4, 5, 0], [30, 5, np.pi], seed=0, time_limit=10.0)
+    assert r.solved and r.stats["classes"] == 1 and r.stats["attempts"] == 1
+    assert r.stats["stopped"].startswith("restarts:")
+    assert r.stats["homotopy_tries"] >= 1
+
+
+def test_every_attempt_reports_its_stages():
+    spec = load_map(MAPS / "warehouse.yaml")
+    car = spec.default_vehicle()
+    s0, g0 = spec.query("pick").states(car)
+    r = plan(spec.world, car, s0, g0, seed=0)
+    assert r.stats["stopped"]
+    assert [a["attempt"] for a in r.stats["optimization"]] == list(range(len(r.stats["optimization"])))
+    for a in r.stats["optimization"]:
+        assert {"vertex", "roadmap", "random", "time_s"} <= set(a)
+    import json
+    doc = json.loads(json.dumps(r.to_json()))                  # what `nhplan plan --json` writes
+    assert doc["stats"]["optimization"][0]["vertex"]["stopped"] == r.stats["optimization"][0]["vertex"]["stopped"]
