@@ -53,6 +53,16 @@ class NhplanGroup(click.Group):
         sys.exit(rv if isinstance(rv, int) else 0)
 
 
+    def list_commands(self, ctx):
+        return list(COMMANDS) + [c for c in super().list_commands(ctx) if c not in COMMANDS]
+
+    def get_command(self, ctx, name):
+        if name in COMMANDS and name not in self.commands:
+            import importlib
+            module, attr = COMMANDS[name]
+            self.add_command(getattr(importlib.import_module(f"nhplan.cli.{module}"), attr), name)
+        return super().get_command(ctx, name)
+
     def invoke(self, ctx):
         try:
             return super().invoke(ctx)
@@ -124,12 +134,8 @@ def main(ctx, verbose, quiet):
     set_verbosity(ctx, verbose=verbose, quiet=quiet)
 
 
-from nhplan.cli import analyze, batch, check, plan, stabilize, steer, track  # noqa: E402,F401
-
-main.add_command(check.check)
-main.add_command(steer.steer)
-main.add_command(plan.plan)
-main.add_command(analyze.analyze)
-main.add_command(track.track)
-main.add_command(stabilize.stabilize)
-main.add_command(batch.batch)
+#: the commands, in the order ``--help`` lists them: (module, function) each, imported when used,
+#: so that ``nhplan plan`` does not pay for what ``nhplan analyze`` needs (sympy, scipy's linalg)
+COMMANDS = {"check": ("check", "check"), "steer": ("steer", "steer"), "plan": ("plan", "plan"),
+            "analyze": ("analyze", "analyze"), "track": ("track", "track"),
+            "stabilize": ("stabilize", "stabilize"), "batch": ("batch", "batch")}
