@@ -67,7 +67,7 @@ def _name(f):
     return os.path.splitext(os.path.basename(f))[0]
 
 
-def worker(method, seed, limit, jobs, baseline, conn):
+def worker(method, seed, limit, jobs, baseline, conn, straight=True):
     os.environ["NHPLAN_CACHE_DIR"] = tempfile.mkdtemp(prefix="nhplan-bench-")     # cold field cache
     if method == "nhplan-before":
         sys.path.insert(0, baseline)
@@ -111,6 +111,10 @@ def worker(method, seed, limit, jobs, baseline, conn):
         rows.append(row)
         print(f"  {method:14s} seed {seed} {_name(f):14s} {qname:14s} {row['status'][:30]:30s} "
               f"{row['time_total']:7.2f} s  {row['length']:7.2f} m  {row['cusps']} cusps", flush=True)
+    if not straight:
+        conn.send(rows)
+        conn.close()
+        return
     # the 7 m straight drive, warm
     spec = nhplan.load_map(STRAIGHT[1])
     veh = spec.default_vehicle()
@@ -123,6 +127,29 @@ def worker(method, seed, limit, jobs, baseline, conn):
                      time_first=math.nan, time_total=median(ts), length=math.nan, cusps=math.nan, status="warm"))
     conn.send(rows)
     conn.close()
+
+
+def peer_rows(method, seed, limit, jobs):
+    """A peer's rows, each query in its own process with a hard timeout: an OMPL planner that
+    does not return (BIT* in the Reeds-Shepp space once ran on past its limit for minutes) is
+    killed and recorded as hung."""
+    import multiprocessing as mp
+    rows = []
+    ctx = mp.get_context("spawn")
+    for job in jobs:
+        a, b = ctx.Pipe(duplex=False)
+        p = ctx.Process(target=worker, args=(method, seed, limit, [job], None, b), kwargs={"straight": False})
+        p.start()
+        if a.poll(2 * limit + 60):
+            rows += a.recv()
+        else:
+            p.kill()
+            rows.append(dict(method=method, seed=seed, map=_name(job[0]), query=job[1], solved=False,
+                             time_first=math.nan, time_total=math.nan, length=math.nan, cusps=math.nan,
+                             status=f"hung: killed after {2 * limit + 60:g} s"))
+            print(f"  {method:14s} seed {seed} {_name(job[0]):14s} {job[1]:14s} hung, killed", flush=True)
+        p.join()
+    return rows
 
 
 def command_wall(baseline=None, reps=5):
@@ -152,19 +179,41 @@ def main():
     ap.add_argument("--peer-seeds", type=int, default=1)
     ap.add_argument("--rrtconnect-time", type=float, default=10.0)
     ap.add_argument("--out", default=os.path.join(HERE, "results"))
+    ap.add_argument("--reuse", action="store_true", help="keep the runs already in results/planner.jsonl")
     args = ap.parse_args()
     jobs = queries()
     mine = ["nhplan"] + (["nhplan-before"] if args.baseline else [])
+    # every (method, seed) is appended to a JSON-lines file as it finishes; --reuse keeps those
+    # already there (so that a long run that stopped need not start again)
+    import json
+    store = os.path.join(args.out, "planner.jsonl")
+    os.makedirs(args.out, exist_ok=True)
+    done = {}
+    if args.reuse and os.path.exists(store):
+        for line in open(store):
+            r = json.loads(line)
+            done.setdefault((r["method"], r["seed"]), []).append(r)
+    elif os.path.exists(store):
+        os.remove(store)
     rows = []
+
+    def take(method, seed, fn):
+        got = done.get((method, seed))
+        if got is None:
+            got = fn()
+            with open(store, "a") as fh:
+                for r in got:
+                    fh.write(json.dumps(r) + "\n")
+        rows.extend(got)
+
     for seed in range(args.seeds):
         for m in mine:
-            rows += in_fresh_process(worker, m, seed, 5.0, jobs, args.baseline)
-        rows += in_fresh_process(worker, "rrtconnect-rs", seed, args.rrtconnect_time, jobs, None)
+            take(m, seed, lambda: in_fresh_process(worker, m, seed, 5.0, jobs, args.baseline))
+        take("rrtconnect-rs", seed, lambda: peer_rows("rrtconnect-rs", seed, args.rrtconnect_time, jobs))
     for seed in range(args.peer_seeds):
         for m in ("rrtstar-rs", "bitstar-rs"):
-            rows += in_fresh_process(worker, m, seed, args.peer_time, jobs, None)
+            take(m, seed, lambda: peer_rows(m, seed, args.peer_time, jobs))
     wall = {m: command_wall(args.baseline if m == "nhplan-before" else None) for m in mine}
-    os.makedirs(args.out, exist_ok=True)
     keys = ["map", "query", "method", "seed", "status", "solved", "time_first", "time_total", "length", "cusps"]
     with open(os.path.join(args.out, "planner.csv"), "w", newline="") as fh:
         w = csv.DictWriter(fh, keys)

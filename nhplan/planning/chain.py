@@ -75,9 +75,15 @@ class PathChain:
         return k, s - self.offsets[k]
 
     def state(self, s: float) -> np.ndarray:
+        """The configuration at arc length ``s``; a piece's own ends where ``s`` falls within
+        1e-9 m of them (the sum of the pieces' lengths need not hit them exactly)."""
         k, t = self.locate(s)
         p = self.pieces[k]
-        return p.split(t)[0].q1 if 0 < t < p.length else (p.q0 if t <= 0 else p.q1).copy()
+        if t <= 1e-9:
+            return np.array(p.q0, dtype=float)
+        if t >= p.length - 1e-9:
+            return np.array(p.q1, dtype=float)
+        return p.split(t)[0].q1
 
     def replace(self, s0: float, s1: float, new_piece) -> "PathChain":
         """A new chain: this one up to ``s0``, then ``new_piece``, then this one from ``s1``.

@@ -236,11 +236,11 @@ def _curves(steering, checker, A, B, step, check):
 
 
 def vertex_shortcut(chain: PathChain, steering, checker, *, step: float = 0.05, vertices: int = 80,
-                    cusp_cost: float = 1.0, rounds: int = 10, deadline: float = math.inf):
+                    cusp_cost: float = 1.0, rounds: int = 30, deadline: float = math.inf):
     """The cheapest path through configurations of the path, joined by the steering method.
 
-    ``vertices`` configurations are taken on the path (cusps first, then evenly
-    spaced); every pair ``i < j`` whose steering distance is below the length of
+    ``vertices`` configurations (more for a path of many cusps: twice its cusps + 20, at
+    most :data:`MAX_VERTICES`) are taken on the path (cusps first, then evenly spaced); every pair ``i < j`` whose steering distance is below the length of
     the path between them is a candidate edge (the steering method's local path),
     checked for collisions in batches. The cheapest path over (vertex, gear) -
     gear, because a cusp at a vertex costs ``cusp_cost`` - is found by dynamic
@@ -287,8 +287,13 @@ def _improve(chain, one_round, rounds, cusp_cost, deadline, patience=1):
     return chain, info
 
 
+#: a path with many cusps gets more vertices in the vertex stage (up to this many), so that every
+#: cusp can be one: 80 vertices for a path of 300 cusps leave most manoeuvres out of reach
+MAX_VERTICES = 240
+
+
 def _vertex_round(chain, steering, checker, step, nv, cusp_cost, info, deadline):
-    s, Q = _path_vertices(chain, nv)
+    s, Q = _path_vertices(chain, min(MAX_VERTICES, max(nv, 2 * chain.cusps + 20)))
     n = len(s)
     g = _Graph(n, chain, s, cusp_cost)
     # candidate edges: the steering's length below the path's own length between the vertices
@@ -408,7 +413,7 @@ def _free_edges(steering, checker, V, I, J, step, cusp_cost, info, deadline, bou
 
 def roadmap_shortcut(chain: PathChain, steering, checker, *, seed: int = 0, step: float = 0.05,
                      vertices: int = 60, samples: int = 160, neighbours: int = 12, spread: float | None = None,
-                     cusp_cost: float = 1.0, rounds: int = 8, patience: int = 1, deadline: float = math.inf,
+                     cusp_cost: float = 1.0, rounds: int = 20, patience: int = 1, deadline: float = math.inf,
                      trees=()):
     """Escape the path's local minimum with a small roadmap around it.
 

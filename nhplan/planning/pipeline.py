@@ -245,9 +245,10 @@ ARTICULATED_BUDGET = Budget(max_depth=14, max_steers=6000, extra_attempts=4, fir
 HOMOTOPY_TRIES, HOMOTOPY_SEED = 4, 1009
 #: each of those may take this many times the first attempt's global stage (at least the minimum, s)
 HOMOTOPY_TIME_FACTOR, HOMOTOPY_MIN_TIME = 1.0, 0.05
-#: ... and a restart in a class already optimised is made only while the best path costs more than
-#: (1 + ROOM) x the lower bound (the local optima of one class differ by more than noise)
-ROOM = 1e9
+#: ... and where none is new, a restart optimises the best path again while it costs more than
+#: (1 + ROOM) x the lower bound: the lower bound says there is room (a path with manoeuvres, where
+#: the local optima of one class differ by whole manoeuvres)
+ROOM = 0.5
 #: a car-steer's holonomic path is the Reeds-Shepp car's path with this x its turning radius
 CAR_STEER_SLACK = 1.3
 
@@ -395,6 +396,8 @@ class _Query:
         self.exhausted = False
         self.first_global = 0.0
         self.made = 0                                   # attempts made
+        self.no_new_class = False
+        self.restarts = 0
 
     # -- the stages ----------------------------------------------------------------------
     def validate(self, checker, margin):
@@ -416,6 +419,7 @@ class _Query:
         """How many holonomic paths may be tried: ``restarts`` more when optimising (each is
         optimised; the cheapest certified result is kept), and the budget's extra ones while none
         has succeeded."""
+        self.restarts = restarts
         first = restarts + 1 if (optimize and self.steer.locally_controllable) else 1
         self.n_attempts = first + self.budget.extra_attempts
         return self.n_attempts
@@ -438,14 +442,20 @@ class _Query:
 
         A car's restart (an attempt after a certified path) starts from a holonomic path in a
         homotopy class no attempt has ended in or started from (:mod:`~nhplan.planning.homotopy`),
-        drawing up to :data:`HOMOTOPY_TRIES` of them; when every one is in a class already
-        optimised, the restarts end (``stats["stopped"]`` says so)."""
+        drawing up to :data:`HOMOTOPY_TRIES` of them. When every one is in a class already
+        optimised, the restart optimises the best path again (new samples, new random shortcuts)
+        while its cost is more than (1 + :data:`ROOM`) x the lower bound, and the restarts end
+        otherwise (``stats["stopped"]`` says so); later restarts do not look for a class again."""
         hp = None
         if self.classes is not None and self.best is not None and k > 0:
             hp = self._path_in_new_class(k)
             if hp is None:
                 self.exhausted = True
                 return None
+            if isinstance(hp, str):
+                self.made += 1
+                self.holo = self.best[2]
+                return self.best[0]
         self.made += 1
         chain, self.holo, why = self._attempt(k, self.best is None, k == self.n_attempts - 1,
                                               self.stats if self.first is None else {}, hp=hp)
@@ -454,11 +464,11 @@ class _Query:
         return chain
 
     def _path_in_new_class(self, k):
-        """A holonomic path whose class is new (see :meth:`feasible_path`), or None."""
+        """A holonomic path whose class is new (see :meth:`feasible_path`), ``"again"`` (optimise the
+        best path again), or None (no more restarts)."""
         from nhplan.planning.homotopy import signature
         room = self.best[0].cost(self.cusp_cost) / max(self._lower_bound(), 1e-9) - 1.0
-        last = None
-        for t in range(HOMOTOPY_TRIES):
+        for t in range(0 if self.no_new_class else HOMOTOPY_TRIES):
             left = self.hard - time.perf_counter()
             if left < self.budget.min_attempt:
                 self.stats["stopped"] = "time budget"
@@ -475,9 +485,9 @@ class _Query:
                 continue
             if self._new_class(signature(hp.states, self.obstacle_points)):
                 return hp
-            last = hp
-        if last is not None and room > ROOM:
-            return last           # no new class, but the lower bound leaves room: the same class again
+        self.no_new_class = True          # the next restart does not look again
+        if room > ROOM:
+            return "again"        # no new class, but the lower bound leaves room: optimise the best again
         self.stats["stopped"] = (f"restarts: {HOMOTOPY_TRIES} holonomic paths all in homotopy classes already "
                                  f"optimised, and the best path is within {ROOM:.0%} of the lower bound")
         return None
@@ -633,6 +643,7 @@ class _Query:
     def result(self) -> PlanResult:
         self.stats["restart_costs"] = self.costs
         self.stats["attempts"] = self.made
+        self.stats.setdefault("stopped", f"{self.restarts} restarts done")
         if self.best is None:
             if self.first is None and self.failure is not None:
                 status, message, holo = self.failure

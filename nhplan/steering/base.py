@@ -164,6 +164,10 @@ class LocalPath(Gears):
                 tail_l.append(math.copysign(rest, l))
             remaining -= d
         mid = np.array([x, y, th])
+        if s >= self.length - 1e-9:          # at an end: the end itself, not its integration
+            mid = np.array(self.q1[:3], dtype=float)
+        elif s <= 1e-9:
+            mid = np.array(self.q0[:3], dtype=float)
         head = LocalPath(np.asarray(self.q0, dtype=float), mid, self.radius, tuple(head_k),
                          np.array(head_l), self.steer)
         tail = LocalPath(mid.copy(), np.asarray(self.q1, dtype=float), self.radius, tuple(tail_k),

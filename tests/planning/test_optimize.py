@@ -42,7 +42,9 @@ def test_optimize_is_never_worse_keeps_the_ends_and_is_certified(first):
     ch = r.chain
     out, info = O.optimize(ch, steer, None, cc, seed=0)
     assert out.cost(1.0) <= ch.cost(1.0) + 1e-9
-    assert np.allclose(out.pieces[0].q0, s0) and np.allclose(out.pieces[-1].q1, g0)
+    # the ends exactly where the first path's are (the planner's configurations: yaw in [-pi, pi))
+    assert np.array_equal(out.pieces[0].q0, ch.pieces[0].q0) and np.array_equal(out.pieces[-1].q1, ch.pieces[-1].q1)
+    assert np.allclose(out.pieces[0].q0[:2], s0[:2]) and np.allclose(out.pieces[-1].q1[:2], g0[:2])
     assert certify(out, cc, s0, g0, radius=steer.radius).ok
     costs = [info[k]["cost"] for k in ("vertex", "roadmap", "random")]
     assert costs[0][0] == pytest.approx(ch.cost(1.0)) and costs[-1][1] == pytest.approx(out.cost(1.0))
@@ -114,18 +116,61 @@ def test_the_cheapest_route_is_the_brute_force_one(seed, n, m, cusp):
     assert cost == pytest.approx(want, abs=1e-9)
 
 
-def test_restarts_explore_another_class_and_stop_when_there_is_none():
-    car = Vehicle.preset("car")
+def _plan_fresh(write_map, text, start, goal):
+    """``nhplan plan`` in a fresh process (OMPL seeds its generator once per process: a plan made
+    in the test process would depend on the tests before it); its JSON."""
+    import json
+    import subprocess
+    import sys
+    f = write_map(text)
+    out = subprocess.run([sys.executable, "-m", "nhplan", "plan", "--map", f, "--start", start, "--goal", goal,
+                          "--seed", "0", "--time", "10", "--json", "-", "-q"], capture_output=True, text=True)
+    assert out.returncode == 0, out.stderr
+    return json.loads(out.stdout)
+
+
+def test_restarts_explore_another_class_then_polish_while_the_bound_leaves_room(write_map):
     # a block in the middle of a hall: round it above or below (two classes)
-    hall = World((0, 0, 60, 30), polygons=[shapely.box(25, 6, 35, 24)])
-    r = plan(hall, car, [5, 15, 0], [55, 15, 0], seed=0, time_limit=10.0)
-    assert r.solved and r.stats["classes"] >= 2 and r.stats["attempts"] >= 2
-    # a plain corridor with a turn at the end: one class; a restart has nothing to explore
-    corridor = World((0, 0, 40, 10), polygons=[shapely.box(0, 0, 40, 2), shapely.box(0, 8, 40, 10)])
-    r = plan(corridor, car, [4, 5, 0], [30, 5, np.pi], seed=0, time_limit=10.0)
-    assert r.solved and r.stats["classes"] == 1 and r.stats["attempts"] == 1
-    assert r.stats["stopped"].startswith("restarts:")
-    assert r.stats["homotopy_tries"] >= 1
+    d = _plan_fresh(write_map, """
+        nhplan: 1
+        bounds: [0, 0, 60, 30]
+        obstacles:
+          - rectangle: {center: [30, 15], size: [10, 18]}
+        """, "5,15,0", "55,15,0")
+    assert d["stats"]["classes"] >= 2 and d["stats"]["attempts"] >= 2
+    # a corridor with a bump on one wall: one class, and a path within 50 % of the lower bound:
+    # nothing for a restart to do
+    walls = """
+        nhplan: 1
+        bounds: [0, 0, 40, 10]
+        obstacles:
+          - rectangle: {center: [20, 1], size: [40, 2]}
+          - rectangle: {center: [20, 9], size: [40, 2]}
+        """
+    d = _plan_fresh(write_map, walls + "  - rectangle: {center: [20, 3.75], size: [4, 3.5]}\n", "4,5,0", "36,5,0")
+    st = d["stats"]
+    assert st["classes"] == 1 and st["homotopy_tries"] == 4           # looked for a class once
+    assert d["metrics"]["length"] < 1.5 * st["lower_bound"]
+    _restarts_follow_the_rule(st)
+    # a turn at the end of a plain corridor: one class, but a manoeuvre far above the bound:
+    # the restarts optimise the best path again, and look for a class only once
+    d = _plan_fresh(write_map, walls, "4,5,0", "30,5,180")
+    st = d["stats"]
+    assert st["classes"] == 1 and st["attempts"] >= 2 and st["homotopy_tries"] == 4
+    assert st["stopped"] == "2 restarts done" or st["stopped"].startswith("restarts:")
+    assert min(st["restart_costs"]) == pytest.approx(d["metrics"]["length"] + d["metrics"]["cusps"], abs=2e-3)
+    _restarts_follow_the_rule(st)
+
+
+def _restarts_follow_the_rule(st):
+    """In one class, a restart was made only while the best cost so far exceeded (1 + ROOM) x the
+    lower bound; restarts that ended for want of a class ended at or below it."""
+    from nhplan.planning.pipeline import ROOM
+    costs, bound = st["restart_costs"], (1 + ROOM) * st["lower_bound"]
+    for k in range(1, len(costs)):
+        assert min(costs[:k]) > bound
+    if st["stopped"].startswith("restarts:"):
+        assert min(costs) <= bound + 1e-3
 
 
 def test_every_attempt_reports_its_stages():
