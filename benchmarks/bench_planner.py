@@ -152,18 +152,20 @@ def peer_rows(method, seed, limit, jobs):
     return rows
 
 
-def command_wall(baseline=None, reps=5):
-    """Median wall time (s) of `nhplan plan` on the straight drive in a fresh process."""
-    env = dict(os.environ)
-    if baseline:
-        env["PYTHONPATH"] = baseline + os.pathsep + env.get("PYTHONPATH", "")
-    ts = []
-    for _ in range(reps):
-        t0 = time.perf_counter()
-        subprocess.run([sys.executable, "-m", "nhplan", "plan", *STRAIGHT, "-q"], env=env, check=True,
-                       capture_output=True)
-        ts.append(time.perf_counter() - t0)
-    return median(ts)
+def command_walls(sides, baseline, reps=7):
+    """Median wall time (s) of `nhplan plan` on the straight drive in a fresh process, per side;
+    the sides alternate rep by rep (this VM's speed drifts over minutes), each run from an empty
+    folder with its own checkout first on the path."""
+    out = {m: [] for m in sides}
+    with tempfile.TemporaryDirectory() as cwd:
+        for _ in range(reps):
+            for m in sides:
+                env = dict(os.environ, PYTHONPATH=baseline if m == "nhplan-before" else ROOT)
+                t0 = time.perf_counter()
+                subprocess.run([sys.executable, "-m", "nhplan", "plan", *STRAIGHT, "-q"], env=env, check=True,
+                               capture_output=True, cwd=cwd)
+                out[m].append(time.perf_counter() - t0)
+    return {m: median(v) for m, v in out.items()}
 
 
 def _p90(v):
@@ -213,7 +215,7 @@ def main():
     for seed in range(args.peer_seeds):
         for m in ("rrtstar-rs", "bitstar-rs"):
             take(m, seed, lambda: peer_rows(m, seed, args.peer_time, jobs))
-    wall = {m: command_wall(args.baseline if m == "nhplan-before" else None) for m in mine}
+    wall = command_walls(mine, args.baseline)
     keys = ["map", "query", "method", "seed", "status", "solved", "time_first", "time_total", "length", "cusps"]
     with open(os.path.join(args.out, "planner.csv"), "w", newline="") as fh:
         w = csv.DictWriter(fh, keys)

@@ -39,8 +39,10 @@ from nhplan.planning._ompl import PLANNERS
 @click.option("--cusp-cost", type=Number(0, 1e6), default=1.0, show_default=True,
               help="Metres of path one cusp is worth to the shortcuts.")
 @click.option("--restarts", type=Number(0, 1000, integer=True), default=2, show_default=True,
-              help="Further holonomic paths to approximate and optimise (within --time); the "
-                   "cheapest certified result is kept.")
+              help="Restarts at most (within --time), the cheapest certified result kept. A car's "
+                   "restart starts from a holonomic path in a homotopy class not yet optimised, or "
+                   "optimises the best path again while it costs over 1.5x the lower bound; they "
+                   "end early when neither applies.")
 @click.option("--cache/--no-cache", default=True, show_default=True,
               help="Keep big maps' clearance fields in the user's cache directory (keyed by the map's "
                    "content), so that the next run on the same map starts at once.")
@@ -67,8 +69,9 @@ def plan(ctx, map_file, queries, start, goal, vehicle, planner, time_limit, seed
       2. Reeds-Shepp steering replaces it by recursive subdivision
          (complete: Reeds-Shepp curves are locally controllable);
       3. shortcuts with the same steering remove manoeuvres (over the
-         path's configurations, a small roadmap around it, random pairs;
-         --restarts more holonomic paths, the cheapest result kept);
+         path's configurations, a small roadmap around it with manoeuvre
+         trees at tight ends, random pairs), each stage until it stops
+         gaining; --restarts explore other homotopy classes;
       4. the path is certified: samples every --resolution metres are
          collision-free by the exact check (and so is the motion between
          them), no sideways motion, curvature <= 1/r, ends exact to 1e-6.

@@ -19,7 +19,7 @@ import numpy as np
 from numba import njit, prange
 
 from nhplan.collision import _at
-from nhplan.steering._kernels import DUBINS_TYPES, RS_TYPES, _local, dubins_solve, rs_solve
+from nhplan.steering._kernels import DUBINS_TYPES, RS_TYPES, _local, advance, dubins_solve, rs_solve
 
 #: the curve families the kernel solves
 REEDS_SHEPP, DUBINS = 0, 1
@@ -106,19 +106,7 @@ def _edge(ax, ay, ath, bx, by, bth, family, r, step, check, S, nx, ny, x0, y0, i
         ns = max(1, int(math.ceil(abs(l) / step - 1e-9)))
         h = abs(l) / ns
         for j in range(1, ns + 1):
-            d = l * j / ns
-            if c == 2:
-                px, py, pt = x + d * math.cos(th), y + d * math.sin(th), th
-            elif c == 1:
-                ph = d / r
-                px = x + r * (math.sin(th + ph) - math.sin(th))
-                py = y - r * (math.cos(th + ph) - math.cos(th))
-                pt = th + ph
-            else:
-                ph = -d / r
-                px = x - r * (math.sin(th + ph) - math.sin(th))
-                py = y + r * (math.cos(th + ph) - math.cos(th))
-                pt = th + ph
+            px, py, pt = advance(x, y, th, c, l * j / ns, r)
             skip -= h
             if skip <= 0.0:
                 skip = _room(px, py, pt, S, nx, ny, x0, y0, inv, bdx, bdr, dx, dy, dr, m, r)

@@ -22,22 +22,12 @@ import numpy as np
 from numba import njit
 
 from nhplan.planning._edges import _room
+from nhplan.steering._kernels import advance
 
 #: an end closer than this (m, exact clearance) to an obstacle gets a manoeuvre tree
 TIGHT_CLEARANCE = 1.0
 #: the six motions: (segment code L=1, S=2, R=3, gear)
 MOTIONS = ((1, 1), (2, 1), (3, 1), (1, -1), (2, -1), (3, -1))
-
-
-@njit(cache=True, inline="always")
-def _along(x, y, th, c, d, r):
-    if c == 2:
-        return x + d * math.cos(th), y + d * math.sin(th), th
-    if c == 1:
-        ph = d / r
-        return x + r * (math.sin(th + ph) - math.sin(th)), y - r * (math.cos(th + ph) - math.cos(th)), th + ph
-    ph = -d / r
-    return x - r * (math.sin(th + ph) - math.sin(th)), y + r * (math.cos(th + ph) - math.cos(th)), th + ph
 
 
 @njit(cache=True, nogil=True)
@@ -54,7 +44,7 @@ def motion_reach(Q, codes, gears, r, cap, step, S, nx, ny, x0, y0, inv, bdx, bdr
         skip = 0.0
         reach = 0.0
         for j in range(1, ns + 1):
-            px, py, pt = _along(Q[k, 0], Q[k, 1], Q[k, 2], codes[k], gears[k] * h * j, r)
+            px, py, pt = advance(Q[k, 0], Q[k, 1], Q[k, 2], codes[k], gears[k] * h * j, r)
             skip -= h
             if skip <= 0.0:
                 skip = _room(px, py, pt, S, nx, ny, x0, y0, inv, bdx, bdr, dx, dy, dr, m, r)
@@ -123,7 +113,7 @@ def manoeuvre_tree(root, steering, checker, *, step: float = 0.05, depth: int = 
             L = reach[k] if reach[k] >= cap - 1e-9 else reach[k] - step
             if L < min_arc:
                 continue
-            end = np.array(_along(V[i][0], V[i][1], V[i][2], c, g * L, r))
+            end = np.array(advance(V[i][0], V[i][1], V[i][2], c, g * L, r))
             key = _cell(end, cell, yaw_cell)
             if key in seen:
                 continue

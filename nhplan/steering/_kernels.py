@@ -439,6 +439,19 @@ def dubins_distance(q0, q1, r):
 
 
 # ------------------------------------------------------------------ sampling
+@njit(cache=True, inline="always")
+def advance(x, y, th, c, d, r):
+    """The pose ``d`` metres (signed: negative in reverse) along a segment of kind ``c`` (1 left
+    arc, 2 straight, 3 right arc, radius ``r``) from ``(x, y, th)``."""
+    if c == 2:
+        return x + d * math.cos(th), y + d * math.sin(th), th
+    if c == 1:
+        phi = d / r
+        return x + r * (math.sin(th + phi) - math.sin(th)), y - r * (math.cos(th + phi) - math.cos(th)), th + phi
+    phi = -d / r
+    return x - r * (math.sin(th + phi) - math.sin(th)), y + r * (math.cos(th + phi) - math.cos(th)), th + phi
+
+
 @njit(cache=True)
 def sample_segments(x, y, th, codes, lengths, r, step):
     """States (M, 3), gear (M,), arc length (M,) along segments of signed length (m)."""
@@ -460,18 +473,7 @@ def sample_segments(x, y, th, codes, lengths, r, step):
         c = codes[k]
         for j in range(1, n + 1):
             d = l * j / n
-            if c == 2:
-                px, py, pt = x + d * math.cos(th), y + d * math.sin(th), th
-            elif c == 1:
-                phi = d / r
-                px = x + r * (math.sin(th + phi) - math.sin(th))
-                py = y - r * (math.cos(th + phi) - math.cos(th))
-                pt = th + phi
-            else:
-                phi = -d / r
-                px = x - r * (math.sin(th + phi) - math.sin(th))
-                py = y + r * (math.cos(th + phi) - math.cos(th))
-                pt = th + phi
+            px, py, pt = advance(x, y, th, c, d, r)
             gear[i] = g
             i += 1
             st[i, 0], st[i, 1], st[i, 2] = px, py, pt
