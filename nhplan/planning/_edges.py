@@ -16,7 +16,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit, prange
+from numba import njit
 
 from nhplan.collision import _at
 from nhplan.steering._kernels import DUBINS_TYPES, RS_TYPES, _local, advance, dubins_solve, rs_solve
@@ -133,35 +133,17 @@ def curve_edges_serial(q0, q1, family, r, step, check, S, nx, ny, x0, y0, inv, b
     return length, cusps, g_first, g_last, free
 
 
-@njit(cache=True, nogil=True, parallel=True)
-def curve_edges_parallel(q0, q1, family, r, step, check, S, nx, ny, x0, y0, inv, bdx, bdr, dx, dy, dr, m):
-    n = q0.shape[0]
-    length = np.empty(n)
-    cusps = np.zeros(n, dtype=np.int64)
-    g_first = np.ones(n, dtype=np.int64)
-    g_last = np.ones(n, dtype=np.int64)
-    free = np.zeros(n, dtype=np.bool_)
-    for k in prange(n):
-        length[k], cusps[k], g_first[k], g_last[k], free[k] = _edge(
-            q0[k, 0], q0[k, 1], q0[k, 2], q1[k, 0], q1[k, 1], q1[k, 2], family, r, step, check[k],
-            S, nx, ny, x0, y0, inv, bdx, bdr, dx, dy, dr, m)
-    return length, cusps, g_first, g_last, free
-
-
-#: batches at least this large are split over the cores (a thread start costs tens of microseconds)
-PARALLEL_BATCH = 256
-
-
 def curve_edges(q0, q1, family, r, step, check, *field):
     """For rows ``k`` of ``q0``, ``q1`` (N, 3): the shortest curve's length (m), cusps, first and
     last gear, and - where ``check[k]`` - whether it is free (else False): every sample every
     ``step`` m passes the fast check, except those :func:`_room` proves free from an earlier
-    sample, which are skipped. ``field``: ``CollisionChecker.kernel_args``."""
-    f = curve_edges_parallel if len(q0) >= PARALLEL_BATCH else curve_edges_serial
-    return f(q0, q1, family, r, step, check, *field)
+    sample, which are skipped. ``field``: ``CollisionChecker.kernel_args``. (One thread: a
+    parallel version gained 1.3x on two cores and took seconds more to compile on a fresh
+    install.)"""
+    return curve_edges_serial(q0, q1, family, r, step, check, *field)
 
 
-@njit(cache=True, nogil=True, parallel=True)
+@njit(cache=True, nogil=True)
 def nearest_among(A, B, k, family, r, same):
     """For each row ``i`` of ``A`` (N, 3): the ``k`` rows of ``B`` (M, 3) nearest by the curve
     length from ``A[i]`` (Reeds-Shepp: symmetric; Dubins: from ``A[i]`` to them), ``-1`` where
@@ -173,7 +155,7 @@ def nearest_among(A, B, k, family, r, same):
     larger of the two and the search stops as soon as it reaches the k-th best length found."""
     n = A.shape[0]
     out = np.full((n, k), -1, dtype=np.int64)
-    for i in prange(n):
+    for i in range(n):
         _nearest_row(A, B, i, k, family, r, same, out[i])
     return out
 
@@ -313,9 +295,8 @@ def warm_up() -> float:
     e = np.zeros(1)
     for fam in (REEDS_SHEPP, DUBINS):
         nearest_among(np.zeros((3, 3)), np.zeros((3, 3)), 2, fam, 1.0, True)
-        for f in (curve_edges_serial, curve_edges_parallel):
-            f(q, q + 1.0, fam, 1.0, 0.1, np.ones(1, dtype=np.bool_), S, 2, 2, 0.0, 0.0, 1.0, 0.0, 0.1,
-              e, e, e + 0.1, 0.0)
+        curve_edges_serial(q, q + 1.0, fam, 1.0, 0.1, np.ones(1, dtype=np.bool_), S, 2, 2, 0.0, 0.0, 1.0, 0.0,
+                           0.1, e, e, e + 0.1, 0.0)
     z = np.zeros(1, dtype=np.int64)
     cheapest_route(2, z, z + 1, np.ones(1), z + 1, z + 1, 1.0, 0, 1)
     return time.perf_counter() - t
