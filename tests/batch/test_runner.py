@@ -155,8 +155,10 @@ def test_databases_that_cannot_be_used_are_one_line_errors(tmp_path):
 
 
 # ---------------------------------------------------------------- a real batch process, a real signal
+#: runs in the batch below (2 queries x 300 seeds): long enough that the signal comes mid-batch
+BATCH_RUNS = 600
 BATCH = [sys.executable, "-m", "nhplan", "batch", str(MAPS / "perpendicular.yaml"), "--planner", QUICK,
-         "--seeds", "60", "--workers", "2", "--time", "5"]
+         "--seeds", "300", "--workers", "2", "--time", "5"]
 
 
 def _rows_when(path, n, proc, timeout=120):
@@ -202,7 +204,7 @@ def test_a_batch_stopped_in_the_middle_keeps_whole_rows_and_resumes(tmp_path, si
     else:
         assert proc.returncode == -signal.SIGKILL
     before = _check_whole(db)
-    assert 5 <= len(before) < 120
+    assert 5 <= len(before) < BATCH_RUNS
     t = time.time()
     while time.time() - t < 10:          # the workers go with the batch (and release the lock)
         ps = subprocess.run(["pgrep", "-f", f"--db {db}"], capture_output=True, text=True).stdout.split()
@@ -212,6 +214,6 @@ def test_a_batch_stopped_in_the_middle_keeps_whole_rows_and_resumes(tmp_path, si
     again = subprocess.run(BATCH + ["--db", db], cwd=ROOT, capture_output=True, text=True, timeout=300)
     assert again.returncode == 0, again.stderr
     after = _check_whole(db)
-    assert len(after) == 120
+    assert len(after) == BATCH_RUNS
     assert after[:len(before)] == before                  # nothing recorded before was touched
     assert f"{len(before)} were recorded before" in again.stdout
