@@ -193,8 +193,10 @@ def _check_whole(path):
 @pytest.mark.parametrize("sig", [signal.SIGKILL, signal.SIGINT])
 def test_a_batch_stopped_in_the_middle_keeps_whole_rows_and_resumes(tmp_path, sig):
     db = str(tmp_path / "k.db")
+    # Ctrl-C's default in the batch, whatever this test was started with (a shell's background job
+    # inherits SIGINT ignored, and Python then leaves it ignored)
     proc = subprocess.Popen(BATCH + ["--db", db], cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                            text=True)
+                            text=True, preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     _rows_when(db, 5, proc)
     proc.send_signal(sig)
     out, err = proc.communicate(timeout=60)
