@@ -164,10 +164,9 @@ class LocalPath(Gears):
                 tail_l.append(math.copysign(rest, l))
             remaining -= d
         mid = np.array([x, y, th])
-        if s >= self.length - 1e-9:          # at an end: the end itself, not its integration
-            mid = np.array(self.q1[:3], dtype=float)
-        elif s <= 1e-9:
-            mid = np.array(self.q0[:3], dtype=float)
+        if s >= self.length - 1e-9 or s <= 1e-9:    # at an end: the end itself, not its integration
+            mid = np.array((self.q1 if s > 1e-9 else self.q0)[:3], dtype=float)
+            mid[2] += 2 * math.pi * round((th - mid[2]) / (2 * math.pi))   # yaw continuous with the curve
         head = LocalPath(np.asarray(self.q0, dtype=float), mid, self.radius, tuple(head_k),
                          np.array(head_l), self.steer)
         tail = LocalPath(mid.copy(), np.asarray(self.q1, dtype=float), self.radius, tuple(tail_k),

@@ -5,6 +5,8 @@ classes."""
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import pytest
 import shapely
@@ -43,7 +45,8 @@ def test_optimize_is_never_worse_keeps_the_ends_and_is_certified(first):
     out, info = O.optimize(ch, steer, None, cc, seed=0)
     assert out.cost(1.0) <= ch.cost(1.0) + 1e-9
     # the ends exactly where the first path's are (the planner's configurations: yaw in [-pi, pi))
-    assert np.array_equal(out.pieces[0].q0, ch.pieces[0].q0) and np.array_equal(out.pieces[-1].q1, ch.pieces[-1].q1)
+    for q, want in ((out.pieces[0].q0, ch.pieces[0].q0), (out.pieces[-1].q1, ch.pieces[-1].q1)):
+        assert np.array_equal(q[:2], want[:2]) and abs(math.remainder(q[2] - want[2], 2 * math.pi)) < 1e-12
     assert np.allclose(out.pieces[0].q0[:2], s0[:2]) and np.allclose(out.pieces[-1].q1[:2], g0[:2])
     assert certify(out, cc, s0, g0, radius=steer.radius).ok
     costs = [info[k]["cost"] for k in ("vertex", "roadmap", "random")]
