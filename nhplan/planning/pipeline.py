@@ -249,6 +249,11 @@ HOMOTOPY_TIME_FACTOR, HOMOTOPY_MIN_TIME = 1.0, 0.05
 #: (1 + ROOM) x the lower bound: the lower bound says there is room (a path with manoeuvres, where
 #: the local optima of one class differ by whole manoeuvres)
 ROOM = 0.5
+#: the search's runs are driven paths: subdivision keeps their gear, without cusps, down to
+#: this many levels above the depth bound (then any free piece)
+STRICT_SLACK = 4
+#: the share of the time left that the train search may take before the holonomic path is tried
+SEARCH_SHARE = 0.6
 #: a car-steer's holonomic path is the Reeds-Shepp car's path with this x its turning radius
 CAR_STEER_SLACK = 1.3
 
@@ -540,6 +545,10 @@ class _Query:
             if r.solved:
                 runs = reeds_shepp_runs(space, r.samples, r.gear, car.min_turning_radius)
                 raw, iterations = len(r.samples), 0
+        searched = False
+        if runs is None and hp is None and space.vehicle.model == "trailers":
+            runs, raw, iterations = self._search(k, stats)
+            searched = runs is not None
         if runs is None:
             if hp is None:
                 hp = holonomic_path(cc, start, goal, margin=margin, space=space, planner=planner,
@@ -557,7 +566,8 @@ class _Query:
         share = budget.first_share if searching and not last else 1.0
         deadline = t0 + max(share * (hard - t0), budget.min_subdivision)
         ap = approximate(runs, space, steer, cc, start, goal, step=resolution, max_depth=budget.max_depth,
-                         max_steers=budget.max_steers, deadline=deadline)
+                         max_steers=budget.max_steers, deadline=deadline,
+                         strict_depth=budget.max_depth - STRICT_SLACK if searched else 0, driven=searched)
         times["approximate"] += time.perf_counter() - t0
         stats.update(holonomic_vertices=[raw, len(holo)], ompl_iterations=iterations, depth=ap.depth,
                      steering_calls=ap.steers)
@@ -565,6 +575,28 @@ class _Query:
             stats.setdefault("stuck", None if ap.stuck is None else [float(v) for v in ap.stuck])
             return None, None, (PlanStatus.TIMEOUT if ap.timeout else PlanStatus.NO_PATH, ap.message, holo)
         return PathChain(ap.pieces), holo, None
+
+    def _search(self, k, stats):
+        """The train search (:mod:`~nhplan.planning.search`) as the holonomic stage of a
+        ``trailers`` vehicle: ``(runs, states, expansions)``, or ``(None, 0, 0)`` when it finds
+        nothing in its share of the time (the holonomic path and the lift are tried then).
+        Attempt ``k`` > 0 searches on a coarser grid (another local optimum)."""
+        from nhplan.planning.search import SearchConfig, runs_from_search, train_search
+        sp = self.space
+        m = 3 + sp.N
+        cfg = SearchConfig()
+        if k:
+            cfg = replace(cfg, xy_res=cfg.xy_res * (1 + 0.25 * k), ang_res=cfg.ang_res * (1 + 0.25 * k))
+        now = time.perf_counter()
+        deadline = now + SEARCH_SHARE * max(self.hard - now, 0.0)
+        sr = train_search(self.cc, self.vehicle, self.start[:m], self.goal[:m], margin=self.margin,
+                          deadline=deadline, cfg=cfg)
+        info = {"status": sr.status, "expansions": sr.expansions, "nodes": sr.nodes,
+                "time_s": round(sr.time, 4), "cusps": sr.cusps, "analytic_expansion": sr.expanded_to_goal}
+        self.stats.setdefault("search", []).append(info)
+        if sr.status != "solved":
+            return None, 0, 0
+        return runs_from_search(sp, sr, self.goal), len(sr.states), sr.expansions
 
     def certify(self, chain):
         t0 = time.perf_counter()

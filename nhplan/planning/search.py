@@ -1,0 +1,735 @@
+"""The train search: the holonomic stage of a car towing trailers (issue 16; docs/design.md,
+"Trailers: the train search").
+
+Why not the holonomic path. A path in the full configuration space ignores the rolling
+constraints; for a car it is cheap to repair (Reeds-Shepp curves follow anything), but a train's
+trailers move only as the car drags them, and a path that swings a hitch angle where the train
+cannot swing it has to be repaired by ever deeper subdivision (the L corridor of the issue: stuck
+3 m from the start at depth 10; docks with 70-280 cusps). So for trailers the first stage is a
+search over what the train can really do: a Hybrid-A* (Dolgov et al. 2008) over motion
+primitives of the exact kinematics, compiled, whose states are all on driven arcs. The chained-form
+steering then only follows it between nearby states, and closes the last gap to the goal
+*exactly* (local controllability: the search need only come near the goal, not onto it, which a
+search over primitives cannot).
+
+The search
+    A* over train states ``(x, y, yaw, trailer yaws)``; the closed set is a grid over the car's
+    position (``xy_res``), its heading and every hitch angle (``ang_res``). An expansion drives
+    every primitive: ``n_curv`` curvatures up to the curvature of the search's steering limit
+    (:data:`LIMIT_SHARE` of the vehicle's), forwards and backwards, ``step`` m, checked every
+    ``ds`` m by the fast check at the planner's margin and for the hitch limit.
+Cost
+    length (reverse x ``back_cost``) + ``switch_cost`` per cusp + ``curv_change_cost`` x the
+    change of curvature (x r): few cusps, smooth steering.
+Heuristic
+    ``weight`` x the largest of: the car's Reeds-Shepp distance to the goal's pose, and the
+    obstacle-aware 2-D distances (Dijkstra on a grid) of the car's axle and of the last trailer's
+    axle to theirs (a dock is entered trailer first).
+Goal
+    a node whose every coordinate lies within ``tol_xy`` / ``tol_ang`` of the goal, or from which
+    the car's Reeds-Shepp curve to the goal's pose (the trailers dragged along) is free and leaves
+    every trailer within ``tol_ang`` of its goal heading (Dolgov's analytic expansion); the
+    steering closes the rest.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass
+
+import numpy as np
+from numba import njit
+from numba import types
+from numba.typed import Dict
+
+from nhplan.collision import _kernel_valid
+from nhplan.steering._kernels import rs_length, rs_path, sample_segments
+
+#: the search keeps hitch and steering angles within this share of their limits (the steering
+#: needs the open set; the subdivision keeps the holonomic path within LIMIT_FRACTION = 0.8)
+LIMIT_SHARE = 0.9
+
+
+@dataclass(frozen=True)
+class SearchConfig:
+    """The search's resolution and costs (see the module docstring)."""
+
+    xy_res: float = 1.0
+    ang_res: float = math.radians(12.0)
+    n_curv: int = 7
+    step: float = 1.5
+    ds: float = 0.125
+    back_cost: float = 1.3
+    switch_cost: float = 8.0
+    curv_change_cost: float = 1.0
+    weight: float = 2.0
+    expand_every: int = 4
+    expand_radius: float = 20.0
+    approach: float | None = None
+    tol_xy: float = 0.6
+    tol_ang: float = math.radians(3.0)
+    heuristic_res: float = 0.5
+    max_nodes: int = 600_000
+    chunk: int = 2000
+
+
+@dataclass
+class SearchResult:
+    """What :func:`train_search` found.
+
+    Attributes
+    ----------
+    status : str
+        ``"solved"``, ``"timeout"`` or ``"no path"`` (the open set ran out, or the node cap).
+    states : ndarray (M, 3 + N) or None
+        Train states along the path, ``ds`` apart; the last is near the goal.
+    gear : ndarray (M,) or None
+        The gear of the motion leaving each state (+1 / -1; the last repeats).
+    curvature : ndarray (M,) or None
+        The car's curvature of that motion.
+    expansions, nodes : int
+    time : float
+    """
+
+    status: str
+    states: np.ndarray | None = None
+    gear: np.ndarray | None = None
+    curvature: np.ndarray | None = None
+    expansions: int = 0
+    nodes: int = 0
+    time: float = 0.0
+    expanded_to_goal: bool = False
+
+    @property
+    def cusps(self) -> int:
+        if self.gear is None or len(self.gear) < 2:
+            return 0
+        g = self.gear[:-1]
+        return int(np.sum(g[1:] != g[:-1]))
+
+
+# ------------------------------------------------------------------ kernels
+@njit(cache=True, inline="always")
+def _wrap(a):
+    return (a + math.pi) % (2.0 * math.pi) - math.pi
+
+
+@njit(cache=True)
+def _rates(s, v, curv, hitches, out):
+    """d/ds of (x, y, yaw, trailer yaws) for a signed car step v at curvature curv:
+    theta_i' = sin(theta_(i-1) - theta_i) v_(i-1) / d_i, v_i = cos(...) v_(i-1)."""
+    out[0] = v * math.cos(s[2])
+    out[1] = v * math.sin(s[2])
+    out[2] = v * curv
+    prev = s[2]
+    for i in range(len(hitches)):
+        rel = prev - s[3 + i]
+        out[3 + i] = math.sin(rel) * v / hitches[i]
+        v = math.cos(rel) * v
+        prev = s[3 + i]
+
+
+@njit(cache=True)
+def _drive(s0, curv, gear, hitches, n, ds, out):
+    """n RK4 sub-steps of ds from s0 at ``curv`` in ``gear``; states into out (n, m)."""
+    m = len(s0)
+    s = s0.copy()
+    k1, k2, k3, k4, t = np.empty(m), np.empty(m), np.empty(m), np.empty(m), np.empty(m)
+    v = gear * ds
+    for k in range(n):
+        _rates(s, v, curv, hitches, k1)
+        for j in range(m):
+            t[j] = s[j] + 0.5 * k1[j]
+        _rates(t, v, curv, hitches, k2)
+        for j in range(m):
+            t[j] = s[j] + 0.5 * k2[j]
+        _rates(t, v, curv, hitches, k3)
+        for j in range(m):
+            t[j] = s[j] + k3[j]
+        _rates(t, v, curv, hitches, k4)
+        for j in range(m):
+            s[j] += (k1[j] + 2.0 * k2[j] + 2.0 * k3[j] + k4[j]) / 6.0
+        out[k] = s
+
+
+@njit(cache=True)
+def _poses(states, hitches, out):
+    """Body poses (M, 1 + N, 3) of train states (M, 3 + N)."""
+    for k in range(states.shape[0]):
+        out[k, 0, 0], out[k, 0, 1], out[k, 0, 2] = states[k, 0], states[k, 1], states[k, 2]
+        for i in range(len(hitches)):
+            th = states[k, 3 + i]
+            out[k, i + 1, 0] = out[k, i, 0] - hitches[i] * math.cos(th)
+            out[k, i + 1, 1] = out[k, i, 1] - hitches[i] * math.sin(th)
+            out[k, i + 1, 2] = th
+
+
+@njit(cache=True)
+def _free(states, hitches, hitch_lim, S, nx, ny, x0, y0, inv, bd, starts, dx, dy, r, margin, poses):
+    """Whether every state is inside the hitch limit and free by the fast check (the collision
+    kernel of :mod:`nhplan.collision`)."""
+    M = states.shape[0]
+    for k in range(M):
+        prev = states[k, 2]
+        for i in range(len(hitches)):
+            if abs(_wrap(prev - states[k, 3 + i])) >= hitch_lim:
+                return False
+            prev = states[k, 3 + i]
+    _poses(states, hitches, poses)
+    ok = _kernel_valid(poses[:M], S, nx, ny, x0, y0, inv, bd, starts, dx, dy, r, margin)
+    for k in range(M):
+        if not ok[k]:
+            return False
+    return True
+
+
+@njit(cache=True)
+def _heap_push(hk, hv, size, key, val):
+    i = size
+    hk[i], hv[i] = key, val
+    while i > 0:
+        p = (i - 1) >> 1
+        if hk[p] <= hk[i]:
+            break
+        hk[p], hk[i] = hk[i], hk[p]
+        hv[p], hv[i] = hv[i], hv[p]
+        i = p
+    return size + 1
+
+
+@njit(cache=True)
+def _heap_pop(hk, hv, size):
+    val = hv[0]
+    size -= 1
+    hk[0], hv[0] = hk[size], hv[size]
+    i = 0
+    while True:
+        l, r = 2 * i + 1, 2 * i + 2
+        m = i
+        if l < size and hk[l] < hk[m]:
+            m = l
+        if r < size and hk[r] < hk[m]:
+            m = r
+        if m == i:
+            break
+        hk[m], hk[i] = hk[i], hk[m]
+        hv[m], hv[i] = hv[i], hv[m]
+        i = m
+    return val, size
+
+
+@njit(cache=True)
+def grid_distance_to(free, gi, gj, res):
+    """Dijkstra distances (8-connected, metres) from cell (gi, gj) over ``free`` cells."""
+    ny, nx = free.shape
+    dist = np.full((ny, nx), np.inf)
+    cap = 8 * nx * ny + 8
+    hk, hv = np.empty(cap), np.empty(cap, dtype=np.int64)
+    dist[gi, gj] = 0.0
+    size = _heap_push(hk, hv, 0, 0.0, gi * nx + gj)
+    d2 = res * math.sqrt(2.0)
+    while size > 0:
+        d = hk[0]
+        c, size = _heap_pop(hk, hv, size)
+        i, j = c // nx, c % nx
+        if d > dist[i, j]:
+            continue
+        for di in range(-1, 2):
+            for dj in range(-1, 2):
+                if di == 0 and dj == 0:
+                    continue
+                a, b = i + di, j + dj
+                if a < 0 or b < 0 or a >= ny or b >= nx or not free[a, b]:
+                    continue
+                nd = d + (d2 if di != 0 and dj != 0 else res)
+                if nd < dist[a, b] and size < cap:
+                    dist[a, b] = nd
+                    size = _heap_push(hk, hv, size, nd, a * nx + b)
+    return dist
+
+
+@njit(cache=True, inline="always")
+def _grid_at(G, x0, y0, res, x, y):
+    j = int(round((x - x0) / res))
+    i = int(round((y - y0) / res))
+    if i < 0 or j < 0 or i >= G.shape[0] or j >= G.shape[1]:
+        return np.inf
+    return G[i, j]
+
+
+@njit(cache=True)
+def _heuristic(s, goal, hitches, r_h, Gc, Gt, gx0, gy0, gres, weight):
+    h = rs_length(s[0], s[1], s[2], goal[0], goal[1], goal[2], r_h)
+    hc = _grid_at(Gc, gx0, gy0, gres, s[0], s[1])
+    if hc > h:
+        h = hc
+    N = len(hitches)
+    if N > 0:
+        x, y = s[0], s[1]
+        for i in range(N):
+            x -= hitches[i] * math.cos(s[3 + i])
+            y -= hitches[i] * math.sin(s[3 + i])
+        ht = _grid_at(Gt, gx0, gy0, gres, x, y)
+        if ht > h:
+            h = ht
+    return weight * h
+
+
+@njit(cache=True)
+def _key(s, x0, y0, xy_res, ang_res, nyc, nang):
+    ix = int(math.floor((s[0] - x0) / xy_res))
+    iy = int(math.floor((s[1] - y0) / xy_res))
+    k = ix * nyc + iy
+    k = k * nang + int(math.floor((_wrap(s[2]) + math.pi) / ang_res))
+    prev = s[2]
+    for i in range(3, len(s)):
+        k = k * nang + int(math.floor((_wrap(prev - s[i]) + math.pi) / ang_res))
+        prev = s[i]
+    return k
+
+
+@njit(cache=True)
+def _near_goal(s, goal, tol_xy, tol_ang):
+    if math.hypot(s[0] - goal[0], s[1] - goal[1]) > tol_xy:
+        return False
+    for i in range(2, len(s)):
+        if abs(_wrap(s[i] - goal[i])) > tol_ang:
+            return False
+    return True
+
+
+@njit(cache=True)
+def _tail(s, c2, l2, goal, hitches, r_h, ds, tol_ang, hitch_lim, S, nx, ny, x0, y0, inv, bd, starts, dx, dy,
+          rr, margin):
+    """The car driven along segments (codes c2, signed lengths l2) from s with the trailers
+    dragged along: (ok, states (M, m), gear (M,), curvature (M,)); ok when every trailer ends
+    within tol_ang of the goal's heading and the motion is free and within the hitch limit."""
+    m = len(s)
+    N = m - 3
+    empty = np.empty((0, m))
+    car, gear, sarc = sample_segments(s[0], s[1], s[2], c2, l2, r_h, ds)
+    M = car.shape[0]
+    out = np.empty((M, m))
+    curv = np.empty(M)
+    i = 0
+    for k in range(len(l2)):
+        n = max(1, int(math.ceil(abs(l2[k]) / ds - 1e-9)))
+        cv = 1.0 / r_h if c2[k] == 1 else (0.0 if c2[k] == 2 else -1.0 / r_h)
+        for _ in range(n):
+            curv[i] = cv
+            i += 1
+    curv[M - 1] = curv[M - 2]
+    out[:, :3] = car
+    t = np.empty(m)
+    k1, k2 = np.empty(m), np.empty(m)
+    for i in range(N):
+        out[0, 3 + i] = s[3 + i]
+    for k in range(1, M):
+        v = math.hypot(car[k, 0] - car[k - 1, 0], car[k, 1] - car[k - 1, 1]) * gear[k - 1]
+        for j in range(m):
+            t[j] = out[k - 1, j]
+        _rates(t, v, 0.0, hitches, k1)
+        t[2] = 0.5 * (car[k - 1, 2] + car[k, 2])
+        for i in range(N):
+            t[3 + i] = out[k - 1, 3 + i] + 0.5 * k1[3 + i]
+        _rates(t, v, 0.0, hitches, k2)
+        for i in range(N):
+            out[k, 3 + i] = out[k - 1, 3 + i] + k2[3 + i]
+    for i in range(N):
+        if abs(_wrap(out[M - 1, 3 + i] - goal[3 + i])) > tol_ang:
+            return False, empty, np.empty(0), np.empty(0)
+    poses = np.empty((M, N + 1, 3))
+    if not _free(out, hitches, hitch_lim, S, nx, ny, x0, y0, inv, bd, starts, dx, dy, rr, margin, poses):
+        return False, empty, np.empty(0), np.empty(0)
+    return True, out, gear, curv
+
+
+@njit(cache=True)
+def _expand_to_goal(s, goal, hitches, r_h, ds, approach, tol_ang, hitch_lim, S, nx, ny, x0, y0, inv, bd,
+                    starts, dx, dy, rr, margin):
+    """Dolgov's analytic expansion for a train: the car's shortest Reeds-Shepp curve from s to a
+    pose ``approach`` m before the goal on its heading line, then straight onto the goal (forwards
+    from behind it, or backwards from ahead of it: the wheels end straight, as the goal's are),
+    the trailers dragged along. The shorter of the two that passes :func:`_tail`:
+    (ok, states, gear, curvature)."""
+    m = len(s)
+    best_len = np.inf
+    res = (False, np.empty((0, m)), np.empty(0), np.empty(0))
+    c, sn = math.cos(goal[2]), math.sin(goal[2])
+    for gr in (1.0, -1.0):
+        px, py = goal[0] - gr * approach * c, goal[1] - gr * approach * sn
+        codes, seg = rs_path(s[0], s[1], s[2], px, py, goal[2], r_h)
+        nseg = 1
+        total = approach
+        for k in range(5):
+            if codes[k] != 0 and abs(seg[k]) > 1e-12:
+                nseg += 1
+                total += abs(seg[k]) * r_h
+        if total >= best_len:
+            continue
+        c2 = np.empty(nseg, dtype=np.int64)
+        l2 = np.empty(nseg)
+        j = 0
+        for k in range(5):
+            if codes[k] != 0 and abs(seg[k]) > 1e-12:
+                c2[j] = codes[k]
+                l2[j] = seg[k] * r_h
+                j += 1
+        c2[j] = 2
+        l2[j] = gr * approach
+        ok, out, gear, curv = _tail(s, c2, l2, goal, hitches, r_h, ds, tol_ang, hitch_lim, S, nx, ny, x0, y0,
+                                    inv, bd, starts, dx, dy, rr, margin)
+        if ok:
+            best_len = total
+            res = (ok, out, gear, curv)
+    return res
+
+
+@njit(cache=True)
+def _search_chunk(st, goal, hitches, curvs, n_sub, ds, back_cost, switch_cost, curv_change_cost, r_h,
+                  xy_res, ang_res, kx0, ky0, nyc, nang, Gc, Gt, gx0, gy0, gres, weight, expand_every,
+                  expand_radius, approach, tol_xy, tol_ang, hitch_lim, S, nx, ny, x0, y0, inv, bd, starts, dx, dy, rr,
+                  margin, X, parent, gear, cidx, g, hk, hv, counters, best, closed, chunk):
+    """Up to ``chunk`` expansions of the search whose state is in the arrays (X, parent, gear,
+    cidx, g: the nodes; hk, hv: the open heap; counters = [nodes, heap size, expansions];
+    best, closed: per grid key). Returns (status, node): 1 found (node near the goal), 2 found
+    with the analytic expansion (its path is computed again by the caller), -1 the open set is
+    empty, -2 the node cap, 0 not yet."""
+    m = X.shape[1]
+    K = len(curvs)
+    buf = np.empty((n_sub, m))
+    poses = np.empty((n_sub, len(hitches) + 1, 3))
+    for _ in range(chunk):
+        if counters[1] == 0:
+            return -1, -1
+        idx, counters[1] = _heap_pop(hk, hv, counters[1])
+        s = X[idx]
+        key = _key(s, kx0, ky0, xy_res, ang_res, nyc, nang)
+        if key in closed:
+            continue
+        closed[key] = 1
+        counters[2] += 1
+        if cidx[idx] == K // 2 and _near_goal(s, goal, tol_xy, tol_ang):
+            return 1, idx                  # near the goal, arriving straight (as the goal's wheels are)
+        near = _grid_at(Gc, gx0, gy0, gres, s[0], s[1]) < expand_radius
+        if near and counters[2] % expand_every == 0:
+            ok, _, _, _ = _expand_to_goal(s, goal, hitches, r_h, ds, approach, tol_ang, hitch_lim, S, nx, ny,
+                                          x0, y0, inv, bd, starts, dx, dy, rr, margin)
+            if ok:
+                return 2, idx
+        for c in range(2 * K):
+            if counters[0] >= X.shape[0]:
+                return -2, -1
+            gr = 1 if c < K else -1
+            ci = c % K
+            _drive(s, curvs[ci], gr, hitches, n_sub, ds, buf)
+            e = buf[n_sub - 1]
+            ke = _key(e, kx0, ky0, xy_res, ang_res, nyc, nang)
+            if ke in closed:
+                continue
+            cost = g[idx] + n_sub * ds * (1.0 if gr > 0 else back_cost)
+            if gear[idx] != 0 and gr != gear[idx]:
+                cost += switch_cost
+            if gear[idx] != 0:
+                cost += curv_change_cost * abs(curvs[ci] - curvs[cidx[idx]]) * r_h
+            if ke in best and cost >= best[ke]:
+                continue
+            if not _free(buf, hitches, hitch_lim, S, nx, ny, x0, y0, inv, bd, starts, dx, dy, rr, margin, poses):
+                continue
+            best[ke] = cost
+            n = counters[0]
+            X[n] = e
+            parent[n] = idx
+            gear[n] = gr
+            cidx[n] = ci
+            g[n] = cost
+            counters[0] = n + 1
+            h = _heuristic(e, goal, hitches, r_h, Gc, Gt, gx0, gy0, gres, weight)
+            if counters[1] < len(hk):
+                counters[1] = _heap_push(hk, hv, counters[1], cost + h, n)
+    return 0, -1
+
+
+# ------------------------------------------------------------------ the search
+def _axle_grid(cc, res, clearance):
+    """Free cells (the field's clearance >= ``clearance``) of a ``res`` grid over the world."""
+    xmin, ymin, xmax, ymax = cc.world.bounds
+    nx = int(math.ceil((xmax - xmin) / res)) + 1
+    ny = int(math.ceil((ymax - ymin) / res)) + 1
+    f = cc.field
+    jj = np.clip(np.rint((xmin + res * np.arange(nx) - f.x0) / f.h).astype(int), 0, f.shape[1] - 1)
+    ii = np.clip(np.rint((ymin + res * np.arange(ny) - f.y0) / f.h).astype(int), 0, f.shape[0] - 1)
+    return np.ascontiguousarray(f.values[np.ix_(ii, jj)] >= clearance), xmin, ymin
+
+
+def _distance_grid(free, x0, y0, res, x, y):
+    i = min(max(int(round((y - y0) / res)), 0), free.shape[0] - 1)
+    j = min(max(int(round((x - x0) / res)), 0), free.shape[1] - 1)
+    free = free.copy()
+    free[i, j] = True
+    return grid_distance_to(free, i, j, res)
+
+
+def train_search(cc, vehicle, start, goal, *, margin: float = 0.0, deadline: float = math.inf,
+                 cfg: SearchConfig = SearchConfig()) -> SearchResult:
+    """Search a drivable path of the train from ``start`` towards ``goal``.
+
+    Parameters
+    ----------
+    cc : CollisionChecker
+    vehicle : Vehicle
+        A ``trailers`` vehicle (N >= 0 trailers).
+    start, goal : array_like (3 + N,)
+        Train states (x, y, yaw, trailer yaws), radians.
+    margin : float
+        Clearance (m) the fast check demands of the path.
+    deadline : float
+        ``time.perf_counter()`` at which the search gives up (``"timeout"``).
+
+    Returns
+    -------
+    SearchResult
+        The states end within ``cfg.tol_xy`` / ``cfg.tol_ang`` of the goal (or on the goal's
+        pose with the trailers within ``cfg.tol_ang``): the caller's steering closes the gap.
+
+    Examples
+    --------
+    >>> import nhplan
+    >>> from nhplan.collision import CollisionChecker
+    >>> v = nhplan.Vehicle.preset("truck-trailer")
+    >>> w = nhplan.World((0, 0, 60, 40))
+    >>> r = train_search(CollisionChecker(w, v), v, [15, 20, 0, 0], [40, 20, 0, 0])
+    >>> r.status, r.cusps
+    ('solved', 0)
+    """
+    t0 = time.perf_counter()
+    hitches = np.array(vehicle.hitches, dtype=float)
+    N = len(hitches)
+    m = 3 + N
+    s0 = np.asarray(start, dtype=float)[:m].copy()
+    gl = np.asarray(goal, dtype=float)[:m].copy()
+    steer_lim = LIMIT_SHARE * vehicle.max_steer
+    kmax = math.tan(steer_lim) / vehicle.wheelbase
+    r_h = 1.0 / kmax
+    hitch_lim = LIMIT_SHARE * vehicle.max_hitch_angle
+    curvs = np.linspace(-kmax, kmax, cfg.n_curv)
+    n_sub = max(1, int(round(cfg.step / cfg.ds)))
+    ds = cfg.step / n_sub
+    # heuristic grids: the car's axle and the last trailer's axle, cells where the axle has room
+    bodies = vehicle.bodies
+    room_c = max(0.0, min(0.5 * bodies[0].width, bodies[0].rear_overhang) - cfg.heuristic_res)
+    room_t = max(0.0, min(0.5 * bodies[-1].width, bodies[-1].rear_overhang) - cfg.heuristic_res)
+    free_c, gx0, gy0 = _axle_grid(cc, cfg.heuristic_res, room_c)
+    Gc = _distance_grid(free_c, gx0, gy0, cfg.heuristic_res, gl[0], gl[1])
+    if N:
+        free_t, _, _ = _axle_grid(cc, cfg.heuristic_res, room_t)
+        tx, ty = gl[0], gl[1]
+        for i in range(N):
+            tx -= hitches[i] * math.cos(gl[3 + i])
+            ty -= hitches[i] * math.sin(gl[3 + i])
+        Gt = _distance_grid(free_t, gx0, gy0, cfg.heuristic_res, tx, ty)
+    else:
+        Gt = Gc
+    # the straight final approach of the analytic expansion: the train's length
+    approach = cfg.approach if cfg.approach is not None else max(1.0, float(hitches.sum()))
+    xmin, ymin, xmax, ymax = cc.world.bounds
+    nyc = int(math.ceil((ymax - ymin) / cfg.xy_res)) + 2
+    nang = int(math.ceil(2 * math.pi / cfg.ang_res)) + 1
+    starts, dx, dy, rr, bd = cc._pack()
+    f = cc.field
+    fargs = (f.safe_flat, f.shape[1], f.shape[0], f.x0, f.y0, 1.0 / f.h, bd, starts, dx, dy, rr, float(margin))
+    cap = cfg.max_nodes
+    X = np.empty((cap, m))
+    parent = np.full(cap, -1, dtype=np.int64)
+    gear = np.zeros(cap, dtype=np.int64)
+    cidx = np.zeros(cap, dtype=np.int64)
+    g = np.zeros(cap)
+    hk, hv = np.empty(cap), np.empty(cap, dtype=np.int64)
+    X[0] = s0
+    counters = np.array([1, 0, 0], dtype=np.int64)
+    counters[1] = _heap_push(hk, hv, 0, 0.0, 0)
+    best = Dict.empty(key_type=types.int64, value_type=types.float64)
+    closed = Dict.empty(key_type=types.int64, value_type=types.int64)
+    args = (gl, hitches, curvs, n_sub, ds, cfg.back_cost, cfg.switch_cost, cfg.curv_change_cost, r_h,
+            cfg.xy_res, cfg.ang_res, xmin, ymin, nyc, nang, Gc, Gt, gx0, gy0, cfg.heuristic_res, cfg.weight,
+            cfg.expand_every, cfg.expand_radius, approach, cfg.tol_xy, cfg.tol_ang, hitch_lim) + fargs
+    while True:
+        status, node = _search_chunk(X[0], *args, X, parent, gear, cidx, g, hk, hv, counters, best, closed,
+                                     cfg.chunk)
+        if status != 0:
+            break
+        if time.perf_counter() > deadline:
+            return SearchResult("timeout", expansions=int(counters[2]), nodes=int(counters[0]),
+                                time=time.perf_counter() - t0)
+    if status < 0:
+        return SearchResult("no path", expansions=int(counters[2]), nodes=int(counters[0]),
+                            time=time.perf_counter() - t0)
+    # the path: the primitives driven again from the start (the same kernel, the same states)
+    chain = []
+    while node >= 0:
+        chain.append(node)
+        node = parent[node]
+    chain = chain[::-1]
+    parts, gears, cv = [s0[None, :]], [], []
+    buf = np.empty((n_sub, m))
+    for a in chain[1:]:
+        _drive(X[parent[a]], curvs[cidx[a]], gear[a], hitches, n_sub, ds, buf)
+        parts.append(buf.copy())
+        gears.append(np.full(n_sub, gear[a]))
+        cv.append(np.full(n_sub, curvs[cidx[a]]))
+    states = np.concatenate(parts)
+    G = np.concatenate(gears) if gears else np.zeros(0, dtype=np.int64)
+    C = np.concatenate(cv) if cv else np.zeros(0)
+    expanded = status == 2
+    if expanded:
+        ok, T, tg, tc = _expand_to_goal(states[-1], gl, hitches, r_h, ds, approach, cfg.tol_ang, hitch_lim, *fargs)
+        states = np.concatenate([states, T[1:]])
+        G = np.concatenate([G, tg[:-1]])
+        C = np.concatenate([C, tc[:-1]])
+    if len(G) == 0:
+        G, C = np.ones(1, dtype=np.int64), np.zeros(1)
+    G = np.append(G, G[-1]).astype(np.int64)
+    C = np.append(C, C[-1])
+    return SearchResult("solved", states, G, C, expansions=int(counters[2]), nodes=int(counters[0]),
+                        time=time.perf_counter() - t0, expanded_to_goal=expanded)
+
+
+@njit(cache=True)
+def _follow(s0, steps, curv, hitches):
+    """Train states driven from s0 by signed arc steps ``steps`` (K,) at curvatures ``curv`` (K,)
+    (RK4 on each step): (K + 1, 3 + N)."""
+    K, m = len(steps), len(s0)
+    out = np.empty((K + 1, m))
+    out[0] = s0
+    buf = np.empty((1, m))
+    for k in range(K):
+        _drive(out[k], curv[k], 1.0 if steps[k] >= 0 else -1.0, hitches, 1, abs(steps[k]), buf)
+        out[k + 1] = buf[0]
+    return out
+
+
+def _run_curvatures(ar, vals, ramp):
+    """The moving average over ``ramp`` m of a step profile ``vals`` (K,) on arc positions ``ar``
+    (K + 1,), at each step's middle; the window shrinks at the ends, so the first and last steps
+    keep their values."""
+    F = np.r_[0.0, np.cumsum(vals * np.diff(ar))]
+    mid = 0.5 * (ar[:-1] + ar[1:])
+    hm = np.minimum(0.5 * ramp, np.minimum(mid - ar[0], ar[-1] - mid))
+    out = vals.copy()
+    ok = hm > 1e-9
+    out[ok] = (np.interp(mid[ok] + hm[ok], ar, F) - np.interp(mid[ok] - hm[ok], ar, F)) / (2 * hm[ok])
+    return out
+
+
+def _state_steer(sm):
+    """Steering angles at the states (K + 1,) from those of the steps between them (K,)."""
+    return np.r_[sm[0], 0.5 * (sm[:-1] + sm[1:]), sm[-1]] if len(sm) > 1 else np.r_[sm, sm]
+
+
+#: the last this many metres of the path are bent onto the goal by the shooting correction
+SHOOT_LENGTH = 40.0
+
+
+def shoot_onto(x0, steps, curv, hitches, goal, length=SHOOT_LENGTH, iterations=12, tol=1e-11, kmax=None):
+    """Curvatures ``curv + dk`` (K,) whose train, driven from x0 by ``steps``, ends on ``goal``
+    ``(3 + N,)`` exactly (to ``tol``): Gauss-Newton on the coefficients of ``dk = sum_k c_k
+    sin(k pi u) w``, u the position along the last ``length`` m of the motion (zero elsewhere and at
+    both ends, so the steering keeps its values there), ``w`` the room left to the curvature
+    limit ``kmax`` (so that the bend goes where the steering has room: the straights). The
+    linearisation of a train along a motion is controllable, so m + 3 modes suffice where the gap
+    is small. Returns the curvatures and the states (K + 1, 3 + N), or None when it does not
+    converge or would pass ``kmax``."""
+    m = len(x0)
+    arc = np.r_[0.0, np.cumsum(np.abs(steps))]
+    L = arc[-1]
+    mid = 0.5 * (arc[:-1] + arc[1:])
+    u = (mid - max(0.0, L - length)) / min(L, length)
+    inside = u > 0
+    nb = m + 3
+    B = np.zeros((len(steps), nb))
+    w = np.ones(len(steps)) if kmax is None else np.clip(1.0 - np.abs(curv) / kmax, 0.0, 1.0)
+    for k in range(nb):
+        B[inside, k] = np.sin((k + 1) * np.pi * u[inside]) * w[inside]
+    c = np.zeros(nb)
+
+    def residual(c):
+        X = _follow(x0, steps, curv + B @ c, hitches)
+        r = X[-1] - goal
+        return r, X
+    r, X = residual(c)
+    for _ in range(iterations):
+        if np.abs(r).max() < tol:
+            break
+        J = np.empty((m, nb))
+        eps = 1e-7
+        for k in range(nb):
+            e = np.zeros(nb)
+            e[k] = eps
+            J[:, k] = (residual(c + e)[0] - r) / eps
+        dc = np.linalg.lstsq(J, -r, rcond=None)[0]
+        step = 1.0
+        for _ in range(6):                      # backtracking: a step that does not help is halved
+            r2, X2 = residual(c + step * dc)
+            if np.abs(r2).max() < np.abs(r).max():
+                break
+            step *= 0.5
+        c, r, X = c + step * dc, r2, X2
+    if np.abs(r).max() >= tol or (kmax is not None and np.abs(curv + B @ c).max() >= kmax):
+        return None
+    return curv + B @ c, X
+
+
+def runs_from_search(space, result: SearchResult, goal, spacing: float = 0.5, ramp: float = 1.0) -> list:
+    """The search's path as the lift's output: runs of configurations (one gear each, split at
+    cusps), about ``spacing`` m apart (every run keeps its ends).
+
+    The primitives' curvature jumps where they meet; a steering angle that jumps cannot be
+    followed while driving. So within each run the steering angle is the moving average of the
+    primitives' over ``ramp`` m (:func:`_run_curvatures`: a run starts and ends on its
+    primitives' angles, and the wheels turn at rest at a cusp and before driving off), and the
+    train is driven again with that continuous steering from where the run starts: every state of
+    a run is on a motion the train can make, with its steering angle. The last run is bent onto
+    the goal exactly by :func:`shoot_onto` (the search ends within a tolerance of it, and a
+    gap of a degree in a trailer's heading is far from small for the steering: it is a motion
+    in the direction the train moves in least); where that fails the run ends near the goal and
+    the subdivision bridges the gap."""
+    S, G, C = result.states, result.gear, result.curvature
+    wb = space.vehicle.wheelbase
+    hitches = np.array(space.vehicle.hitches, dtype=float)
+    m = 3 + len(hitches)
+    steer = np.arctan(C * wb)
+    s_arc = np.r_[0.0, np.cumsum(np.hypot(*np.diff(S[:, :2], axis=0).T))]
+    cut = np.flatnonzero(G[1:-1] != G[:-2]) + 1          # the states where the gear changes
+    bounds = [0] + cut.tolist() + [len(S) - 1]
+    pairs = [(a, b) for a, b in zip(bounds[:-1], bounds[1:]) if b > a]
+    # each run's steering, smoothed; then the whole path driven again with it
+    arcs, sms, steps = [], [], []
+    for a, b in pairs:
+        ar = s_arc[a:b + 1] - s_arc[a]
+        arcs.append(ar)
+        sms.append(_run_curvatures(ar, steer[a:b], ramp))
+        steps.append(np.diff(ar) * G[a])
+    steps_all = np.concatenate(steps)
+    kappa = np.tan(np.concatenate(sms)) / wb
+    x0 = np.asarray(S[0], dtype=float).copy()
+    X = _follow(x0, steps_all, kappa, hitches)
+    g = np.asarray(goal, dtype=float)
+    target = g[:m].copy()
+    target[2:] += 2 * np.pi * np.round((X[-1, 2] - target[2]) / (2 * np.pi))
+    shot = shoot_onto(x0, steps_all, kappa, hitches, target, kmax=math.tan(space.max_steer) / wb)
+    on_goal = shot is not None
+    if on_goal:
+        kappa, X = shot
+        X[-1] = target
+    sm_all = np.arctan(kappa * wb)
+    runs, i = [], 0
+    for j, ar in enumerate(arcs):
+        K = len(ar) - 1
+        R = np.concatenate([X[i:i + K + 1], _state_steer(sm_all[i:i + K])[:, None]], axis=1)
+        if j == len(arcs) - 1 and on_goal:
+            R[-1] = g                     # on the goal (and its steering angle: the last step's is ~0)
+        i += K
+        keep = np.unique(np.r_[0, np.searchsorted(ar, np.arange(spacing, ar[-1], spacing)), len(R) - 1])
+        runs.append(R[keep])
+    return runs
