@@ -403,7 +403,7 @@ def make_study(scenarios, *, vehicles=(None,), planners=("nhplan",), seeds=(0,),
                 try:
                     check_arguments(veh, s0, g0, time_limit=time_limit, seed=seeds[0],
                                     resolution=kw.get("resolution", 0.05), margin=kw.get("margin"),
-                                    cusp_cost=kw.get("cusp_cost", 1.0), restarts=kw.get("restarts", 2),
+                                    cusp_cost=kw.get("cusp_cost"), restarts=kw.get("restarts", 2),
                                     planner=kw.get("planner", "auto"))
                 except NhplanError as e:
                     if e.entry in ("start", "goal") or (e.entry or "").startswith(("start[", "goal[")):

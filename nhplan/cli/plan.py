@@ -36,8 +36,8 @@ from nhplan.planning._ompl import PLANNERS
               help="Clearance (m) of the holonomic path. Default: min(0.15, 0.8 x the start's and goal's).")
 @click.option("--optimize/--no-optimize", default=True, show_default=True,
               help="Shorten the path by random shortcuts with the same steering method.")
-@click.option("--cusp-cost", type=Number(0, 1e6), default=1.0, show_default=True,
-              help="Metres of path one cusp is worth to the shortcuts.")
+@click.option("--cusp-cost", type=Number(0, 1e6), default=None,
+              help="Metres of path one cusp is worth to the shortcuts. Default: 1, and 10 for trailers.")
 @click.option("--restarts", type=Number(0, 1000, integer=True), default=2, show_default=True,
               help="Restarts at most (within --time), the cheapest certified result kept. A car's "
                    "restart starts from a holonomic path in a homotopy class not yet optimised, or "

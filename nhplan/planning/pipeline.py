@@ -119,7 +119,7 @@ def check_ends(world, vehicle, start, goal, checker=None, limits=None):
 
 def plan(world, vehicle, start, goal, *, planner: str = "auto", time_limit: float = 5.0,
          seed: int = 0, resolution: float = 0.05, margin: float | None = None,
-         optimize: bool = True, rounds: int = 1500, patience: int = 300, cusp_cost: float = 1.0,
+         optimize: bool = True, rounds: int = 1500, patience: int = 300, cusp_cost: float | None = None,
          optimize_time: float = 1.5, restarts: int = 2, max_depth: int | None = None,
          checker: CollisionChecker | None = None, query: str = "") -> PlanResult:
     """Plan a certified feasible path from ``start`` to ``goal``.
@@ -151,8 +151,9 @@ def plan(world, vehicle, start, goal, *, planner: str = "auto", time_limit: floa
         stop on counted work, so the seed decides the path; ``time_limit`` and
         ``OPTIMIZE_CAP x optimize_time`` s per optimisation are safety caps
         (``stats["time_capped"]`` says when one stopped the work).
-    cusp_cost : float
-        Metres of length one cusp is worth to the shortcuts.
+    cusp_cost : float, optional
+        Metres of length one cusp is worth to the shortcuts; default 1 m, and
+        :data:`TRAILER_CUSP_COST` for trailers (a driver with a trailer avoids a cusp more).
     restarts : int
         Further holonomic paths, each approximated and optimised; the cheapest
         certified result is kept (local optima differ from path to path).
@@ -178,6 +179,8 @@ def plan(world, vehicle, start, goal, *, planner: str = "auto", time_limit: floa
     >>> r.status, r.metrics["cusps"]                                      # doctest: +SKIP
     (<PlanStatus.SOLVED: 'solved'>, 2)
     """
+    if cusp_cost is None:
+        cusp_cost = TRAILER_CUSP_COST if vehicle.model == "trailers" else DEFAULT_CUSP_COST
     start, goal = check_arguments(vehicle, start, goal, time_limit=time_limit, seed=seed, resolution=resolution,
                                   margin=margin, cusp_cost=cusp_cost, restarts=restarts, planner=planner)
     t0 = time.perf_counter()
@@ -198,6 +201,9 @@ def plan(world, vehicle, start, goal, *, planner: str = "auto", time_limit: floa
                           metrics={"time_s": {"total": time.perf_counter() - t0}},
                           stats={"traceback": traceback.format_exc()})
 
+
+#: metres of length a cusp costs by default, and for trailers
+DEFAULT_CUSP_COST, TRAILER_CUSP_COST = 1.0, 10.0
 
 #: the clock cap of one optimisation, in multiples of ``optimize_time`` (a safety net: the stages
 #: stop on counted work first)
@@ -252,6 +258,9 @@ ROOM = 0.5
 #: the search's runs are driven paths: subdivision keeps their gear, without cusps, down to
 #: this many levels above the depth bound (then any free piece)
 STRICT_SLACK = 4
+#: a restart's train search and subdivision take at most this many times the first's (at least the
+#: minimum, s)
+RESTART_FACTOR, RESTART_MIN_TIME = 3.0, 0.5
 #: the share of the time left that the train search may take before the holonomic path is tried
 SEARCH_SHARE = 0.6
 #: a car-steer's holonomic path is the Reeds-Shepp car's path with this x its turning radius
@@ -280,7 +289,8 @@ def check_arguments(vehicle, start, goal, *, time_limit, seed, resolution, margi
     _in_range(resolution, "resolution", 1e-3, 1.0)
     if margin is not None:
         _in_range(margin, "margin", 0.0, 100.0)
-    _in_range(cusp_cost, "cusp_cost", 0.0, 1e6)
+    if cusp_cost is not None:
+        _in_range(cusp_cost, "cusp_cost", 0.0, 1e6)
     _in_range(restarts, "restarts", 0, 1000, integer=True)
     if planner not in (None, "auto") and not isinstance(planner, str):
         raise NhplanError(f"expected a planner name, got {planner!r}", entry="planner")
@@ -565,10 +575,15 @@ class _Query:
         # while nothing has succeeded, an attempt whose subdivision gets stuck leaves time for another
         share = budget.first_share if searching and not last else 1.0
         deadline = t0 + max(share * (hard - t0), budget.min_subdivision)
+        if searched and not searching and "approximate_first" in self.stats:
+            # a restart of the train search subdivides no longer than a few times the first did
+            deadline = min(deadline, t0 + max(RESTART_MIN_TIME, RESTART_FACTOR * self.stats["approximate_first"]))
         ap = approximate(runs, space, steer, cc, start, goal, step=resolution, max_depth=budget.max_depth,
                          max_steers=budget.max_steers, deadline=deadline,
                          strict_depth=budget.max_depth - STRICT_SLACK if searched else 0, driven=searched)
         times["approximate"] += time.perf_counter() - t0
+        if searching and ap.ok:
+            self.stats["approximate_first"] = time.perf_counter() - t0
         stats.update(holonomic_vertices=[raw, len(holo)], ompl_iterations=iterations, depth=ap.depth,
                      steering_calls=ap.steers)
         if not ap.ok:
@@ -589,6 +604,9 @@ class _Query:
             cfg = replace(cfg, xy_res=cfg.xy_res * (1 + 0.25 * k), ang_res=cfg.ang_res * (1 + 0.25 * k))
         now = time.perf_counter()
         deadline = now + SEARCH_SHARE * max(self.hard - now, 0.0)
+        if k and self.stats.get("search"):
+            # a restart's search may take a few times what the first took, no more
+            deadline = min(deadline, now + max(RESTART_MIN_TIME, RESTART_FACTOR * self.stats["search"][0]["time_s"]))
         sr = train_search(self.cc, self.vehicle, self.start[:m], self.goal[:m], margin=self.margin,
                           deadline=deadline, cfg=cfg)
         info = {"status": sr.status, "expansions": sr.expansions, "nodes": sr.nodes,

@@ -44,7 +44,17 @@ from numba import types
 from numba.typed import Dict
 
 from nhplan.collision import _kernel_valid
-from nhplan.steering._kernels import rs_length, rs_path, sample_segments
+from nhplan.steering._kernels import DUBINS_TYPES, dubins_solve, rs_length, sample_segments
+
+#: the analytic expansion turns no tighter than the train can turn steadily with its hitch angles
+#: within this share of their limit (:func:`train_radius`)
+TRAIN_HITCH_SHARE = 0.5
+
+#: after this many candidates refused, the search's goal tolerance shrinks by TIGHTEN (to MIN_TOL)
+TIGHTEN_EVERY, TIGHTEN, MIN_TOL = 10, 0.6, math.radians(0.5)
+
+#: the analytic expansion's straight final approach forwards, in multiples of the one backwards
+FORWARD_APPROACH = 2.0
 
 #: the search keeps hitch and steering angles within this share of their limits (the steering
 #: needs the open set; the subdivision keeps the holonomic path within LIMIT_FRACTION = 0.8)
@@ -59,7 +69,7 @@ class SearchConfig:
     ang_res: float = math.radians(12.0)
     n_curv: int = 7
     step: float = 1.5
-    ds: float = 0.125
+    ds: float = 0.25
     back_cost: float = 1.3
     switch_cost: float = 8.0
     curv_change_cost: float = 1.0
@@ -67,8 +77,10 @@ class SearchConfig:
     expand_every: int = 4
     expand_radius: float = 20.0
     approach: float | None = None
+    tail_radius: float | None = None
+    ramp: float = 1.0
     tol_xy: float = 0.6
-    tol_ang: float = math.radians(3.0)
+    tol_ang: float = math.radians(6.0)
     heuristic_res: float = 0.5
     max_nodes: int = 600_000
     chunk: int = 2000
@@ -82,12 +94,16 @@ class SearchResult:
     ----------
     status : str
         ``"solved"``, ``"timeout"`` or ``"no path"`` (the open set ran out, or the node cap).
-    states : ndarray (M, 3 + N) or None
-        Train states along the path, ``ds`` apart; the last is near the goal.
+    states : ndarray (M, 3 + N + 1) or None
+        Configurations (train state and steering angle) along a path the train can drive with a
+        continuous steering angle (at rest at cusps), ``ds`` apart, the last on the goal
+        (:func:`drivable`).
     gear : ndarray (M,) or None
         The gear of the motion leaving each state (+1 / -1; the last repeats).
     curvature : ndarray (M,) or None
         The car's curvature of that motion.
+    refused : int
+        Candidates the search reached whose path could not be bent onto the goal.
     expansions, nodes : int
     time : float
     """
@@ -100,6 +116,7 @@ class SearchResult:
     nodes: int = 0
     time: float = 0.0
     expanded_to_goal: bool = False
+    refused: int = 0
 
     @property
     def cusps(self) -> int:
@@ -348,40 +365,51 @@ def _tail(s, c2, l2, goal, hitches, r_h, ds, tol_ang, hitch_lim, S, nx, ny, x0, 
 @njit(cache=True)
 def _expand_to_goal(s, goal, hitches, r_h, ds, approach, tol_ang, hitch_lim, S, nx, ny, x0, y0, inv, bd,
                     starts, dx, dy, rr, margin):
-    """Dolgov's analytic expansion for a train: the car's shortest Reeds-Shepp curve from s to a
-    pose ``approach`` m before the goal on its heading line, then straight onto the goal (forwards
-    from behind it, or backwards from ahead of it: the wheels end straight, as the goal's are),
-    the trailers dragged along. The shorter of the two that passes :func:`_tail`:
-    (ok, states, gear, curvature)."""
+    """Dolgov's analytic expansion for a train, in one gear: the car's shortest Dubins curve from
+    s to a pose on the goal's heading line, then straight onto the goal (forwards from behind it,
+    or backwards from ahead of it, the Dubins curve driven backwards: the wheels end straight, as
+    the goal's are), the trailers dragged along. A Dubins curve, not a Reeds-Shepp one: a tail
+    with a manoeuvre of its own is the search's to find. The shorter of the two that passes
+    :func:`_tail`: (ok, states, gear, curvature)."""
     m = len(s)
     best_len = np.inf
     res = (False, np.empty((0, m)), np.empty(0), np.empty(0))
     c, sn = math.cos(goal[2]), math.sin(goal[2])
-    for gr in (1.0, -1.0):
-        px, py = goal[0] - gr * approach * c, goal[1] - gr * approach * sn
-        codes, seg = rs_path(s[0], s[1], s[2], px, py, goal[2], r_h)
-        nseg = 1
-        total = approach
-        for k in range(5):
-            if codes[k] != 0 and abs(seg[k]) > 1e-12:
-                nseg += 1
-                total += abs(seg[k]) * r_h
-        if total >= best_len:
+    seg = np.zeros(3)
+    N = m - 3
+    for t in range(3):
+        # forwards the trailers line up behind the car as it drives straight (the longer the
+        # approach, the closer: a train of N trailers aligns its last like (s/d)^(N-1) e^(-s/d)),
+        # backwards they fan out: a shorter straight. A long approach forwards is tried first
+        # and kept when it passes (the trailers end straightest)
+        gr = -1.0 if t == 1 else 1.0
+        D = approach * ((1.0 + N) if t == 0 else (1.0 if t == 1 else FORWARD_APPROACH))
+        if t == 2 and res[0] and res[2][-1] > 0:
+            break
+        px, py = goal[0] - gr * D * c, goal[1] - gr * D * sn
+        flip = 0.0 if gr > 0 else math.pi      # backwards: a forward curve of the reversed car
+        typ, L = dubins_solve(s[0], s[1], s[2] + flip, px, py, goal[2] + flip, r_h, seg)
+        if typ < 0 or L * r_h + D >= best_len:
             continue
-        c2 = np.empty(nseg, dtype=np.int64)
-        l2 = np.empty(nseg)
+        n = 1
+        for k in range(3):
+            if seg[k] * r_h > 1e-9:
+                n += 1
+        c2 = np.empty(n, dtype=np.int64)
+        l2 = np.empty(n)
         j = 0
-        for k in range(5):
-            if codes[k] != 0 and abs(seg[k]) > 1e-12:
-                c2[j] = codes[k]
-                l2[j] = seg[k] * r_h
+        for k in range(3):
+            if seg[k] * r_h > 1e-9:
+                code = DUBINS_TYPES[typ, k]
+                c2[j] = code if gr > 0 else 4 - code     # L <-> R when driven backwards (S stays)
+                l2[j] = gr * seg[k] * r_h
                 j += 1
         c2[j] = 2
-        l2[j] = gr * approach
+        l2[j] = gr * D
         ok, out, gear, curv = _tail(s, c2, l2, goal, hitches, r_h, ds, tol_ang, hitch_lim, S, nx, ny, x0, y0,
                                     inv, bd, starts, dx, dy, rr, margin)
         if ok:
-            best_len = total
+            best_len = L * r_h + D
             res = (ok, out, gear, curv)
     return res
 
@@ -389,7 +417,7 @@ def _expand_to_goal(s, goal, hitches, r_h, ds, approach, tol_ang, hitch_lim, S, 
 @njit(cache=True)
 def _search_chunk(st, goal, hitches, curvs, n_sub, ds, back_cost, switch_cost, curv_change_cost, r_h,
                   xy_res, ang_res, kx0, ky0, nyc, nang, Gc, Gt, gx0, gy0, gres, weight, expand_every,
-                  expand_radius, approach, tol_xy, tol_ang, hitch_lim, S, nx, ny, x0, y0, inv, bd, starts, dx, dy, rr,
+                  expand_radius, approach, r_tail, tol_xy, tol_ang, hitch_lim, S, nx, ny, x0, y0, inv, bd, starts, dx, dy, rr,
                   margin, X, parent, gear, cidx, g, hk, hv, counters, best, closed, chunk):
     """Up to ``chunk`` expansions of the search whose state is in the arrays (X, parent, gear,
     cidx, g: the nodes; hk, hv: the open heap; counters = [nodes, heap size, expansions];
@@ -414,7 +442,7 @@ def _search_chunk(st, goal, hitches, curvs, n_sub, ds, back_cost, switch_cost, c
             return 1, idx                  # near the goal, arriving straight (as the goal's wheels are)
         near = _grid_at(Gc, gx0, gy0, gres, s[0], s[1]) < expand_radius
         if near and counters[2] % expand_every == 0:
-            ok, _, _, _ = _expand_to_goal(s, goal, hitches, r_h, ds, approach, tol_ang, hitch_lim, S, nx, ny,
+            ok, _, _, _ = _expand_to_goal(s, goal, hitches, r_tail, ds, approach, tol_ang, hitch_lim, S, nx, ny,
                                           x0, y0, inv, bd, starts, dx, dy, rr, margin)
             if ok:
                 return 2, idx
@@ -471,6 +499,18 @@ def _distance_grid(free, x0, y0, res, x, y):
     return grid_distance_to(free, i, j, res)
 
 
+def train_radius(vehicle, share: float = TRAIN_HITCH_SHARE) -> float:
+    """The car's smallest turning radius at which, turning steadily, every hitch angle stays
+    within ``share`` of the limit: trailer i then runs on a circle of radius
+    ``R_i = sqrt(R_(i-1)^2 - d_i^2)`` at hitch angle ``asin(d_i / R_(i-1))`` (a train turns
+    tighter the further back, and the last trailer jack-knifes first)."""
+    sin_lim = math.sin(share * vehicle.max_hitch_angle)
+    need = 0.0
+    for d in reversed(vehicle.hitches):
+        need = max(d / sin_lim, math.hypot(need, d))
+    return need
+
+
 def train_search(cc, vehicle, start, goal, *, margin: float = 0.0, deadline: float = math.inf,
                  cfg: SearchConfig = SearchConfig()) -> SearchResult:
     """Search a drivable path of the train from ``start`` towards ``goal``.
@@ -490,8 +530,9 @@ def train_search(cc, vehicle, start, goal, *, margin: float = 0.0, deadline: flo
     Returns
     -------
     SearchResult
-        The states end within ``cfg.tol_xy`` / ``cfg.tol_ang`` of the goal (or on the goal's
-        pose with the trailers within ``cfg.tol_ang``): the caller's steering closes the gap.
+        On ``"solved"``, a path the train can drive that ends exactly on the goal: the search
+        reaches within ``cfg.tol_xy`` / ``cfg.tol_ang`` of it (or the goal's pose with the trailers
+        within ``cfg.tol_ang``), and :func:`drivable` bends the path onto it.
 
     Examples
     --------
@@ -531,6 +572,7 @@ def train_search(cc, vehicle, start, goal, *, margin: float = 0.0, deadline: flo
         Gt = _distance_grid(free_t, gx0, gy0, cfg.heuristic_res, tx, ty)
     else:
         Gt = Gc
+    r_tail = cfg.tail_radius if cfg.tail_radius is not None else r_h
     # the straight final approach of the analytic expansion: the train's length
     approach = cfg.approach if cfg.approach is not None else max(1.0, float(hitches.sum()))
     xmin, ymin, xmax, ymax = cc.world.bounds
@@ -553,19 +595,48 @@ def train_search(cc, vehicle, start, goal, *, margin: float = 0.0, deadline: flo
     closed = Dict.empty(key_type=types.int64, value_type=types.int64)
     args = (gl, hitches, curvs, n_sub, ds, cfg.back_cost, cfg.switch_cost, cfg.curv_change_cost, r_h,
             cfg.xy_res, cfg.ang_res, xmin, ymin, nyc, nang, Gc, Gt, gx0, gy0, cfg.heuristic_res, cfg.weight,
-            cfg.expand_every, cfg.expand_radius, approach, cfg.tol_xy, cfg.tol_ang, hitch_lim) + fargs
+            cfg.expand_every, cfg.expand_radius, approach, r_tail, cfg.tol_xy, cfg.tol_ang, hitch_lim) + fargs
+    smoothing = dict(wheelbase=vehicle.wheelbase, hitches=hitches, goal=gl, ramp=cfg.ramp,
+                     kmax=math.tan(vehicle.max_steer) / vehicle.wheelbase)
+    refused, tol_ang = 0, cfg.tol_ang
     while True:
         status, node = _search_chunk(X[0], *args, X, parent, gear, cidx, g, hk, hv, counters, best, closed,
                                      cfg.chunk)
-        if status != 0:
-            break
+        if status > 0:
+            # a candidate: its path, drivable with a continuous steering angle and bent onto the
+            # goal exactly, and free; else the search goes on (the node is closed already)
+            states, G, C = _path_to(node, status, X, parent, gear, cidx, curvs, hitches, n_sub, ds, s0, gl, r_tail,
+                                    approach, tol_ang, hitch_lim, fargs)
+            smooth = drivable(states, G, C, **smoothing,
+                              free=lambda P: _path_free(cc, vehicle, P, margin, hitch_lim))
+            if smooth is not None:
+                P, G, C = smooth
+                return SearchResult("solved", P, G, C,
+                                    expansions=int(counters[2]), nodes=int(counters[0]),
+                                    time=time.perf_counter() - t0, expanded_to_goal=status == 2, refused=refused)
+            refused += 1
+            if refused % TIGHTEN_EVERY == 0 and tol_ang > MIN_TOL:
+                # candidates the bend cannot reach: ask the search to come closer
+                tol_ang = max(MIN_TOL, TIGHTEN * tol_ang)
+                args = args[:-len(fargs) - 2] + (tol_ang, hitch_lim) + fargs
+            if time.perf_counter() > deadline:
+                return SearchResult("timeout", expansions=int(counters[2]), nodes=int(counters[0]),
+                                    time=time.perf_counter() - t0, refused=refused)
+            continue
+        if status < 0:
+            return SearchResult("no path", expansions=int(counters[2]), nodes=int(counters[0]),
+                                time=time.perf_counter() - t0, refused=refused)
         if time.perf_counter() > deadline:
             return SearchResult("timeout", expansions=int(counters[2]), nodes=int(counters[0]),
-                                time=time.perf_counter() - t0)
-    if status < 0:
-        return SearchResult("no path", expansions=int(counters[2]), nodes=int(counters[0]),
-                            time=time.perf_counter() - t0)
-    # the path: the primitives driven again from the start (the same kernel, the same states)
+                                time=time.perf_counter() - t0, refused=refused)
+
+
+def _path_to(node, status, X, parent, gear, cidx, curvs, hitches, n_sub, ds, s0, gl, r_h, approach, tol_ang,
+             hitch_lim, fargs):
+    """The search's path to a candidate node (the primitives driven again from the start: the same
+    kernel, the same states), with the analytic expansion's tail when ``status`` is 2:
+    states (M, m), the gear and the curvature of the motion leaving each (M,)."""
+    m = len(s0)
     chain = []
     while node >= 0:
         chain.append(node)
@@ -581,18 +652,24 @@ def train_search(cc, vehicle, start, goal, *, margin: float = 0.0, deadline: flo
     states = np.concatenate(parts)
     G = np.concatenate(gears) if gears else np.zeros(0, dtype=np.int64)
     C = np.concatenate(cv) if cv else np.zeros(0)
-    expanded = status == 2
-    if expanded:
-        ok, T, tg, tc = _expand_to_goal(states[-1], gl, hitches, r_h, ds, approach, cfg.tol_ang, hitch_lim, *fargs)
+    if status == 2:
+        ok, T, tg, tc = _expand_to_goal(states[-1], gl, hitches, r_h, ds, approach, tol_ang, hitch_lim, *fargs)
         states = np.concatenate([states, T[1:]])
         G = np.concatenate([G, tg[:-1]])
         C = np.concatenate([C, tc[:-1]])
     if len(G) == 0:
         G, C = np.ones(1, dtype=np.int64), np.zeros(1)
-    G = np.append(G, G[-1]).astype(np.int64)
-    C = np.append(C, C[-1])
-    return SearchResult("solved", states, G, C, expansions=int(counters[2]), nodes=int(counters[0]),
-                        time=time.perf_counter() - t0, expanded_to_goal=expanded)
+    return states, np.append(G, G[-1]).astype(np.int64), np.append(C, C[-1])
+
+
+def _path_free(cc, vehicle, P, margin, hitch_lim) -> bool:
+    """The fast check at ``margin`` and the hitch limit along configurations P (M, m + 1)."""
+    states = P[:, :-1]
+    if len(vehicle.trailers):
+        yaws = states[:, 2:]
+        if np.any(np.abs(np.remainder(yaws[:, :-1] - yaws[:, 1:] + np.pi, 2 * np.pi) - np.pi) >= hitch_lim):
+            return False
+    return bool(cc.valid(states, margin).all())
 
 
 @njit(cache=True)
@@ -631,14 +708,14 @@ def _state_steer(sm):
 SHOOT_LENGTH = 40.0
 
 
-def shoot_onto(x0, steps, curv, hitches, goal, length=SHOOT_LENGTH, iterations=12, tol=1e-11, kmax=None):
+def shoot_onto(x0, steps, curv, hitches, goal, length=SHOOT_LENGTH, iterations=20, tol=1e-11, kmax=None):
     """Curvatures ``curv + dk`` (K,) whose train, driven from x0 by ``steps``, ends on ``goal``
-    ``(3 + N,)`` exactly (to ``tol``): Gauss-Newton on the coefficients of ``dk = sum_k c_k
+    ``(3 + N,)`` exactly (to ``tol``): Levenberg-Marquardt on the coefficients of ``dk = sum_k c_k
     sin(k pi u) w``, u the position along the last ``length`` m of the motion (zero elsewhere and at
     both ends, so the steering keeps its values there), ``w`` the room left to the curvature
     limit ``kmax`` (so that the bend goes where the steering has room: the straights). The
     linearisation of a train along a motion is controllable, so m + 3 modes suffice where the gap
-    is small. Returns the curvatures and the states (K + 1, 3 + N), or None when it does not
+    is small (m + 8 modes: more modes give a smoother, smaller bend). Returns the curvatures and the states (K + 1, 3 + N), or None when it does not
     converge or would pass ``kmax``."""
     m = len(x0)
     arc = np.r_[0.0, np.cumsum(np.abs(steps))]
@@ -646,7 +723,7 @@ def shoot_onto(x0, steps, curv, hitches, goal, length=SHOOT_LENGTH, iterations=1
     mid = 0.5 * (arc[:-1] + arc[1:])
     u = (mid - max(0.0, L - length)) / min(L, length)
     inside = u > 0
-    nb = m + 3
+    nb = m + 8
     B = np.zeros((len(steps), nb))
     w = np.ones(len(steps)) if kmax is None else np.clip(1.0 - np.abs(curv) / kmax, 0.0, 1.0)
     for k in range(nb):
@@ -655,10 +732,10 @@ def shoot_onto(x0, steps, curv, hitches, goal, length=SHOOT_LENGTH, iterations=1
 
     def residual(c):
         X = _follow(x0, steps, curv + B @ c, hitches)
-        r = X[-1] - goal
-        return r, X
+        return X[-1] - goal, X
     r, X = residual(c)
-    for _ in range(iterations):
+    lam = None
+    for _ in range(iterations):              # Levenberg-Marquardt
         if np.abs(r).max() < tol:
             break
         J = np.empty((m, nb))
@@ -667,69 +744,102 @@ def shoot_onto(x0, steps, curv, hitches, goal, length=SHOOT_LENGTH, iterations=1
             e = np.zeros(nb)
             e[k] = eps
             J[:, k] = (residual(c + e)[0] - r) / eps
-        dc = np.linalg.lstsq(J, -r, rcond=None)[0]
-        step = 1.0
-        for _ in range(6):                      # backtracking: a step that does not help is halved
-            r2, X2 = residual(c + step * dc)
-            if np.abs(r2).max() < np.abs(r).max():
+        A, grad = J.T @ J, J.T @ r
+        if lam is None:
+            lam = 1e-9 * max(float(np.diag(A).max()), 1e-12)
+        for _ in range(10):
+            dc = np.linalg.solve(A + lam * np.eye(nb), -grad)
+            r2, X2 = residual(c + dc)
+            if np.all(np.isfinite(r2)) and np.abs(r2).max() < np.abs(r).max():
+                c, r, X = c + dc, r2, X2
+                lam /= 3.0
                 break
-            step *= 0.5
-        c, r, X = c + step * dc, r2, X2
+            lam *= 8.0
+        else:
+            break
     if np.abs(r).max() >= tol or (kmax is not None and np.abs(curv + B @ c).max() >= kmax):
         return None
     return curv + B @ c, X
 
 
-def runs_from_search(space, result: SearchResult, goal, spacing: float = 0.5, ramp: float = 1.0) -> list:
-    """The search's path as the lift's output: runs of configurations (one gear each, split at
-    cusps), about ``spacing`` m apart (every run keeps its ends).
+def drivable(S, G, C, *, wheelbase, hitches, goal, ramp=1.0, kmax=None, free=None):
+    """A search path (states S (M, m), gear G and curvature C of the motion leaving each state)
+    made drivable with a continuous steering angle and bent onto ``goal`` exactly:
+    ``(P (M, m + 1), G, C)``, the configurations with their steering angles, the gear and the
+    curvature of the motion leaving each, or None.
 
-    The primitives' curvature jumps where they meet; a steering angle that jumps cannot be
-    followed while driving. So within each run the steering angle is the moving average of the
-    primitives' over ``ramp`` m (:func:`_run_curvatures`: a run starts and ends on its
-    primitives' angles, and the wheels turn at rest at a cusp and before driving off), and the
-    train is driven again with that continuous steering from where the run starts: every state of
-    a run is on a motion the train can make, with its steering angle. The last run is bent onto
-    the goal exactly by :func:`shoot_onto` (the search ends within a tolerance of it, and a
-    gap of a degree in a trailer's heading is far from small for the steering: it is a motion
-    in the direction the train moves in least); where that fails the run ends near the goal and
-    the subdivision bridges the gap."""
-    S, G, C = result.states, result.gear, result.curvature
-    wb = space.vehicle.wheelbase
-    hitches = np.array(space.vehicle.hitches, dtype=float)
-    m = 3 + len(hitches)
-    steer = np.arctan(C * wb)
+    The primitives' curvature jumps where they meet, and a steering angle that jumps cannot be
+    followed while driving. So within each run (between cusps) the steering angle is the moving
+    average of the primitives' over ``ramp`` m (:func:`_run_curvatures`: a run starts and ends on
+    its primitives' angles; the wheels turn at rest at a cusp and before driving off), and the
+    train is driven again with it from the start: every state is on a motion the train can make,
+    with its steering angle. Then :func:`shoot_onto` bends the last metres onto the goal (the
+    search ends within a tolerance of it, and a degree of a trailer's heading is far from small
+    for the steering: it lies in the direction the train moves in least); None when that fails."""
+    m = S.shape[1]
+    steer = np.arctan(C * wheelbase)
     s_arc = np.r_[0.0, np.cumsum(np.hypot(*np.diff(S[:, :2], axis=0).T))]
     cut = np.flatnonzero(G[1:-1] != G[:-2]) + 1          # the states where the gear changes
     bounds = [0] + cut.tolist() + [len(S) - 1]
-    pairs = [(a, b) for a, b in zip(bounds[:-1], bounds[1:]) if b > a]
-    # each run's steering, smoothed; then the whole path driven again with it
-    arcs, sms, steps = [], [], []
-    for a, b in pairs:
+    sms, steps = [], []
+    for a, b in zip(bounds[:-1], bounds[1:]):
+        if b <= a:
+            continue
         ar = s_arc[a:b + 1] - s_arc[a]
-        arcs.append(ar)
         sms.append(_run_curvatures(ar, steer[a:b], ramp))
         steps.append(np.diff(ar) * G[a])
     steps_all = np.concatenate(steps)
-    kappa = np.tan(np.concatenate(sms)) / wb
+    kappa = np.tan(np.concatenate(sms)) / wheelbase
     x0 = np.asarray(S[0], dtype=float).copy()
     X = _follow(x0, steps_all, kappa, hitches)
-    g = np.asarray(goal, dtype=float)
-    target = g[:m].copy()
+    target = np.asarray(goal, dtype=float)[:m].copy()
     target[2:] += 2 * np.pi * np.round((X[-1, 2] - target[2]) / (2 * np.pi))
-    shot = shoot_onto(x0, steps_all, kappa, hitches, target, kmax=math.tan(space.max_steer) / wb)
-    on_goal = shot is not None
-    if on_goal:
-        kappa, X = shot
-        X[-1] = target
-    sm_all = np.arctan(kappa * wb)
-    runs, i = [], 0
-    for j, ar in enumerate(arcs):
-        K = len(ar) - 1
-        R = np.concatenate([X[i:i + K + 1], _state_steer(sm_all[i:i + K])[:, None]], axis=1)
-        if j == len(arcs) - 1 and on_goal:
-            R[-1] = g                     # on the goal (and its steering angle: the last step's is ~0)
-        i += K
-        keep = np.unique(np.r_[0, np.searchsorted(ar, np.arange(spacing, ar[-1], spacing)), len(R) - 1])
+    # the bend spans the last run at least (a train aligns its trailers only while it drives),
+    # else shorter stretches: the first whose path ``free`` accepts is kept
+    last = float(np.abs(steps[-1]).sum())
+    for length in sorted({max(SHOOT_LENGTH, last), SHOOT_LENGTH, 0.5 * SHOOT_LENGTH}, reverse=True):
+        shot = shoot_onto(x0, steps_all, kappa, hitches, target, kmax=kmax, length=length)
+        if shot is None:
+            continue
+        P, gear, C = _configurations(shot[0], shot[1], steps_all, wheelbase, target)
+        if free is None or free(P):
+            return P, gear, C
+    return None
+
+
+def _configurations(kappa, X, steps_all, wheelbase, target):
+    """Configurations (states and steering angles), gears and curvatures of a driven path."""
+    X[-1] = target
+    sm = np.arctan(kappa * wheelbase)
+    # the steering angle at each state: the mean of the steps' on either side within a run, the
+    # step's own at a run's ends (the wheels turn at rest at a cusp)
+    st = np.empty(len(X))
+    st[0], st[-1] = sm[0], sm[-1]
+    st[1:-1] = 0.5 * (sm[:-1] + sm[1:])
+    gear = np.r_[np.sign(steps_all), np.sign(steps_all[-1])].astype(np.int64)
+    cusps = np.flatnonzero(gear[1:-1] != gear[:-2]) + 1
+    st[cusps] = sm[cusps - 1]                 # a run ends on its own angle
+    P = np.concatenate([X, st[:, None]], axis=1)
+    P[-1, -1] = 0.0                           # the goal's wheels are straight
+    return P, gear, np.tan(np.r_[sm, sm[-1]]) / wheelbase
+
+
+def runs_from_search(space, result: SearchResult, goal, spacing: float = 0.5) -> list:
+    """The search's drivable path as the lift's output: runs of configurations, one gear each
+    (split at cusps, where the wheels may turn at rest), about ``spacing`` m apart (every run
+    keeps its ends), the last ending on ``goal``."""
+    P, G = result.states, result.gear
+    cut = np.flatnonzero(G[1:-1] != G[:-2]) + 1
+    bounds = [0] + cut.tolist() + [len(P) - 1]
+    runs = []
+    for j, (a, b) in enumerate(zip(bounds[:-1], bounds[1:])):
+        if b <= a:
+            continue
+        R = P[a:b + 1].copy()
+        if a > 0:                                   # a run starts on its own angle
+            R[0, -1] = math.atan(result.curvature[a] * space.vehicle.wheelbase)
+        s = np.r_[0.0, np.cumsum(np.hypot(*np.diff(R[:, :2], axis=0).T))]
+        keep = np.unique(np.r_[0, np.searchsorted(s, np.arange(spacing, s[-1], spacing)), len(R) - 1])
         runs.append(R[keep])
+    runs[-1][-1] = np.asarray(goal, dtype=float)
     return runs
