@@ -65,8 +65,8 @@ LIMIT_SHARE = 0.9
 class SearchConfig:
     """The search's resolution and costs (see the module docstring)."""
 
-    xy_res: float = 1.0
-    ang_res: float = math.radians(12.0)
+    xy_res: float = 1.25
+    ang_res: float = math.radians(15.0)
     n_curv: int = 7
     step: float = 1.5
     ds: float = 0.25
