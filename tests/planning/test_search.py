@@ -1,0 +1,224 @@
+"""The train search (nhplan.planning.search) and the trailer suite in maps/trailers.
+
+Oracles: the vehicle's own vector fields integrated by scipy (not the search's kernels), the
+exact (shapely) collision check, and a steady turn simulated long enough to settle (not the
+closed form of train_radius)."""
+
+from __future__ import annotations
+
+import math
+import time
+
+import numpy as np
+import pytest
+from scipy.integrate import solve_ivp
+
+import nhplan
+from nhplan.collision import CollisionChecker
+from nhplan.planning import plan
+from nhplan.planning.search import (SearchConfig, _follow, drivable, runs_from_search, shoot_onto, train_radius,
+                                    train_search)
+from nhplan.planning.space import configuration_space
+from nhplan.planning.subdivide import approximate
+from nhplan.planning.pipeline import steering_for
+from nhplan.vehicles import Vehicle, vehicle_from_spec
+from tests.conftest import MAPS
+
+SUITE = sorted((MAPS / "trailers").glob("*.yaml"))
+
+
+def _train(n, hitch=3.0, radius=4.5):
+    return vehicle_from_spec({"model": "trailers", "wheelbase": 2.6, "min_turning_radius": radius,
+                              "length": 4.5, "width": 1.8, "rear_overhang": 0.9,
+                              "trailers": [{"hitch": hitch, "length": 3.0, "width": 1.6, "rear_overhang": 0.7}] * n})
+
+
+def _l_corridor(width, seed):
+    """An L corridor of the given width, its inside corner placed at random (not a bundled map)."""
+    rng = np.random.default_rng(seed)
+    cx, cy = 22 + rng.uniform(-2, 2), 3 + width
+    walls = [[(0, 0), (60, 0), (60, 3), (0, 3)],
+             [(0, cy), (cx, cy), (cx, 60), (0, 60)],
+             [(cx + width, 3), (60, 3), (60, 60), (cx + width, 60)]]
+    import shapely
+    w = nhplan.World((0, 0, 60, 60), [shapely.Polygon(p) for p in walls])
+    return w, (14.0, 3 + 0.5 * width), (cx + 0.5 * width, 40.0)
+
+
+def _integrate_fields(vehicle, x0, steps, curv):
+    """The train driven by the vehicle's vector fields (scipy, tight tolerances): steps (K,) signed
+    arc lengths, curv (K,) the car's curvature on each."""
+    x = np.asarray(x0, dtype=float)
+    out = [x]
+    for d, k in zip(steps, curv):
+        v = 1.0 if d >= 0 else -1.0
+        sol = solve_ivp(lambda t, q: vehicle.vector_fields(q) @ np.array([v, v * k]), (0.0, abs(d)), x,
+                        rtol=1e-11, atol=1e-12)
+        x = sol.y[:, -1]
+        out.append(x)
+    return np.array(out)
+
+
+@pytest.mark.parametrize("n", [1, 2, 3])
+def test_follow_is_the_vehicles_kinematics(n):
+    """The search's RK4 integration of the train equals scipy's of Vehicle.vector_fields."""
+    v = _train(n)
+    rng = np.random.default_rng(n)
+    steps = rng.choice([-1, 1], 20) * rng.uniform(0.05, 0.3, 20)
+    curv = rng.uniform(-1, 1, 20) / v.min_turning_radius
+    x0 = np.r_[1.0, 2.0, 0.3, 0.3 + rng.uniform(-0.3, 0.3, n)]
+    X = _follow(x0, steps, curv, np.array(v.hitches))
+    Y = _integrate_fields(v, x0, steps, curv)
+    assert np.abs(X - Y).max() < 1e-6
+
+
+@pytest.mark.parametrize("n, hitch", [(1, 5.0), (2, 3.0), (3, 2.5)])
+def test_train_radius_is_the_steady_turn_at_the_hitch_share(n, hitch):
+    """Driven long enough on a circle of train_radius, the largest hitch angle settles at the share
+    of the limit the radius was computed for (a simulation, not the closed form)."""
+    v = _train(n, hitch=hitch, radius=3.0)
+    R = train_radius(v, 0.5)
+    K = 4000
+    X = _follow(np.r_[0.0, 0.0, 0.0, np.zeros(n)], np.full(K, 0.05), np.full(K, 1.0 / R), np.array(v.hitches))
+    hitch_angles = np.abs(np.diff(X[-1, 2:]))
+    assert hitch_angles.max() == pytest.approx(0.5 * v.max_hitch_angle, abs=1e-4)
+
+
+def test_shoot_onto_reaches_a_nearby_goal_exactly_and_refuses_past_the_limit():
+    v = _train(2)
+    h = np.array(v.hitches)
+    steps = np.full(200, 0.2)
+    curv = np.r_[np.zeros(60), np.full(80, 0.1), np.zeros(60)]
+    x0 = np.zeros(5)
+    X = _follow(x0, steps, curv, h)
+    goal = X[-1] + np.array([0.15, -0.1, 0.01, 0.02, -0.02])
+    out = shoot_onto(x0, steps, curv, h, goal, kmax=1.0 / v.min_turning_radius)
+    assert out is not None
+    kappa, Y = out
+    assert np.abs(Y[-1] - goal).max() < 1e-9
+    assert np.abs(_integrate_fields(v, x0, steps, kappa)[-1] - goal).max() < 1e-6     # the scipy oracle
+    assert np.abs(kappa).max() < 1.0 / v.min_turning_radius
+    assert np.abs(kappa[[0, -1]] - curv[[0, -1]]).max() < 0.1 / v.min_turning_radius   # ends about kept
+    # a curvature limit below what the path already uses leaves no room: refused
+    assert shoot_onto(x0, steps, curv, h, goal, kmax=0.05) is None
+
+
+@pytest.mark.parametrize("n, width, seed", [(1, 6.5, 0), (2, 7.0, 1), (3, 9.0, 2)])
+def test_search_turns_a_corridor_forwards_exactly_free_and_drivable(n, width, seed):
+    """An L corridor nobody tuned on: the search's path is free by the exact check, has no cusp,
+    ends on the goal, and is driven with a continuous steering angle (scipy re-integration)."""
+    v = _train(n)
+    w, (sx, sy), (gx, gy) = _l_corridor(width, seed)
+    cc = CollisionChecker(w, v)
+    s0 = v.complete_state([sx, sy, 0.0])
+    g0 = v.complete_state([gx, gy, math.pi / 2])
+    r = train_search(cc, v, s0, g0, margin=0.15, deadline=time.perf_counter() + 30)
+    assert r.status == "solved"
+    P = r.states
+    assert cc.exact_valid(P[:, :-1]).all()
+    assert r.cusps == 0
+    assert np.abs(P[-1, :-1] - g0).max() < 1e-9 and P[-1, -1] == 0.0
+    steer = P[:, -1]
+    assert np.abs(steer).max() < v.max_steer
+    # continuous: a change of curvature is spread over SearchConfig.ramp (1 m), four states
+    assert np.abs(np.diff(steer)).max() <= 2 * v.max_steer * 0.25 / SearchConfig().ramp + 1e-3
+    chord, k = np.hypot(*np.diff(P[:, :2], axis=0).T), r.curvature[:-1]
+    # each step is an arc of constant curvature: its length from its chord
+    arc = np.where(np.abs(k) > 1e-12, 2 * np.arcsin(np.clip(chord * np.abs(k) / 2, 0, 1)) / np.maximum(np.abs(k), 1e-12),
+                   chord)
+    Y = _integrate_fields(v, P[0, :-1], arc * r.gear[:-1], k)
+    assert np.abs(Y - P[:, :-1]).max() < 1e-5
+
+
+def test_search_backs_a_truck_into_a_bay_with_few_cusps():
+    spec = nhplan.load_map(MAPS / "trailers" / "dock-side.yaml")
+    v = spec.default_vehicle()
+    s0, g0 = spec.query("dock").states(v)
+    cc = CollisionChecker(spec.world, v)
+    r = train_search(cc, v, s0, g0, margin=0.15, deadline=time.perf_counter() + 30)
+    assert r.status == "solved" and r.cusps <= 2
+    assert cc.exact_valid(r.states[:, :-1]).all()
+    assert r.gear[-2] < 0                               # the trailer goes in backwards
+
+
+def test_search_says_no_path_when_walled_off():
+    import shapely
+    v = _train(1)
+    w = nhplan.World((0, 0, 40, 20), [shapely.box(19, 0, 21, 20)])
+    r = train_search(CollisionChecker(w, v), v, v.complete_state([8, 10, 0]), v.complete_state([32, 10, 0]),
+                     deadline=time.perf_counter() + 20, cfg=SearchConfig(max_nodes=50_000))
+    assert r.status in ("no path", "timeout") and r.states is None
+
+
+def test_drivable_refuses_a_path_it_cannot_bend_onto_the_goal():
+    v = _train(2)
+    S = np.zeros((11, 5))
+    S[:, 0] = np.linspace(0, 2.5, 11)
+    G, C = np.ones(11, dtype=int), np.zeros(11)
+    far = np.array([2.5, 3.0, 0.0, 0.0, 0.0])           # 3 m sideways in 2.5 m of driving
+    assert drivable(S, G, C, wheelbase=v.wheelbase, hitches=np.array(v.hitches), goal=far,
+                    kmax=1.0 / v.min_turning_radius) is None
+
+
+def test_driven_runs_are_subdivided_at_their_vertices_without_cusps():
+    spec = nhplan.load_map(MAPS / "trailers" / "l7-two-trailers.yaml")
+    v = spec.default_vehicle()
+    s0, g0 = spec.queries[0].states(v)
+    cc = CollisionChecker(spec.world, v)
+    sp = configuration_space(v, spec.world.bounds)
+    start, goal = sp.configuration(s0), sp.configuration(g0)
+    r = train_search(cc, v, s0, g0, margin=0.15, deadline=time.perf_counter() + 30)
+    runs = runs_from_search(sp, r, goal)
+    assert np.abs(runs[-1][-1] - goal).max() == 0.0
+    ap = approximate(runs, sp, steering_for(v), cc, start, goal, max_depth=14, strict_depth=10, driven=True)
+    assert ap.ok
+    ends = {tuple(np.round(q, 9)) for R in runs for q in R}
+    for p in ap.pieces:
+        assert p.empty or p.cusps == 0
+        assert tuple(np.round(p.q0, 9)) in ends or tuple(np.round(start, 9)) == tuple(np.round(p.q0, 9))
+
+
+# -------------------------------------------------------------------------- the suite
+@pytest.mark.parametrize("path", SUITE, ids=lambda p: p.stem)
+def test_suite_maps_are_documented_and_their_ends_free(path):
+    text = path.read_text()
+    assert text.startswith("# Trailer suite (issue 16):") and "Units:" in text
+    spec = nhplan.load_map(path)
+    v = spec.default_vehicle()
+    assert v.model in ("trailers", "car-steer")
+    cc = CollisionChecker(spec.world, v)
+    for q in spec.queries:
+        s0, g0 = q.states(v)
+        assert cc.exact_valid(np.array([s0, g0])).all()
+
+
+def test_the_suite_covers_what_the_issue_lists():
+    trains = {len(nhplan.load_map(p).default_vehicle().trailers) for p in SUITE}
+    models = {nhplan.load_map(p).default_vehicle().model for p in SUITE}
+    assert len(SUITE) >= 12 and {1, 2, 3} <= trains and models == {"trailers", "car-steer"}
+
+
+@pytest.mark.parametrize("name, max_cusps", [("l7-two-trailers", 0), ("dock-side", 2), ("open-three-trailers", 0)])
+def test_plan_certifies_the_suite_with_few_cusps(name, max_cusps):
+    """The issue's cases through the whole pipeline: certified (the exact goal from the integrated
+    kinematics), the cusps a driver would make."""
+    spec = nhplan.load_map(MAPS / "trailers" / f"{name}.yaml")
+    v = spec.default_vehicle()
+    q = spec.queries[0]
+    r = plan(spec.world, v, *q.states(v), seed=0)
+    assert r.solved, r.message
+    assert r.stats["certificate"]["end_error"] < 1e-6
+    assert r.metrics["cusps"] <= max_cusps
+    assert r.stats["search"][0]["status"] == "solved"
+
+
+def test_trailer_plans_are_deterministic():
+    spec = nhplan.load_map(MAPS / "trailers" / "u8-one-trailer.yaml")
+    v = spec.default_vehicle()
+    a = plan(spec.world, v, *spec.queries[0].states(v), seed=3, restarts=0)
+    b = plan(spec.world, v, *spec.queries[0].states(v), seed=3, restarts=0)
+    assert a.solved and np.array_equal(a.samples, b.samples)
+
+
+def test_a_car_has_no_train_radius_beyond_its_own():
+    assert train_radius(Vehicle.preset("car")) == 0.0
