@@ -46,6 +46,9 @@ from numba.typed import Dict
 from nhplan.collision import _kernel_valid
 from nhplan.steering._kernels import DUBINS_TYPES, dubins_solve, rs_length, sample_segments
 
+#: the most cells of the heuristic's 2-D grid (a city-sized map gets coarser cells)
+HEURISTIC_CELLS = 1_000_000
+
 #: the analytic expansion turns no tighter than the train can turn steadily with its hitch angles
 #: within this share of their limit (:func:`train_radius`)
 TRAIN_HITCH_SHARE = 0.5
@@ -188,6 +191,9 @@ def _free(states, hitches, hitch_lim, S, nx, ny, x0, y0, inv, bd, starts, dx, dy
     kernel of :mod:`nhplan.collision`)."""
     M = states.shape[0]
     for k in range(M):
+        for j in range(states.shape[1]):
+            if not math.isfinite(states[k, j]):       # an integration that blew up is never free
+                return False
         prev = states[k, 2]
         for i in range(len(hitches)):
             if abs(_wrap(prev - states[k, 3 + i])) >= hitch_lim:
@@ -241,7 +247,7 @@ def grid_distance_to(free, gi, gj, res):
     """Dijkstra distances (8-connected, metres) from cell (gi, gj) over ``free`` cells."""
     ny, nx = free.shape
     dist = np.full((ny, nx), np.inf)
-    cap = 8 * nx * ny + 8
+    cap = 4 * nx * ny + 8
     hk, hv = np.empty(cap), np.empty(cap, dtype=np.int64)
     dist[gi, gj] = 0.0
     size = _heap_push(hk, hv, 0, 0.0, gi * nx + gj)
@@ -561,15 +567,18 @@ def train_search(cc, vehicle, start, goal, *, margin: float = 0.0, deadline: flo
     bodies = vehicle.bodies
     room_c = max(0.0, min(0.5 * bodies[0].width, bodies[0].rear_overhang) - cfg.heuristic_res)
     room_t = max(0.0, min(0.5 * bodies[-1].width, bodies[-1].rear_overhang) - cfg.heuristic_res)
-    free_c, gx0, gy0 = _axle_grid(cc, cfg.heuristic_res, room_c)
-    Gc = _distance_grid(free_c, gx0, gy0, cfg.heuristic_res, gl[0], gl[1])
+    # the heuristic's grid: at most HEURISTIC_CELLS cells on a large map
+    xmin, ymin, xmax, ymax = cc.world.bounds
+    hres = max(cfg.heuristic_res, math.sqrt((xmax - xmin) * (ymax - ymin) / HEURISTIC_CELLS))
+    free_c, gx0, gy0 = _axle_grid(cc, hres, room_c)
+    Gc = _distance_grid(free_c, gx0, gy0, hres, gl[0], gl[1])
     if N:
-        free_t, _, _ = _axle_grid(cc, cfg.heuristic_res, room_t)
+        free_t, _, _ = _axle_grid(cc, hres, room_t)
         tx, ty = gl[0], gl[1]
         for i in range(N):
             tx -= hitches[i] * math.cos(gl[3 + i])
             ty -= hitches[i] * math.sin(gl[3 + i])
-        Gt = _distance_grid(free_t, gx0, gy0, cfg.heuristic_res, tx, ty)
+        Gt = _distance_grid(free_t, gx0, gy0, hres, tx, ty)
     else:
         Gt = Gc
     r_tail = cfg.tail_radius if cfg.tail_radius is not None else r_h
@@ -594,7 +603,7 @@ def train_search(cc, vehicle, start, goal, *, margin: float = 0.0, deadline: flo
     best = Dict.empty(key_type=types.int64, value_type=types.float64)
     closed = Dict.empty(key_type=types.int64, value_type=types.int64)
     args = (gl, hitches, curvs, n_sub, ds, cfg.back_cost, cfg.switch_cost, cfg.curv_change_cost, r_h,
-            cfg.xy_res, cfg.ang_res, xmin, ymin, nyc, nang, Gc, Gt, gx0, gy0, cfg.heuristic_res, cfg.weight,
+            cfg.xy_res, cfg.ang_res, xmin, ymin, nyc, nang, Gc, Gt, gx0, gy0, hres, cfg.weight,
             cfg.expand_every, cfg.expand_radius, approach, r_tail, cfg.tol_xy, cfg.tol_ang, hitch_lim) + fargs
     smoothing = dict(wheelbase=vehicle.wheelbase, hitches=hitches, goal=gl, ramp=cfg.ramp,
                      kmax=math.tan(vehicle.max_steer) / vehicle.wheelbase)
@@ -843,3 +852,15 @@ def runs_from_search(space, result: SearchResult, goal, spacing: float = 0.5) ->
         runs.append(R[keep])
     runs[-1][-1] = np.asarray(goal, dtype=float)
     return runs
+
+
+def warm_up() -> float:
+    """Compile (or load from numba's cache) the search's kernels: one small search."""
+    t = time.perf_counter()
+    from nhplan.collision import CollisionChecker
+    from nhplan.vehicles import Vehicle
+    from nhplan.world import World
+    v = Vehicle.preset("truck-trailer")
+    train_search(CollisionChecker(World((0.0, 0.0, 40.0, 20.0)), v, cell=0.25), v, [12.0, 10.0, 0.0, 0.0],
+                 [26.0, 10.0, 0.0, 0.0])
+    return time.perf_counter() - t
