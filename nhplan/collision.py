@@ -497,7 +497,5 @@ def warm_up() -> float:
     edges_warm_up()
     from nhplan.planning.approach import warm_up as approach_warm_up
     approach_warm_up()
-    from nhplan.planning.search import warm_up as search_warm_up
-    search_warm_up()
     _warm.append(True)
     return time.perf_counter() - t

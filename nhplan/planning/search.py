@@ -854,8 +854,15 @@ def runs_from_search(space, result: SearchResult, goal, spacing: float = 0.5) ->
     return runs
 
 
+_warm = []
+
+
 def warm_up() -> float:
-    """Compile (or load from numba's cache) the search's kernels: one small search."""
+    """Compile (or load from numba's cache) the search's kernels once per process: one small
+    search (0.45 s from the cache; a car's plan never needs them). Returns the seconds spent."""
+    if _warm:
+        return 0.0
+    _warm.append(True)
     t = time.perf_counter()
     from nhplan.collision import CollisionChecker
     from nhplan.vehicles import Vehicle
