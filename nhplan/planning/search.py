@@ -26,10 +26,11 @@ Heuristic
     obstacle-aware 2-D distances (Dijkstra on a grid) of the car's axle and of the last trailer's
     axle to theirs (a dock is entered trailer first).
 Goal
-    a node whose every coordinate lies within ``tol_xy`` / ``tol_ang`` of the goal, or from which
-    the car's Reeds-Shepp curve to the goal's pose (the trailers dragged along) is free and leaves
-    every trailer within ``tol_ang`` of its goal heading (Dolgov's analytic expansion); the
-    steering closes the rest.
+    a node within ``tol_xy`` / ``tol_ang`` of the goal arriving straight, or one from which the
+    analytic expansion reaches the goal's pose (a Dubins curve and a straight final approach in one
+    gear, the trailers dragged along and ending within ``tol_ang`` of theirs). Such a candidate's
+    path is made drivable with a continuous steering angle and bent onto the goal exactly
+    (:func:`drivable`); a candidate that cannot be is refused and the search goes on.
 """
 
 from __future__ import annotations
@@ -48,10 +49,6 @@ from nhplan.steering._kernels import DUBINS_TYPES, dubins_solve, rs_length, samp
 
 #: the most cells of the heuristic's 2-D grid (a city-sized map gets coarser cells)
 HEURISTIC_CELLS = 1_000_000
-
-#: the analytic expansion turns no tighter than the train can turn steadily with its hitch angles
-#: within this share of their limit (:func:`train_radius`)
-TRAIN_HITCH_SHARE = 0.5
 
 #: after this many candidates refused, the search's goal tolerance shrinks by TIGHTEN (to MIN_TOL)
 TIGHTEN_EVERY, TIGHTEN, MIN_TOL = 10, 0.6, math.radians(0.5)
@@ -505,18 +502,6 @@ def _distance_grid(free, x0, y0, res, x, y):
     return grid_distance_to(free, i, j, res)
 
 
-def train_radius(vehicle, share: float = TRAIN_HITCH_SHARE) -> float:
-    """The car's smallest turning radius at which, turning steadily, every hitch angle stays
-    within ``share`` of the limit: trailer i then runs on a circle of radius
-    ``R_i = sqrt(R_(i-1)^2 - d_i^2)`` at hitch angle ``asin(d_i / R_(i-1))`` (a train turns
-    tighter the further back, and the last trailer jack-knifes first)."""
-    sin_lim = math.sin(share * vehicle.max_hitch_angle)
-    need = 0.0
-    for d in reversed(vehicle.hitches):
-        need = max(d / sin_lim, math.hypot(need, d))
-    return need
-
-
 def train_search(cc, vehicle, start, goal, *, margin: float = 0.0, deadline: float = math.inf,
                  cfg: SearchConfig = SearchConfig()) -> SearchResult:
     """Search a drivable path of the train from ``start`` towards ``goal``.
@@ -581,7 +566,7 @@ def train_search(cc, vehicle, start, goal, *, margin: float = 0.0, deadline: flo
         Gt = _distance_grid(free_t, gx0, gy0, hres, tx, ty)
     else:
         Gt = Gc
-    r_tail = cfg.tail_radius if cfg.tail_radius is not None else r_h
+    r_tail = cfg.tail_radius if cfg.tail_radius is not None else r_h     # the analytic expansion's
     # the straight final approach of the analytic expansion: the train's length
     approach = cfg.approach if cfg.approach is not None else max(1.0, float(hitches.sum()))
     xmin, ymin, xmax, ymax = cc.world.bounds

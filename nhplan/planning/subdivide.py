@@ -46,15 +46,15 @@ class Approximation:
 
 def approximate(runs, space, steering, checker, start, goal, *, step: float = 0.05, max_depth: int = 18,
                 max_steers: int = 20000, deadline: float = math.inf, strict_depth: int = 0,
-                bridge: float | None = None, driven: bool = False) -> Approximation:
+                driven: bool = False) -> Approximation:
     """Replace the lifted runs (configurations of ``space``, one gear each) by steered pieces, run
     by run so that no local path crosses a cusp.
 
     Pieces are checked with the fast conservative check (:meth:`space.valid`) at samples ``step``
     m apart; the first of the steering's :meth:`candidates` that passes is kept. Where a run does
     not start as the one before ended: if only the steering angle differs (at a cusp) the wheels
-    turn in place, one exact piece; otherwise the first ``bridge`` metres of the run (default: 1.5 x
-    the hitches' length, or twice the wheelbase) are replaced
+    turn in place, one exact piece; otherwise the first ``bridge`` metres of the run (1.5 x the
+    hitches' length, or twice the wheelbase) are replaced
     by one local path from where the vehicle is to the run's state there, which corrects the
     angles while driving. The goal is reached the same way when the last run does not end on it
     exactly (for the car, whose runs are its holonomic path, neither happens).
@@ -78,7 +78,7 @@ def approximate(runs, space, steering, checker, start, goal, *, step: float = 0.
         return None
 
     out = Approximation()
-    for R in _bridged(runs, space, start, goal, bridge):
+    for R in _bridged(runs, space, start, goal):
         if len(R) < 2 or np.abs(R[-1] - R[0]).max() < 1e-12:
             continue
         gear = _run_gear(R) if strict_depth else 0
@@ -111,14 +111,13 @@ def _run_gear(R) -> int:
     return 0 if abs(along) < 1e-6 else (1 if along > 0 else -1)
 
 
-def _bridged(runs, space, start, goal, bridge=None) -> list:
+def _bridged(runs, space, start, goal) -> list:
     """The runs to subdivide in turn, joined (see :func:`approximate`): each starts where the one
     before ended, the first at ``start``, the last at ``goal``."""
     v = space.vehicle
     sc = space.steer_column
     # the length of run a bridge replaces: about the trailers' length (the car's wheelbase twice)
-    if bridge is None:
-        bridge = 1.5 * sum(v.hitches) if v.trailers else 2.0 * v.wheelbase
+    bridge = 1.5 * sum(v.hitches) if v.trailers else 2.0 * v.wheelbase
     g = np.asarray(goal, dtype=float).copy()
     cols = [2] + list(range(3, 3 + len(v.trailers)))
     g[cols] += 2 * np.pi * np.round((runs[-1][-1, 2] - g[2]) / (2 * np.pi))   # the path's turn count

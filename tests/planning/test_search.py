@@ -1,8 +1,7 @@
 """The train search (nhplan.planning.search) and the trailer suite in maps/trailers.
 
-Oracles: the vehicle's own vector fields integrated by scipy (not the search's kernels), the
-exact (shapely) collision check, and a steady turn simulated long enough to settle (not the
-closed form of train_radius)."""
+Oracles: the vehicle's own vector fields integrated by scipy (not the search's kernels) and the
+exact (shapely) collision check."""
 
 from __future__ import annotations
 
@@ -16,12 +15,11 @@ from scipy.integrate import solve_ivp
 import nhplan
 from nhplan.collision import CollisionChecker
 from nhplan.planning import plan
-from nhplan.planning.search import (SearchConfig, _follow, drivable, runs_from_search, shoot_onto, train_radius,
-                                    train_search)
+from nhplan.planning.search import SearchConfig, _follow, drivable, runs_from_search, shoot_onto, train_search
 from nhplan.planning.space import configuration_space
 from nhplan.planning.subdivide import approximate
 from nhplan.planning.pipeline import steering_for
-from nhplan.vehicles import Vehicle, vehicle_from_spec
+from nhplan.vehicles import vehicle_from_spec
 from tests.conftest import MAPS
 
 SUITE = sorted((MAPS / "trailers").glob("*.yaml"))
@@ -70,18 +68,6 @@ def test_follow_is_the_vehicles_kinematics(n):
     X = _follow(x0, steps, curv, np.array(v.hitches))
     Y = _integrate_fields(v, x0, steps, curv)
     assert np.abs(X - Y).max() < 1e-6
-
-
-@pytest.mark.parametrize("n, hitch", [(1, 5.0), (2, 3.0), (3, 2.5)])
-def test_train_radius_is_the_steady_turn_at_the_hitch_share(n, hitch):
-    """Driven long enough on a circle of train_radius, the largest hitch angle settles at the share
-    of the limit the radius was computed for (a simulation, not the closed form)."""
-    v = _train(n, hitch=hitch, radius=3.0)
-    R = train_radius(v, 0.5)
-    K = 4000
-    X = _follow(np.r_[0.0, 0.0, 0.0, np.zeros(n)], np.full(K, 0.05), np.full(K, 1.0 / R), np.array(v.hitches))
-    hitch_angles = np.abs(np.diff(X[-1, 2:]))
-    assert hitch_angles.max() == pytest.approx(0.5 * v.max_hitch_angle, abs=1e-4)
 
 
 def test_shoot_onto_reaches_a_nearby_goal_exactly_and_refuses_past_the_limit():
@@ -218,7 +204,3 @@ def test_trailer_plans_are_deterministic():
     a = plan(spec.world, v, *spec.queries[0].states(v), seed=3, restarts=0)
     b = plan(spec.world, v, *spec.queries[0].states(v), seed=3, restarts=0)
     assert a.solved and np.array_equal(a.samples, b.samples)
-
-
-def test_a_car_has_no_train_radius_beyond_its_own():
-    assert train_radius(Vehicle.preset("car")) == 0.0
