@@ -53,6 +53,8 @@ def prepare_worker() -> None:
     numba.set_num_threads(1)
     from nhplan.steering import Dubins                # a kernel the shared warm-up leaves out
     Dubins(1.0).path(np.zeros(3), np.array([3.0, 1.0, 0.5])).sample(0.1)
+    from nhplan.planning.search import warm_up as search_warm_up
+    search_warm_up()                                  # the trailers' search: loaded once, not per child
     _load_libc()                                      # once, for the children
     import ompl.base  # noqa: F401  - the import, once; objects only in the children
     import ompl.geometric  # noqa: F401 - pyflakes: unused on purpose
