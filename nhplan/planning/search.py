@@ -77,7 +77,6 @@ class SearchConfig:
     expand_every: int = 4
     expand_radius: float = 20.0
     approach: float | None = None
-    tail_radius: float | None = None
     ramp: float = 1.0
     tol_xy: float = 0.6
     tol_ang: float = math.radians(6.0)
@@ -420,7 +419,7 @@ def _expand_to_goal(s, goal, hitches, r_h, ds, approach, tol_ang, hitch_lim, S, 
 @njit(cache=True)
 def _search_chunk(st, goal, hitches, curvs, n_sub, ds, back_cost, switch_cost, curv_change_cost, r_h,
                   xy_res, ang_res, kx0, ky0, nyc, nang, Gc, Gt, gx0, gy0, gres, weight, expand_every,
-                  expand_radius, approach, r_tail, tol_xy, tol_ang, hitch_lim, S, nx, ny, x0, y0, inv, bd, starts, dx, dy, rr,
+                  expand_radius, approach, tol_xy, tol_ang, hitch_lim, S, nx, ny, x0, y0, inv, bd, starts, dx, dy, rr,
                   margin, X, parent, gear, cidx, g, hk, hv, counters, best, closed, chunk):
     """Up to ``chunk`` expansions of the search whose state is in the arrays (X, parent, gear,
     cidx, g: the nodes; hk, hv: the open heap; counters = [nodes, heap size, expansions];
@@ -445,7 +444,7 @@ def _search_chunk(st, goal, hitches, curvs, n_sub, ds, back_cost, switch_cost, c
             return 1, idx                  # near the goal, arriving straight (as the goal's wheels are)
         near = _grid_at(Gc, gx0, gy0, gres, s[0], s[1]) < expand_radius
         if near and counters[2] % expand_every == 0:
-            ok, _, _, _ = _expand_to_goal(s, goal, hitches, r_tail, ds, approach, tol_ang, hitch_lim, S, nx, ny,
+            ok, _, _, _ = _expand_to_goal(s, goal, hitches, r_h, ds, approach, tol_ang, hitch_lim, S, nx, ny,
                                           x0, y0, inv, bd, starts, dx, dy, rr, margin)
             if ok:
                 return 2, idx
@@ -566,10 +565,8 @@ def train_search(cc, vehicle, start, goal, *, margin: float = 0.0, deadline: flo
         Gt = _distance_grid(free_t, gx0, gy0, hres, tx, ty)
     else:
         Gt = Gc
-    r_tail = cfg.tail_radius if cfg.tail_radius is not None else r_h     # the analytic expansion's
     # the straight final approach of the analytic expansion: the train's length
     approach = cfg.approach if cfg.approach is not None else max(1.0, float(hitches.sum()))
-    xmin, ymin, xmax, ymax = cc.world.bounds
     nyc = int(math.ceil((ymax - ymin) / cfg.xy_res)) + 2
     nang = int(math.ceil(2 * math.pi / cfg.ang_res)) + 1
     starts, dx, dy, rr, bd = cc._pack()
@@ -589,7 +586,7 @@ def train_search(cc, vehicle, start, goal, *, margin: float = 0.0, deadline: flo
     closed = Dict.empty(key_type=types.int64, value_type=types.int64)
     args = (gl, hitches, curvs, n_sub, ds, cfg.back_cost, cfg.switch_cost, cfg.curv_change_cost, r_h,
             cfg.xy_res, cfg.ang_res, xmin, ymin, nyc, nang, Gc, Gt, gx0, gy0, hres, cfg.weight,
-            cfg.expand_every, cfg.expand_radius, approach, r_tail, cfg.tol_xy, cfg.tol_ang, hitch_lim) + fargs
+            cfg.expand_every, cfg.expand_radius, approach, cfg.tol_xy, cfg.tol_ang, hitch_lim) + fargs
     smoothing = dict(wheelbase=vehicle.wheelbase, hitches=hitches, goal=gl, ramp=cfg.ramp,
                      kmax=math.tan(vehicle.max_steer) / vehicle.wheelbase)
     refused, tol_ang = 0, cfg.tol_ang
@@ -599,7 +596,7 @@ def train_search(cc, vehicle, start, goal, *, margin: float = 0.0, deadline: flo
         if status > 0:
             # a candidate: its path, drivable with a continuous steering angle and bent onto the
             # goal exactly, and free; else the search goes on (the node is closed already)
-            states, G, C = _path_to(node, status, X, parent, gear, cidx, curvs, hitches, n_sub, ds, s0, gl, r_tail,
+            states, G, C = _path_to(node, status, X, parent, gear, cidx, curvs, hitches, n_sub, ds, s0, gl, r_h,
                                     approach, tol_ang, hitch_lim, fargs)
             smooth = drivable(states, G, C, **smoothing,
                               free=lambda P: _path_free(cc, vehicle, P, margin, hitch_lim))
