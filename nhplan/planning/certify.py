@@ -184,8 +184,9 @@ def _integrated(chain, space, start, goal, step) -> _Trace:
     segs = []                      # (t0, t1, state coefficients, input (a, b, coefficients)), absolute times
     off = 0.0
     for piece in chain.pieces:
+        nodes = getattr(piece, "picard_nodes", None)
         for a, b, coef in piece.path.input_pieces():
-            sol, q = _picard(rhs, q, a, b, coef)
+            sol, q = _picard(rhs, q, a, b, coef, nodes=nodes)
             segs += [(qa + off, qb + off, cc, (a + off, b + off, coef)) for qa, qb, cc in sol]
         off += piece.duration
 

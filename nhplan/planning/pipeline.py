@@ -152,8 +152,10 @@ def plan(world, vehicle, start, goal, *, planner: str = "auto", time_limit: floa
         ``OPTIMIZE_CAP x optimize_time`` s per optimisation are safety caps
         (``stats["time_capped"]`` says when one stopped the work).
     cusp_cost : float, optional
-        Metres of length one cusp is worth to the shortcuts; default 1 m, and
-        :data:`TRAILER_CUSP_COST` for trailers (a driver with a trailer avoids a cusp more).
+        Metres of length one cusp is worth to the shortcuts; default 1 m,
+        :data:`CAR_STEER_CUSP_COST` for ``car-steer`` (each cusp is a stop to turn the wheels at
+        rest) and :data:`TRAILER_CUSP_COST` for trailers (a driver with a trailer avoids a cusp
+        more).
     restarts : int
         Further holonomic paths, each approximated and optimised; the cheapest
         certified result is kept (local optima differ from path to path).
@@ -180,7 +182,8 @@ def plan(world, vehicle, start, goal, *, planner: str = "auto", time_limit: floa
     (<PlanStatus.SOLVED: 'solved'>, 2)
     """
     if cusp_cost is None:
-        cusp_cost = TRAILER_CUSP_COST if vehicle.model == "trailers" else DEFAULT_CUSP_COST
+        cusp_cost = {"trailers": TRAILER_CUSP_COST, "car-steer": CAR_STEER_CUSP_COST}.get(vehicle.model,
+                                                                                          DEFAULT_CUSP_COST)
     start, goal = check_arguments(vehicle, start, goal, time_limit=time_limit, seed=seed, resolution=resolution,
                                   margin=margin, cusp_cost=cusp_cost, restarts=restarts, planner=planner)
     t0 = time.perf_counter()
@@ -202,8 +205,8 @@ def plan(world, vehicle, start, goal, *, planner: str = "auto", time_limit: floa
                           stats={"traceback": traceback.format_exc()})
 
 
-#: metres of length a cusp costs by default, and for trailers
-DEFAULT_CUSP_COST, TRAILER_CUSP_COST = 1.0, 10.0
+#: metres of length a cusp costs by default, for car-steer and for trailers
+DEFAULT_CUSP_COST, CAR_STEER_CUSP_COST, TRAILER_CUSP_COST = 1.0, 3.0, 10.0
 
 #: the clock cap of one optimisation, in multiples of ``optimize_time`` (a safety net: the stages
 #: stop on counted work first)
@@ -263,8 +266,14 @@ STRICT_SLACK = 4
 RESTART_FACTOR, RESTART_MIN_TIME = 3.0, 0.5
 #: the share of the time left that the train search may take before the holonomic path is tried
 SEARCH_SHARE = 0.6
-#: a car-steer's holonomic path is the Reeds-Shepp car's path with this x its turning radius
-CAR_STEER_SLACK = 1.3
+#: a car-steer's holonomic path is the Reeds-Shepp car's path with one of these x its turning
+#: radius (attempt k takes the k-th, round): a little room for the ramps and the bend
+CAR_STEER_SLACK = (1.1, 1.05, 1.2)
+#: ... sampled this far apart (m) and made drivable with the steering ramped over one of these (m)
+CAR_STEER_STEP, CAR_STEER_RAMPS = 0.2, (0.6, 0.3, 0.15)
+#: ... and kept this far (m) from obstacles at those samples (the certificate shows the motion
+#: between its dense samples free by their clearances)
+CAR_STEER_CLEARANCE = 0.02
 
 #: states closer than this (m or rad, in every coordinate) are the same state: the path is empty
 SAME_STATE_TOL = 1e-9
@@ -416,6 +425,7 @@ class _Query:
         self.made = 0                                   # attempts made
         self.no_new_class = False
         self.restarts = 0
+        self._certified = None                          # (chain, certificate) of the last driven path
 
     # -- the stages ----------------------------------------------------------------------
     def validate(self, checker, margin):
@@ -550,18 +560,43 @@ class _Query:
         runs = None
         if space.vehicle.model == "car-steer":
             # the lift for car-steer: the Reeds-Shepp car's certified path (a long optimisation
-            # budget, so that counted rounds, patience 100, end the car's shortcuts: the seed decides)
-            car = replace(space.vehicle, model="car",
-                          min_turning_radius=CAR_STEER_SLACK * space.vehicle.min_turning_radius)
-            r = plan(world, car, start[:3], goal[:3], time_limit=max(hard - t0, 0.1), seed=seed + k,
-                     resolution=max(resolution, 0.1), restarts=0, optimize_time=10.0, patience=100)
-            if r.solved:
-                runs = reeds_shepp_runs(space, r.samples, r.gear, car.min_turning_radius)
+            # budget, so that counted rounds, patience 100, end the car's shortcuts: the seed
+            # decides), driven as it is; where it cannot be, the car with the next turning radius
+            # of CAR_STEER_SLACK, then the first car's path subdivided
+            fallback = None
+            for j in range(len(CAR_STEER_SLACK)):
+                slack = CAR_STEER_SLACK[(k + j) % len(CAR_STEER_SLACK)]
+                car = replace(space.vehicle, model="car", min_turning_radius=slack * space.vehicle.min_turning_radius)
+                t0 = time.perf_counter()
+                r = plan(world, car, start[:3], goal[:3], time_limit=max(hard - t0, 0.1), seed=seed + k,
+                         resolution=max(resolution, 0.1), restarts=0, optimize_time=10.0, patience=100,
+                         cusp_cost=self.cusp_cost)
+                times["global"] += time.perf_counter() - t0
+                if not r.solved:
+                    continue
+                stats.setdefault("car_paths", []).append({"radius": car.min_turning_radius, "length": r.chain.length,
+                                                          "cusps": r.chain.cusps})
+                chain = self._driven_car_steer(r.chain, stats)
+                if chain is not None:
+                    return chain, r.samples, None
+                fallback = fallback or (r, car.min_turning_radius)
+                if hard - time.perf_counter() < self.budget.min_attempt:
+                    break
+            t0 = time.perf_counter()
+            if fallback is not None:
+                r, radius = fallback
+                runs = reeds_shepp_runs(space, r.samples, r.gear, radius)
                 raw, iterations = len(r.samples), 0
         searched = False
         if runs is None and hp is None and space.vehicle.model == "trailers":
-            runs, raw, iterations = self._search(k, stats)
+            runs, raw, iterations, sr = self._search(k, stats)
             searched = runs is not None
+            if searched:
+                times["global"] += time.perf_counter() - t0
+                chain = self._driven(sr.driven, stats)
+                if chain is not None:
+                    return chain, np.concatenate(runs), None
+                t0 = time.perf_counter()
         if runs is None:
             if hp is None:
                 hp = holonomic_path(cc, start, goal, margin=margin, space=space, planner=planner,
@@ -616,10 +651,66 @@ class _Query:
                 "time_s": round(sr.time, 4), "cusps": sr.cusps, "analytic_expansion": sr.expanded_to_goal}
         self.stats.setdefault("search", []).append(info)
         if sr.status != "solved":
-            return None, 0, 0
-        return runs_from_search(sp, sr, self.goal), len(sr.states), sr.expansions
+            return None, 0, 0, sr
+        return runs_from_search(sp, sr, self.goal), len(sr.states), sr.expansions, sr
+
+    def _driven(self, d, stats):
+        """The driven runs of ``d`` (:class:`~nhplan.planning.search.Driven`) as the path itself
+        (:func:`~nhplan.planning.driven.driven_chain`: no subdivision), if the certificate passes
+        it (it is kept for :meth:`certify`); else None, and the runs are subdivided."""
+        from nhplan.planning.driven import driven_chain
+        t0 = time.perf_counter()
+        chain = driven_chain(self.vehicle, self.steer, self.start, d.steps, d.steer_a, d.steer_b,
+                             goal_steer=self.goal[self.space.steer_column])
+        self.times["approximate"] += time.perf_counter() - t0
+        c = self.certify(chain)
+        stats["driven"] = {"certified": bool(c.ok), "pieces": len(chain), "problems": list(c.problems)[:3]}
+        if not c.ok:
+            return None
+        self._certified = (chain, c)
+        return chain
+
+    def _driven_car_steer(self, car_chain, stats):
+        """car-steer: the Reeds-Shepp car's path made drivable (:func:`~nhplan.planning.search.drivable`:
+        the steering ramped over ``ramp`` m within each run, the wheels turned at rest at cusps,
+        the last metres bent onto the goal) and driven as it is (:meth:`_driven`); None when no
+        ramp of :data:`CAR_STEER_RAMPS` gives a free path the certificate passes."""
+        from nhplan.planning.search import drivable
+        v = self.vehicle
+        P, G, s = car_chain.sample(CAR_STEER_STEP)
+        # no step much shorter than the others (the samples at the arcs' joints): a run's last
+        # step keeps its own steering angle, and a short one would turn the wheels fast
+        keep = [0]
+        for i in range(1, len(s)):
+            end = i == len(s) - 1 or G[i] != G[i - 1]
+            if s[i] - s[keep[-1]] >= 0.5 * CAR_STEER_STEP:
+                keep.append(i)
+            elif end and s[i] - s[keep[-1]] > 1e-9:
+                if len(keep) > 1 and G[keep[-1]] == G[keep[-1] - 1]:
+                    keep.pop()                        # the run ends at its own end, not just before
+                keep.append(i)
+        P, G, s = P[keep], G[keep], s[keep]
+        kappa = np.diff(np.unwrap(P[:, 2])) / np.diff(s) * G[:-1]
+        S, C = P[:, :3], np.r_[kappa, kappa[-1]]
+        kmax = math.tan(v.max_steer) / v.wheelbase
+
+        def free(Q):            # the fast check, and the exact one where the fast one doubts
+            ok = self.cc.valid(Q, CAR_STEER_CLEARANCE)
+            return bool(ok.all() or (self.cc.clearance(Q[~ok]) >= CAR_STEER_CLEARANCE).all())
+        for ramp in CAR_STEER_RAMPS:
+            d = drivable(S, G, C, wheelbase=v.wheelbase, hitches=np.zeros(0), goal=self.goal[:3], ramp=ramp,
+                         kmax=kmax, free=free)
+            if d is not None:
+                chain = self._driven(d, stats)
+                if chain is not None:
+                    stats["driven"]["ramp"] = ramp
+                    return chain
+        stats.setdefault("driven", {"certified": False, "problems": ["no ramp gave a free bend onto the goal"]})
+        return None
 
     def certify(self, chain):
+        if self._certified is not None and self._certified[0] is chain:
+            return self._certified[1]             # certified already (a driven path)
         t0 = time.perf_counter()
         c = certify(chain, self.cc, self.start, self.goal, space=self.space,
                     radius=None if self.articulated else self.steer.radius, step=self.resolution,

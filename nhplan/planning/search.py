@@ -103,6 +103,9 @@ class SearchResult:
         The car's curvature of that motion.
     refused : int
         Candidates the search reached whose path could not be bent onto the goal.
+    driven : Driven or None
+        The motion itself (steps and steering), for
+        :func:`~nhplan.planning.driven.driven_chain`.
     expansions, nodes : int
     time : float
     """
@@ -116,6 +119,7 @@ class SearchResult:
     time: float = 0.0
     expanded_to_goal: bool = False
     refused: int = 0
+    driven: "Driven | None" = None
 
     @property
     def cusps(self) -> int:
@@ -601,8 +605,7 @@ def train_search(cc, vehicle, start, goal, *, margin: float = 0.0, deadline: flo
             smooth = drivable(states, G, C, **smoothing,
                               free=lambda P: _path_free(cc, vehicle, P, margin, hitch_lim))
             if smooth is not None:
-                P, G, C = smooth
-                return SearchResult("solved", P, G, C,
+                return SearchResult("solved", smooth.P, smooth.G, smooth.C, driven=smooth,
                                     expansions=int(counters[2]), nodes=int(counters[0]),
                                     time=time.perf_counter() - t0, expanded_to_goal=status == 2, refused=refused)
             refused += 1
@@ -663,20 +666,6 @@ def _path_free(cc, vehicle, P, margin, hitch_lim) -> bool:
     return bool(cc.valid(states, margin).all())
 
 
-@njit(cache=True)
-def _follow(s0, steps, curv, hitches):
-    """Train states driven from s0 by signed arc steps ``steps`` (K,) at curvatures ``curv`` (K,)
-    (RK4 on each step): (K + 1, 3 + N)."""
-    K, m = len(steps), len(s0)
-    out = np.empty((K + 1, m))
-    out[0] = s0
-    buf = np.empty((1, m))
-    for k in range(K):
-        _drive(out[k], curv[k], 1.0 if steps[k] >= 0 else -1.0, hitches, 1, abs(steps[k]), buf)
-        out[k + 1] = buf[0]
-    return out
-
-
 def _run_curvatures(ar, vals, ramp):
     """The moving average over ``ramp`` m of a step profile ``vals`` (K,) on arc positions ``ar``
     (K + 1,), at each step's middle; the window shrinks at the ends, so the first and last steps
@@ -690,39 +679,53 @@ def _run_curvatures(ar, vals, ramp):
     return out
 
 
-def _state_steer(sm):
-    """Steering angles at the states (K + 1,) from those of the steps between them (K,)."""
-    return np.r_[sm[0], 0.5 * (sm[:-1] + sm[1:]), sm[-1]] if len(sm) > 1 else np.r_[sm, sm]
-
-
 #: the last this many metres of the path are bent onto the goal by the shooting correction
 SHOOT_LENGTH = 40.0
+#: the bend is linear between knots this far apart (m)
+BEND_KNOT = 1.0
 
 
-def shoot_onto(x0, steps, curv, hitches, goal, length=SHOOT_LENGTH, iterations=20, tol=1e-11, kmax=None):
-    """Curvatures ``curv + dk`` (K,) whose train, driven from x0 by ``steps``, ends on ``goal``
-    ``(3 + N,)`` exactly (to ``tol``): Levenberg-Marquardt on the coefficients of ``dk = sum_k c_k
-    sin(k pi u) w``, u the position along the last ``length`` m of the motion (zero elsewhere and at
-    both ends, so the steering keeps its values there), ``w`` the room left to the curvature
-    limit ``kmax`` (so that the bend goes where the steering has room: the straights). The
-    linearisation of a train along a motion is controllable, so m + 3 modes suffice where the gap
-    is small (m + 8 modes: more modes give a smoother, smaller bend). Returns the curvatures and the states (K + 1, 3 + N), or None when it does not
-    converge or would pass ``kmax``."""
+def shoot_onto(x0, steps, steer_a, steer_b, wheelbase, hitches, goal, length=SHOOT_LENGTH, iterations=20,
+               tol=1e-11, max_steer=None, weighted=True):
+    """Steering angles ``steer_a + d``, ``steer_b + d`` (K,) at the steps' starts and ends whose
+    vehicle, driven from x0 by ``steps`` with the steering linear along each
+    (:func:`~nhplan.planning.driven.follow_steering`), ends on ``goal`` ``(3 + N,)`` exactly (to
+    ``tol``): Levenberg-Marquardt on the coefficients of ``d(s) = sum_k c_k sin(k pi u) w``, u the
+    position along the last ``length`` m of the motion (zero elsewhere and at both ends, so the
+    steering keeps its values there, and continuous, so it stays continuous), ``w`` the room left
+    to the steering limit ``max_steer`` (so that the bend goes where the steering has room: the
+    straights; ``weighted=False``: the same modes everywhere, which converges where the room is
+    small but even). The linearisation of a train along a motion is controllable, so m + 3 modes
+    suffice where the gap is small (m + 8 modes: more modes give a smoother, smaller bend).
+    Returns ``(steer_a, steer_b, states (K + 1, 3 + N))``, or None when it does not converge or
+    would pass ``max_steer``."""
+    from nhplan.planning.driven import follow_steering, substeps
     m = len(x0)
+    steps = np.asarray(steps, dtype=float)
+    sub = substeps(steps)
     arc = np.r_[0.0, np.cumsum(np.abs(steps))]
     L = arc[-1]
-    mid = 0.5 * (arc[:-1] + arc[1:])
-    u = (mid - max(0.0, L - length)) / min(L, length)
-    inside = u > 0
+    lo, span = max(0.0, L - length), min(L, length)
     nb = m + 8
-    B = np.zeros((len(steps), nb))
-    w = np.ones(len(steps)) if kmax is None else np.clip(1.0 - np.abs(curv) / kmax, 0.0, 1.0)
-    for k in range(nb):
-        B[inside, k] = np.sin((k + 1) * np.pi * u[inside]) * w[inside]
+
+    # the modes on knots BEND_KNOT m apart, linear between them (the steering stays piecewise
+    # linear with few pieces: the certificate integrates each piece of constant inputs at once)
+    knots = np.linspace(lo, L, max(2, int(math.ceil(span / BEND_KNOT)) + 1))
+    phi = np.interp(knots, np.r_[arc[:-1], L], np.r_[steer_a, steer_b[-1]])
+    w = np.ones(len(knots)) if max_steer is None or not weighted else \
+        np.clip(1.0 - np.abs(phi) / max_steer, 0.0, 1.0)
+    u = (knots - lo) / span
+    shapes = [np.sin((k + 1) * np.pi * u) * w for k in range(nb)]
+    for f in shapes:
+        f[[0, -1]] = 0.0                     # exactly: the ends keep their steering
+
+    def modes(pos):
+        return np.stack([np.interp(pos, knots, f, left=0.0) for f in shapes], axis=1)
+    Ba, Bb = modes(arc[:-1]), modes(arc[1:])
     c = np.zeros(nb)
 
     def residual(c):
-        X = _follow(x0, steps, curv + B @ c, hitches)
+        X = follow_steering(x0, steps, steer_a + Ba @ c, steer_b + Bb @ c, wheelbase, hitches, sub)
         return X[-1] - goal, X
     r, X = residual(c)
     lam = None
@@ -748,71 +751,93 @@ def shoot_onto(x0, steps, curv, hitches, goal, length=SHOOT_LENGTH, iterations=2
             lam *= 8.0
         else:
             break
-    if np.abs(r).max() >= tol or (kmax is not None and np.abs(curv + B @ c).max() >= kmax):
+    pa, pb = steer_a + Ba @ c, steer_b + Bb @ c
+    if np.abs(r).max() >= tol or (max_steer is not None and max(np.abs(pa).max(), np.abs(pb).max()) >= max_steer):
         return None
-    return curv + B @ c, X
+    return pa, pb, X
 
 
-def drivable(S, G, C, *, wheelbase, hitches, goal, ramp=1.0, kmax=None, free=None):
-    """A search path (states S (M, m), gear G and curvature C of the motion leaving each state)
-    made drivable with a continuous steering angle and bent onto ``goal`` exactly:
-    ``(P (M, m + 1), G, C)``, the configurations with their steering angles, the gear and the
-    curvature of the motion leaving each, or None.
+@dataclass
+class Driven:
+    """A drivable path (:func:`drivable`): configurations ``P`` (K + 1, m + 1) at the steps' ends
+    (the state and the steering angle; at a cusp the angle the run ends on), the gear ``G`` and the
+    curvature ``C`` of the motion leaving each (K + 1,), and the motion itself: signed ``steps``
+    (K,) with the steering linear from ``steer_a`` to ``steer_b`` along each
+    (:func:`~nhplan.planning.driven.driven_chain` makes it a path)."""
+
+    P: np.ndarray
+    G: np.ndarray
+    C: np.ndarray
+    steps: np.ndarray
+    steer_a: np.ndarray
+    steer_b: np.ndarray
+
+
+def drivable(S, G, C, *, wheelbase, hitches, goal, ramp=1.0, kmax=None, free=None) -> Driven | None:
+    """A path of states S (M, m), the gear G and curvature C of the motion leaving each (a search's
+    primitives, or a Reeds-Shepp car's arcs) made drivable with a continuous steering angle and
+    bent onto ``goal`` exactly: a :class:`Driven`, or None.
 
     The primitives' curvature jumps where they meet, and a steering angle that jumps cannot be
     followed while driving. So within each run (between cusps) the steering angle is the moving
     average of the primitives' over ``ramp`` m (:func:`_run_curvatures`: a run starts and ends on
-    its primitives' angles; the wheels turn at rest at a cusp and before driving off), and the
-    train is driven again with it from the start: every state is on a motion the train can make,
-    with its steering angle. Then :func:`shoot_onto` bends the last metres onto the goal (the
-    search ends within a tolerance of it, and a degree of a trailer's heading is far from small
-    for the steering: it lies in the direction the train moves in least); None when that fails."""
+    its primitives' angles; the wheels turn at rest at a cusp and before driving off), linear
+    between the states, and the vehicle is driven again with it from the start: every state is on
+    a motion the vehicle can make, with its steering angle. Then :func:`shoot_onto` bends the last
+    metres onto the goal (the path ends within a tolerance of it, and a degree of a trailer's
+    heading is far from small for the steering: it lies in the direction the train moves in
+    least); None when that fails, or when ``free`` (a test of configurations (K + 1, m + 1))
+    refuses every bend."""
     m = S.shape[1]
     steer = np.arctan(C * wheelbase)
     s_arc = np.r_[0.0, np.cumsum(np.hypot(*np.diff(S[:, :2], axis=0).T))]
     cut = np.flatnonzero(G[1:-1] != G[:-2]) + 1          # the states where the gear changes
     bounds = [0] + cut.tolist() + [len(S) - 1]
-    sms, steps = [], []
+    pas, pbs, steps = [], [], []
     for a, b in zip(bounds[:-1], bounds[1:]):
         if b <= a:
             continue
         ar = s_arc[a:b + 1] - s_arc[a]
-        sms.append(_run_curvatures(ar, steer[a:b], ramp))
-        steps.append(np.diff(ar) * G[a])
-    steps_all = np.concatenate(steps)
-    kappa = np.tan(np.concatenate(sms)) / wheelbase
+        if ar[-1] <= 0:
+            continue
+        sm = _run_curvatures(ar, steer[a:b], ramp)
+        knots = np.r_[sm[0], 0.5 * (sm[:-1] + sm[1:]), sm[-1]]
+        keep = np.diff(ar) > 0
+        pas.append(knots[:-1][keep])
+        pbs.append(knots[1:][keep])
+        steps.append(np.diff(ar)[keep] * G[a])
+    steps_all, pa, pb = np.concatenate(steps), np.concatenate(pas), np.concatenate(pbs)
     x0 = np.asarray(S[0], dtype=float).copy()
-    X = _follow(x0, steps_all, kappa, hitches)
     target = np.asarray(goal, dtype=float)[:m].copy()
+    max_steer = None if kmax is None else math.atan(kmax * wheelbase)
+    from nhplan.planning.driven import follow_steering
+    X = follow_steering(x0, steps_all, pa, pb, wheelbase, hitches)
     target[2:] += 2 * np.pi * np.round((X[-1, 2] - target[2]) / (2 * np.pi))
     # the bend spans the last run at least (a train aligns its trailers only while it drives),
     # else shorter stretches: the first whose path ``free`` accepts is kept
     last = float(np.abs(steps[-1]).sum())
     for length in sorted({max(SHOOT_LENGTH, last), SHOOT_LENGTH, 0.5 * SHOOT_LENGTH}, reverse=True):
-        shot = shoot_onto(x0, steps_all, kappa, hitches, target, kmax=kmax, length=length)
+        shot = shoot_onto(x0, steps_all, pa, pb, wheelbase, hitches, target, max_steer=max_steer, length=length)
+        if shot is None and max_steer is not None:
+            shot = shoot_onto(x0, steps_all, pa, pb, wheelbase, hitches, target, max_steer=max_steer,
+                              length=length, weighted=False)
         if shot is None:
             continue
-        P, gear, C = _configurations(shot[0], shot[1], steps_all, wheelbase, target)
-        if free is None or free(P):
-            return P, gear, C
+        d = _driven(*shot, steps_all, wheelbase, target)
+        if free is None or free(d.P):
+            return d
     return None
 
 
-def _configurations(kappa, X, steps_all, wheelbase, target):
-    """Configurations (states and steering angles), gears and curvatures of a driven path."""
+def _driven(pa, pb, X, steps_all, wheelbase, target) -> Driven:
+    """The :class:`Driven` of a bent motion."""
     X[-1] = target
-    sm = np.arctan(kappa * wheelbase)
-    # the steering angle at each state: the mean of the steps' on either side within a run, the
-    # step's own at a run's ends (the wheels turn at rest at a cusp)
-    st = np.empty(len(X))
-    st[0], st[-1] = sm[0], sm[-1]
-    st[1:-1] = 0.5 * (sm[:-1] + sm[1:])
     gear = np.r_[np.sign(steps_all), np.sign(steps_all[-1])].astype(np.int64)
+    st = np.r_[pa, pb[-1]]
     cusps = np.flatnonzero(gear[1:-1] != gear[:-2]) + 1
-    st[cusps] = sm[cusps - 1]                 # a run ends on its own angle
+    st[cusps] = pb[cusps - 1]                 # a run ends on its own angle
     P = np.concatenate([X, st[:, None]], axis=1)
-    P[-1, -1] = 0.0                           # the goal's wheels are straight
-    return P, gear, np.tan(np.r_[sm, sm[-1]]) / wheelbase
+    return Driven(P, gear, np.tan(np.r_[pa, pb[-1]]) / wheelbase, steps_all, pa, pb)
 
 
 def runs_from_search(space, result: SearchResult, goal, spacing: float = 0.5) -> list:

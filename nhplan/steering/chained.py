@@ -260,13 +260,15 @@ class SinusoidPath:
         return t, self._to_world(out)
 
 
-def _picard(rhs, q0, a, b, coef, tol: float = 1e-14, iters: int = 40, depth: int = 0):
+def _picard(rhs, q0, a, b, coef, tol: float = 1e-14, iters: int = 40, depth: int = 0, nodes: int | None = None):
     """Solve ``q' = rhs(q, u(t))``, ``q(a) = q0`` on ``[a, b]`` with ``u`` the Chebyshev series
-    ``coef`` on ``[a, b]``; Picard iteration on Chebyshev-Lobatto nodes. Returns the solution as
-    ``[(start, end, state coefficients (M, n))]`` and the end state."""
+    ``coef`` on ``[a, b]``; Picard iteration on Chebyshev-Lobatto nodes (``nodes`` of them: 160
+    by default; fewer serve short pieces of constant inputs). Returns the solution as
+    ``[(start, end, state coefficients (M, n))]`` (negligible trailing terms trimmed) and the end
+    state."""
     from numpy.polynomial import chebyshev as C
-    from nhplan.steering.sinusoid import _ops
-    s01, Vinv, Qint = _ops()
+    from nhplan.steering.sinusoid import _M, _ops, trim
+    s01, Vinv, Qint = _ops(nodes or _M)
     x = 2 * s01 - 1
     U = C.chebval(x, coef).T
     h = 0.5 * (b - a)
@@ -276,9 +278,9 @@ def _picard(rhs, q0, a, b, coef, tol: float = 1e-14, iters: int = 40, depth: int
         change = np.abs(new - Qn).max()
         Qn = new
         if change < tol * max(1.0, np.abs(Qn).max()):
-            return [(a, b, Vinv @ Qn)], Qn[-1]
+            return [(a, b, trim(Vinv @ Qn))], Qn[-1]
     if depth >= 12:
-        return [(a, b, Vinv @ Qn)], Qn[-1]
+        return [(a, b, trim(Vinv @ Qn))], Qn[-1]
     # does not contract on the whole piece: halve it (the inputs re-expanded on each half)
     mid = 0.5 * (a + b)
     out = []
@@ -286,7 +288,7 @@ def _picard(rhs, q0, a, b, coef, tol: float = 1e-14, iters: int = 40, depth: int
     for lo, hi in ((a, mid), (mid, b)):
         xs = -1 + (hi - lo) / (b - a) * (x + 1) + 2 * (lo - a) / (b - a)
         sub = Vinv @ C.chebval(xs, coef).T
-        part, q = _picard(rhs, q, lo, hi, sub, tol, iters, depth + 1)
+        part, q = _picard(rhs, q, lo, hi, sub, tol, iters, depth + 1, nodes)
         out += part
     return out, q
 

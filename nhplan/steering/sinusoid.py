@@ -66,14 +66,22 @@ def chebyshev_at(pieces, t, width: int) -> np.ndarray:
     return out
 
 
-_OPS = None
+_OPS = {}
 
 
-def _ops():
-    global _OPS
-    if _OPS is None:
-        _OPS = _cheb_ops()
-    return _OPS
+def _ops(M: int = _M):
+    """:func:`_cheb_ops` for ``M`` points, computed once."""
+    if M not in _OPS:
+        _OPS[M] = _cheb_ops(M)
+    return _OPS[M]
+
+
+def trim(coef, rel: float = 1e-17):
+    """A Chebyshev series ``(M, width)`` without its trailing terms below ``rel`` x its largest
+    (they change no value by more than ``M rel`` of it; evaluating the rest is faster)."""
+    mag = np.abs(coef).max(axis=1)
+    big = np.flatnonzero(mag > rel * max(float(mag.max()), 1e-300))
+    return coef[:big[-1] + 1] if len(big) else coef[:1]
 
 
 @dataclass

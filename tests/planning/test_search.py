@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import math
 import time
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -15,7 +16,8 @@ from scipy.integrate import solve_ivp
 import nhplan
 from nhplan.collision import CollisionChecker
 from nhplan.planning import plan
-from nhplan.planning.search import SearchConfig, _follow, drivable, runs_from_search, shoot_onto, train_search
+from nhplan.planning.driven import follow_steering
+from nhplan.planning.search import SearchConfig, drivable, runs_from_search, shoot_onto, train_search
 from nhplan.planning.space import configuration_space
 from nhplan.planning.subdivide import approximate
 from nhplan.planning.pipeline import steering_for
@@ -26,6 +28,8 @@ SUITE = sorted((MAPS / "trailers").glob("*.yaml"))
 
 
 def _train(n, hitch=3.0, radius=4.5):
+    if n == 0:                  # the car alone (a spec cannot list no trailers)
+        return replace(_train(1, hitch, radius), trailers=())
     return vehicle_from_spec({"model": "trailers", "wheelbase": 2.6, "min_turning_radius": radius,
                               "length": 4.5, "width": 1.8, "rear_overhang": 0.9,
                               "trailers": [{"hitch": hitch, "length": 3.0, "width": 1.6, "rear_overhang": 0.7}] * n})
@@ -43,50 +47,55 @@ def _l_corridor(width, seed):
     return w, (14.0, 3 + 0.5 * width), (cx + 0.5 * width, 40.0)
 
 
-def _integrate_fields(vehicle, x0, steps, curv):
+def _integrate_fields(vehicle, x0, steps, steer_a, steer_b):
     """The train driven by the vehicle's vector fields (scipy, tight tolerances): steps (K,) signed
-    arc lengths, curv (K,) the car's curvature on each."""
+    arc lengths, the car's steering angle linear from steer_a to steer_b (K,) along each."""
     x = np.asarray(x0, dtype=float)
     out = [x]
-    for d, k in zip(steps, curv):
-        v = 1.0 if d >= 0 else -1.0
-        sol = solve_ivp(lambda t, q: vehicle.vector_fields(q) @ np.array([v, v * k]), (0.0, abs(d)), x,
-                        rtol=1e-11, atol=1e-12)
-        x = sol.y[:, -1]
+    for d, a, b in zip(steps, steer_a, steer_b):
+        v, L = (1.0 if d >= 0 else -1.0), abs(d)
+
+        def rhs(t, q):
+            kappa = math.tan(a + (b - a) * t / L) / vehicle.wheelbase
+            return vehicle.vector_fields(q) @ np.array([v, v * kappa])
+        x = solve_ivp(rhs, (0.0, L), x, rtol=1e-11, atol=1e-12).y[:, -1]
         out.append(x)
     return np.array(out)
 
 
-@pytest.mark.parametrize("n", [1, 2, 3])
-def test_follow_is_the_vehicles_kinematics(n):
-    """The search's RK4 integration of the train equals scipy's of Vehicle.vector_fields."""
+@pytest.mark.parametrize("n", [0, 1, 2, 3])
+def test_follow_steering_is_the_vehicles_kinematics(n):
+    """The RK4 integration of the train (steering linear along each step) equals scipy's of
+    Vehicle.vector_fields."""
     v = _train(n)
     rng = np.random.default_rng(n)
     steps = rng.choice([-1, 1], 20) * rng.uniform(0.05, 0.3, 20)
-    curv = rng.uniform(-1, 1, 20) / v.min_turning_radius
+    pa, pb = rng.uniform(-1, 1, (2, 20)) * v.max_steer
     x0 = np.r_[1.0, 2.0, 0.3, 0.3 + rng.uniform(-0.3, 0.3, n)]
-    X = _follow(x0, steps, curv, np.array(v.hitches))
-    Y = _integrate_fields(v, x0, steps, curv)
-    assert np.abs(X - Y).max() < 1e-6
+    X = follow_steering(x0, steps, pa, pb, v.wheelbase, np.array(v.hitches))
+    Y = _integrate_fields(v, x0, steps, pa, pb)
+    assert np.abs(X - Y).max() < 1e-7
 
 
 def test_shoot_onto_reaches_a_nearby_goal_exactly_and_refuses_past_the_limit():
     v = _train(2)
     h = np.array(v.hitches)
     steps = np.full(200, 0.2)
-    curv = np.r_[np.zeros(60), np.full(80, 0.1), np.zeros(60)]
+    phi = np.r_[np.zeros(60), np.linspace(0, 0.3, 10), np.full(60, 0.3), np.linspace(0.3, 0, 10), np.zeros(61)]
+    pa, pb = phi[:-1], phi[1:]
     x0 = np.zeros(5)
-    X = _follow(x0, steps, curv, h)
+    X = follow_steering(x0, steps, pa, pb, v.wheelbase, h)
     goal = X[-1] + np.array([0.15, -0.1, 0.01, 0.02, -0.02])
-    out = shoot_onto(x0, steps, curv, h, goal, kmax=1.0 / v.min_turning_radius)
+    out = shoot_onto(x0, steps, pa, pb, v.wheelbase, h, goal, max_steer=v.max_steer)
     assert out is not None
-    kappa, Y = out
+    qa, qb, Y = out
     assert np.abs(Y[-1] - goal).max() < 1e-9
-    assert np.abs(_integrate_fields(v, x0, steps, kappa)[-1] - goal).max() < 1e-6     # the scipy oracle
-    assert np.abs(kappa).max() < 1.0 / v.min_turning_radius
-    assert np.abs(kappa[[0, -1]] - curv[[0, -1]]).max() < 0.1 / v.min_turning_radius   # ends about kept
-    # a curvature limit below what the path already uses leaves no room: refused
-    assert shoot_onto(x0, steps, curv, h, goal, kmax=0.05) is None
+    assert np.abs(_integrate_fields(v, x0, steps, qa, qb)[-1] - goal).max() < 1e-8     # the scipy oracle
+    assert max(np.abs(qa).max(), np.abs(qb).max()) < v.max_steer
+    assert np.abs(qb[:-1] - qa[1:]).max() < 1e-12                   # the steering stays continuous
+    assert abs(qa[0] - pa[0]) < 1e-12 and abs(qb[-1] - pb[-1]) < 1e-12       # and keeps its ends
+    # a steering limit below what the path already uses leaves no room: refused
+    assert shoot_onto(x0, steps, pa, pb, v.wheelbase, h, goal, max_steer=0.2) is None
 
 
 @pytest.mark.parametrize("n, width, seed", [(1, 6.5, 0), (2, 7.0, 1), (3, 9.0, 2)])
@@ -108,12 +117,10 @@ def test_search_turns_a_corridor_forwards_exactly_free_and_drivable(n, width, se
     assert np.abs(steer).max() < v.max_steer
     # continuous: a change of curvature is spread over SearchConfig.ramp (1 m), four states
     assert np.abs(np.diff(steer)).max() <= 2 * v.max_steer * 0.25 / SearchConfig().ramp + 1e-3
-    chord, k = np.hypot(*np.diff(P[:, :2], axis=0).T), r.curvature[:-1]
-    # each step is an arc of constant curvature: its length from its chord
-    arc = np.where(np.abs(k) > 1e-12, 2 * np.arcsin(np.clip(chord * np.abs(k) / 2, 0, 1)) / np.maximum(np.abs(k), 1e-12),
-                   chord)
-    Y = _integrate_fields(v, P[0, :-1], arc * r.gear[:-1], k)
-    assert np.abs(Y - P[:, :-1]).max() < 1e-5
+    d = r.driven
+    assert np.abs(d.steer_b[:-1] - d.steer_a[1:]).max() < 1e-12          # no jump while driving
+    Y = _integrate_fields(v, P[0, :-1], d.steps, d.steer_a, d.steer_b)
+    assert np.abs(Y - P[:, :-1]).max() < 1e-8
 
 
 def test_search_backs_a_truck_into_a_bay_with_few_cusps():

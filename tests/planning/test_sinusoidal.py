@@ -30,10 +30,11 @@ def test_the_issue_scenarios_are_bundled():
 def _kinematic_residual(veh, S, t, u):
     """Per interval: |state change - dt * (g1 u1 + g2 u2) at the midpoint| / |state change|, with
     the vehicle fields of vehicles.py (not the planner's) and the inputs averaged over the
-    interval; intervals where the inputs jump (a joint of two local paths) are left out."""
+    interval; intervals where the inputs jump (a joint of two local paths, or of two steps of a
+    driven run, whose steering rate is piecewise constant) are left out."""
     out = []
     for k in range(len(S) - 1):
-        if np.abs(u[k + 1] - u[k]).max() > 0.05 * (np.abs(u[k]).max() + 1.0):
+        if np.abs(u[k + 1] - u[k]).max() > 0.02 * (np.abs(u[k]).max() + 1.0):
             continue
         h = t[k + 1] - t[k]
         mid = 0.5 * (S[k] + S[k + 1])

@@ -1,0 +1,220 @@
+"""Driven runs: local paths whose inputs are known, so that they need no steering.
+
+A path the vehicle can really drive (the train search's, or the Reeds-Shepp car's path made
+drivable for ``car-steer``) is a list of runs of one gear, each a sequence of steps of signed arc
+length with the steering angle *linear in arc length* within each step and continuous along the
+run (the wheels turn only while the vehicle rolls, except at a cusp, where it stands still and
+turns them in place). Such a run is its own local path: its inputs are the speed (+1 or -1) and
+the steering rate (the slope of the steering angle per metre), piecewise constant in time, and
+the certificate integrates the true kinematics with them exactly (Picard iteration,
+:func:`~nhplan.planning.certify.certify`). Nothing has to be subdivided or steered between its
+states: a chained-form steering between two states on a motion reproduces that motion only
+where it has room to correct its own rounding, which a parking slot with 0.2 m to spare does not
+give (docs/design.md, "Driven runs").
+
+:func:`follow_steering` drives the vehicle (the car, or the car with its trailers: the train
+kinematics of :mod:`~nhplan.planning.search`) by such steps, RK4 on sub-steps of at most
+:data:`SUB_STEP` m (the error is below 1e-10 m on a path of 100 m; the certificate's integration is
+the independent, exact one). :class:`DrivenPiece` is one run with the local path interface;
+:func:`driven_chain` turns runs into a :class:`~nhplan.planning.chain.PathChain`.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+from nhplan.planning.search import _rates
+from nhplan.steering.base import Gears
+
+#: the RK4 sub-step of :func:`follow_steering` (m)
+SUB_STEP = 0.025
+#: the longest stretch of constant inputs the certificate integrates as one piece (m)
+PIECE_MAX = 4.0
+
+
+@njit(cache=True)
+def _follow_steering(s0, steps, pa, pb, wheelbase, hitches, sub):
+    """States (K sub + 1, 3 + N) of the train driven from ``s0`` by signed steps ``steps`` (K,),
+    the steering angle linear from ``pa[k]`` to ``pb[k]`` along step k; ``sub`` RK4 sub-steps each
+    (the curvature tan(steer) / wheelbase at each stage's own arc position)."""
+    K, m = len(steps), len(s0)
+    out = np.empty((K * sub + 1, m))
+    out[0] = s0
+    s = s0.copy()
+    k1, k2, k3, k4, t = np.empty(m), np.empty(m), np.empty(m), np.empty(m), np.empty(m)
+    for k in range(K):
+        v = (1.0 if steps[k] >= 0 else -1.0) * abs(steps[k]) / sub
+        d = (pb[k] - pa[k]) / sub
+        for j in range(sub):
+            ca = math.tan(pa[k] + j * d) / wheelbase
+            cm = math.tan(pa[k] + (j + 0.5) * d) / wheelbase
+            cb = math.tan(pa[k] + (j + 1) * d) / wheelbase
+            _rates(s, v, ca, hitches, k1)
+            for i in range(m):
+                t[i] = s[i] + 0.5 * k1[i]
+            _rates(t, v, cm, hitches, k2)
+            for i in range(m):
+                t[i] = s[i] + 0.5 * k2[i]
+            _rates(t, v, cm, hitches, k3)
+            for i in range(m):
+                t[i] = s[i] + k3[i]
+            _rates(t, v, cb, hitches, k4)
+            for i in range(m):
+                s[i] += (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]) / 6.0
+            out[k * sub + j + 1] = s
+    return out
+
+
+def substeps(steps) -> int:
+    """RK4 sub-steps per step so that none is longer than :data:`SUB_STEP`."""
+    top = float(np.abs(steps).max()) if len(steps) else 0.0
+    return max(1, int(math.ceil(top / SUB_STEP - 1e-9)))
+
+
+def follow_steering(s0, steps, pa, pb, wheelbase, hitches, sub: int | None = None):
+    """The states ``(K + 1, 3 + N)`` at the steps' ends of the vehicle driven from ``s0`` by
+    signed steps ``steps`` (K,) with the steering angle linear from ``pa`` to ``pb`` on each
+    (``sub`` RK4 sub-steps per step: by default enough for :data:`SUB_STEP`).
+
+    Examples
+    --------
+    >>> X = follow_steering(np.zeros(3), np.full(4, 0.25), np.zeros(4), np.zeros(4), 2.7, np.zeros(0))
+    >>> X[-1].round(12).tolist()
+    [1.0, 0.0, 0.0]
+    """
+    steps = np.ascontiguousarray(steps, dtype=float)
+    sub = substeps(steps) if sub is None else int(sub)
+    X = _follow_steering(np.asarray(s0, dtype=float), steps, np.ascontiguousarray(pa, dtype=float),
+                         np.ascontiguousarray(pb, dtype=float), float(wheelbase),
+                         np.ascontiguousarray(hitches, dtype=float), sub)
+    return X[::sub]
+
+
+class DrivenPiece(Gears):
+    """One run driven with known inputs: ``q0`` (a configuration: the vehicle's state and its
+    steering angle, last), signed ``steps`` (K,) of one gear, the steering angle linear from
+    ``steer_a[k]`` to ``steer_b[k]`` along step k (``steer_a[0]`` is ``q0``'s; ``steer_b[k] ==
+    steer_a[k + 1]``: continuous). Time is arc length (unit speed).
+
+    Examples
+    --------
+    >>> import nhplan
+    >>> v = nhplan.Vehicle.preset("car-steer")
+    >>> p = DrivenPiece(v, [0, 0, 0, 0], np.full(8, 0.25), np.zeros(8), np.full(8, 0.1))
+    >>> p.length, p.cusps, p.first_gear, round(float(p.q1[3]), 6)
+    (2.0, 0, 1, 0.1)
+    """
+
+    variant = "driven"
+    #: the certificate's Picard nodes per input piece (constant inputs over at most PIECE_MAX m)
+    picard_nodes = 40
+
+    def __init__(self, vehicle, q0, steps, steer_a, steer_b):
+        self.vehicle = vehicle
+        self.steps = np.asarray(steps, dtype=float)
+        self.steer_a = np.asarray(steer_a, dtype=float)
+        self.steer_b = np.asarray(steer_b, dtype=float)
+        self.q0 = np.asarray(q0, dtype=float).copy()
+        self.gear = 1 if self.steps.sum() >= 0 else -1
+        self.hitches = np.array(vehicle.hitches, dtype=float)
+        self.sub = substeps(self.steps)
+        m = len(self.q0) - 1
+        X = _follow_steering(self.q0[:m].copy(), np.ascontiguousarray(self.steps),
+                             np.ascontiguousarray(self.steer_a), np.ascontiguousarray(self.steer_b),
+                             float(vehicle.wheelbase), self.hitches, self.sub)
+        frac = np.arange(self.sub + 1)[1:] / self.sub
+        phi = (self.steer_a[:, None] + (self.steer_b - self.steer_a)[:, None] * frac[None, :]).ravel()
+        self._P = np.concatenate([X, np.r_[self.q0[-1], phi][:, None]], axis=1)
+        self._s = np.r_[0.0, np.repeat(np.abs(self.steps) / self.sub, self.sub).cumsum()]
+        self.q1 = self._P[-1].copy()
+        self.duration = float(np.abs(self.steps).sum())
+        self.path = self                     # the certificate asks a piece's path for its inputs
+        self._upieces = None
+
+    @property
+    def lengths(self) -> np.ndarray:
+        return np.array([self.gear * self.duration]) if self.duration > 0 else np.zeros(0)
+
+    @property
+    def empty(self) -> bool:
+        return self.duration <= 0.0
+
+    @property
+    def length(self) -> float:
+        return self.duration
+
+    @property
+    def word(self) -> str:
+        return "driven"
+
+    def end(self) -> np.ndarray:
+        return self.q1.copy()
+
+    def sample(self, step: float = 0.05):
+        """States ``(K, m)``, gear and arc length at most ``step`` apart (every RK4 sub-step when
+        they are closer)."""
+        h = float(np.diff(self._s).max()) if len(self._s) > 1 else 0.0      # the longest sub-step
+        every = max(1, int(step / h + 1e-9)) if h > 0 else 1
+        idx = np.unique(np.r_[np.arange(0, len(self._s), every), len(self._s) - 1])
+        return self._P[idx].copy(), np.full(len(idx), self.gear, dtype=int), self._s[idx].copy()
+
+    def input_pieces(self):
+        """The inputs (speed, steering rate) as ``(t_start, t_end, coef (1, 2))`` constant pieces,
+        steps of the same steering rate merged."""
+        if self._upieces is None:
+            rate = (self.steer_b - self.steer_a) / np.maximum(np.abs(self.steps), 1e-300)
+            out, t = [], 0.0
+            for d, w in zip(np.abs(self.steps), rate):
+                if d <= 0:
+                    continue
+                if out and abs(out[-1][2][0, 1] - w) <= 1e-12 * max(1.0, abs(w)) and \
+                        out[-1][1] - out[-1][0] + d <= PIECE_MAX:
+                    out[-1] = (out[-1][0], t + d, out[-1][2])
+                else:
+                    out.append((t, t + d, np.array([[float(self.gear), float(w)]])))
+                t += d
+            self._upieces = out
+        return self._upieces
+
+    def segments(self) -> dict:
+        return {"steer": "driven", "length": self.length, "cusps": 0, "gear": self.gear,
+                "steps": self.steps.tolist(), "steer_start": self.steer_a.tolist(),
+                "steer_end": self.steer_b.tolist()}
+
+
+def driven_chain(vehicle, steering, x0, steps, steer_a, steer_b, goal_steer=None):
+    """A :class:`~nhplan.planning.chain.PathChain` of driven runs from configuration ``x0`` along
+    signed ``steps`` (K,) with steering ``steer_a`` -> ``steer_b`` on each: one
+    :class:`DrivenPiece` per run of one gear, and where the steering angle jumps (at a cusp, and
+    at the ends to ``x0``'s and ``goal_steer``: the wheels turn at rest) the steering's exact
+    in-place piece."""
+    from nhplan.planning.chain import PathChain
+    steps = np.asarray(steps, dtype=float)
+    steer_a, steer_b = np.asarray(steer_a, dtype=float), np.asarray(steer_b, dtype=float)
+    g = np.sign(steps)
+    cut = np.flatnonzero(g[1:] != g[:-1]) + 1
+    bounds = [0] + cut.tolist() + [len(steps)]
+    q = np.asarray(x0, dtype=float).copy()
+    pieces = []
+    for a, b in zip(bounds[:-1], bounds[1:]):
+        if b <= a:
+            continue
+        if abs(q[-1] - steer_a[a]) > 0.0:
+            q2 = q.copy()
+            q2[-1] = steer_a[a]
+            pieces.append(next(iter(steering.candidates(q, q2))))
+            q = q2
+        p = DrivenPiece(vehicle, q, steps[a:b], steer_a[a:b], steer_b[a:b])
+        pieces.append(p)
+        q = p.q1
+    if goal_steer is not None and abs(q[-1] - goal_steer) > 0.0:
+        q2 = q.copy()
+        q2[-1] = goal_steer
+        pieces.append(next(iter(steering.candidates(q, q2))))
+    return PathChain(pieces)
+
+
+__all__ = ["DrivenPiece", "driven_chain", "follow_steering", "SUB_STEP"]

@@ -1,0 +1,189 @@
+"""Driven runs (nhplan.planning.driven): local paths with known inputs, and car-steer parking
+through them.
+
+Oracles: the vehicle's own vector fields integrated by scipy, the exact (shapely) collision check
+and the certificate's own integration (Picard on the chained form's kinematics); parking slots
+generated here (not bundled, not tuned on)."""
+
+from __future__ import annotations
+
+import json
+import math
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+import shapely
+from scipy.integrate import solve_ivp
+
+import nhplan
+from nhplan.planning.certify import certify
+from nhplan.planning.driven import DrivenPiece, driven_chain, follow_steering
+from nhplan.planning.pipeline import steering_for
+from nhplan.planning.space import configuration_space
+from nhplan.collision import CollisionChecker
+from tests.conftest import MAPS, ROOT
+
+VEHICLES = ["car-steer", "truck-trailer", "tractor-2-trailers"]
+
+
+def _vehicle(name):
+    if name == "tractor-2-trailers":
+        from nhplan.vehicles import vehicle_from_spec
+        return vehicle_from_spec({"model": "trailers", "wheelbase": 2.6, "min_turning_radius": 4.5,
+                                  "trailers": [{"hitch": 3.0, "length": 3.0, "width": 1.6, "rear_overhang": 0.7}] * 2})
+    return nhplan.Vehicle.preset(name)
+
+
+def _fields(vehicle, q0, steps, pa, pb):
+    """The end configuration by scipy on Vehicle.vector_fields: car-steer's steering angle is a
+    state (input: its rate); a train's is not (input: the yaw rate v tan(steer) / wheelbase)."""
+    q = np.asarray(q0, dtype=float)
+    n = vehicle.n
+    x = q[:n].copy()
+    for d, a, b in zip(steps, pa, pb):
+        v, L = (1.0 if d >= 0 else -1.0), abs(d)
+        if vehicle.model == "car-steer":
+            x[3] = a
+
+            def rhs(t, s):
+                return vehicle.vector_fields(s) @ np.array([v, (b - a) / L])
+        else:
+            def rhs(t, s):
+                return vehicle.vector_fields(s) @ np.array([v, v * math.tan(a + (b - a) * t / L) / vehicle.wheelbase])
+        x = solve_ivp(rhs, (0.0, L), x, rtol=1e-11, atol=1e-12).y[:, -1]
+    return np.r_[x[:3 + len(vehicle.trailers)], pb[-1]] if vehicle.model == "trailers" else x
+
+
+def _run(vehicle, rng, gear=1, K=24):
+    steps = gear * rng.uniform(0.1, 0.3, K)
+    knots = np.cumsum(rng.uniform(-0.08, 0.08, K + 1))
+    knots = np.clip(knots, -0.8 * vehicle.max_steer, 0.8 * vehicle.max_steer)
+    q0 = vehicle.configuration([2.0, 3.0, 0.4])
+    q0[-1] = knots[0]
+    return q0, steps, knots[:-1], knots[1:]
+
+
+@pytest.mark.parametrize("name", VEHICLES)
+@pytest.mark.parametrize("gear", [1, -1])
+def test_a_driven_piece_ends_where_the_vector_fields_take_it(name, gear):
+    v = _vehicle(name)
+    q0, steps, pa, pb = _run(v, np.random.default_rng(len(name) + gear), gear)
+    p = DrivenPiece(v, q0, steps, pa, pb)
+    assert np.abs(p.q1 - _fields(v, q0, steps, pa, pb)).max() < 1e-8
+    assert p.cusps == 0 and p.first_gear == gear and p.length == pytest.approx(np.abs(steps).sum())
+    P, g, s = p.sample(0.05)
+    assert np.array_equal(P[0], q0) and np.array_equal(P[-1], p.q1)
+    assert (g == gear).all() and np.diff(s).max() <= 0.05 + 1e-12
+    # the footprint moves along the gear: the reference point's chords point the way it faces
+    d = np.diff(P[:, :2], axis=0)
+    assert (gear * (d[:, 0] * np.cos(P[:-1, 2]) + d[:, 1] * np.sin(P[:-1, 2])) > 0).all()
+
+
+@pytest.mark.parametrize("name", VEHICLES)
+def test_the_certificate_integrates_a_driven_chain_to_its_end(name):
+    """Two runs with a cusp and a jump of the steering there: the chain turns the wheels at rest
+    (an in-place piece), and the certificate's own integration of the pieces' inputs ends where
+    the pieces say, in the open and free."""
+    v = _vehicle(name)
+    rng = np.random.default_rng(7)
+    q0, s1, a1, b1 = _run(v, rng, 1, 20)
+    _, s2, a2, b2 = _run(v, rng, -1, 12)
+    k2 = np.clip(np.r_[a2, b2[-1]] - a2[0] + b1[-1] - 0.2 * np.sign(b1[-1]), -0.8 * v.max_steer, 0.8 * v.max_steer)
+    a2, b2 = k2[:-1], k2[1:]
+    steps, pa, pb = np.r_[s1, s2], np.r_[a1, a2], np.r_[b1, b2]
+    w = nhplan.World((-30, -30, 30, 30))
+    st = steering_for(v)
+    ch = driven_chain(v, st, q0, steps, pa, pb, goal_steer=0.0)
+    assert [p.word for p in ch.pieces] == ["driven", "in-place", "driven", "in-place"]
+    assert ch.cusps == 1
+    for a, b in zip(ch.pieces[:-1], ch.pieces[1:]):
+        assert np.abs(a.q1 - b.q0).max() < 1e-12
+    goal = ch.pieces[-1].q1
+    assert goal[-1] == 0.0
+    sp = configuration_space(v, w.bounds)
+    c = certify(ch, CollisionChecker(w, v), q0, goal, space=sp, step=0.05)
+    assert c.ok, c.problems
+    assert c.end_error < 1e-9
+    assert np.abs(goal[:-1] - _fields(v, q0, steps, pa, pb)[:-1]).max() < 1e-8
+
+
+def test_the_certificate_refuses_a_driven_run_through_an_obstacle():
+    v = _vehicle("car-steer")
+    q0, steps, pa, pb = _run(v, np.random.default_rng(3), 1, 30)
+    p = DrivenPiece(v, q0, steps, pa, pb)
+    mid = p.sample(0.5)[0][len(p.sample(0.5)[0]) // 2]
+    w = nhplan.World((-30, -30, 30, 30), [shapely.Point(mid[0], mid[1]).buffer(0.3)])
+    c = certify(driven_chain(v, steering_for(v), q0, steps, pa, pb), CollisionChecker(w, v), q0, p.q1,
+                space=configuration_space(v, w.bounds), step=0.05)
+    assert not c.ok and any("collides" in m for m in c.problems)
+
+
+def test_follow_steering_samples_the_piece():
+    v = _vehicle("truck-trailer")
+    q0, steps, pa, pb = _run(v, np.random.default_rng(11))
+    X = follow_steering(q0[:-1], steps, pa, pb, v.wheelbase, np.array(v.hitches))
+    p = DrivenPiece(v, q0, steps, pa, pb)
+    assert np.abs(X[-1] - p.q1[:-1]).max() < 1e-12
+    assert len(X) == len(steps) + 1
+
+
+# ----------------------------------------------------------------------------- car-steer parking
+_PARK = """
+import json, sys, numpy as np, shapely, nhplan, nhplan.collision
+from nhplan.planning import plan
+L, side, x0, seed = float(sys.argv[1]), sys.argv[2], float(sys.argv[3]), int(sys.argv[4])
+v = nhplan.Vehicle.preset("car-steer")
+cy = 2.1 if side == "south" else 9.9
+kerb = shapely.box(0, 0, 36, 1) if side == "south" else shapely.box(0, 11, 36, 12)
+obs = [kerb, shapely.box(x0 - 4.9, cy - 0.9, x0 - 0.3, cy + 0.9), shapely.box(x0 + L + 0.3, cy - 0.9, x0 + L + 4.9, cy + 0.9)]
+w = nhplan.World((0, 0, 36, 12), obs)
+pad = (L - 0.6 - 4.5) / 2
+if side == "south":
+    start, goal = [3.0, 6.0, 0.0, 0.0], [x0 + 1.2 + pad, cy, 0.0, 0.0]
+else:
+    start, goal = [33.0, 6.0, np.pi, 0.0], [x0 + L - 1.2 - pad, cy, np.pi, 0.0]
+r = plan(w, v, start, goal, time_limit=10, seed=seed)
+P, g = r.samples, r.gear
+ds = np.hypot(*np.diff(P[:, :2], axis=0).T)
+jump = np.flatnonzero((ds <= 1e-9) & (np.abs(np.diff(P[:, 3])) > 1e-9))
+cusp = np.flatnonzero(g[1:] != g[:-1])
+S = r.s
+print(json.dumps({"status": str(r.status.value), "cusps": r.chain.cusps, "driven": r.stats.get("driven", {}),
+                  "jumps": S[jump].tolist(), "cusp_at": S[cusp + 1].tolist(), "length": float(S[-1]),
+                  "rate": float(np.max(np.abs(np.diff(P[:, 3]))[ds > 1e-9] / ds[ds > 1e-9])),
+                  "exact": bool(nhplan.collision.CollisionChecker(w, v).exact_valid(P).all())}))
+"""
+
+
+@pytest.mark.parametrize("L, side, x0", [(6.6, "south", 12.0), (7.2, "north", 15.0)])
+def test_car_steer_parks_in_generated_slots_with_two_cusps_and_steers_only_while_rolling(L, side, x0):
+    """Parallel slots made here (6.6 and 7.2 m, kerb south or north, between two parked cars): the
+    car-steer preset parks with at most 3 cusps (a driver needs 2), its path driven as it is (no
+    subdivision), and the wheels turn at zero speed only where the car stops anyway: at a cusp or
+    at the ends. (A fresh process: OMPL's random stream then depends on the seed alone.)"""
+    out = subprocess.run([sys.executable, "-c", _PARK, str(L), side, str(x0), "0"], capture_output=True, text=True,
+                         cwd=ROOT, timeout=300)
+    r = json.loads(out.stdout.strip().splitlines()[-1])
+    assert r["status"] == "solved", out.stderr[-2000:]
+    assert r["cusps"] <= 3
+    assert r["driven"]["certified"] is True and r["exact"]
+    stops = np.array([0.0, r["length"]] + r["cusp_at"])
+    assert len(r["cusp_at"]) == r["cusps"]
+    assert all(np.abs(stops - s).min() < 1e-6 for s in r["jumps"])
+    # while rolling, the steering angle changes at a finite rate (the shortest ramp: 0.15 m)
+    assert r["rate"] <= 2 * nhplan.Vehicle.preset("car-steer").max_steer / 0.15 + 1e-6
+
+
+def test_car_steer_parks_the_suite_and_bundled_slots_through_driven_runs():
+    from nhplan.planning import plan
+    for path, most in ((MAPS / "trailers" / "parallel-car-steer.yaml", 3),
+                       (MAPS / "trailers" / "perpendicular-car-steer.yaml", 2)):
+        spec = nhplan.load_map(path)
+        v = spec.default_vehicle()
+        r = plan(spec.world, v, *spec.queries[0].states(v), time_limit=10, seed=0, restarts=0)
+        assert r.solved and r.chain.cusps <= most, (path.name, r.chain.cusps)
+        assert r.stats["driven"]["certified"]
+        assert {p.word for p in r.chain.pieces} <= {"driven", "in-place"}
+        assert r.stats["certificate"]["end_error"] < 1e-6
