@@ -176,14 +176,23 @@ def test_car_steer_parks_in_generated_slots_with_two_cusps_and_steers_only_while
     assert r["rate"] <= 2 * nhplan.Vehicle.preset("car-steer").max_steer / 0.15 + 1e-6
 
 
-def test_car_steer_parks_the_suite_and_bundled_slots_through_driven_runs():
-    from nhplan.planning import plan
-    for path, most in ((MAPS / "trailers" / "parallel-car-steer.yaml", 3),
-                       (MAPS / "trailers" / "perpendicular-car-steer.yaml", 2)):
-        spec = nhplan.load_map(path)
-        v = spec.default_vehicle()
-        r = plan(spec.world, v, *spec.queries[0].states(v), time_limit=10, seed=0, restarts=0)
-        assert r.solved and r.chain.cusps <= most, (path.name, r.chain.cusps)
-        assert r.stats["driven"]["certified"]
-        assert {p.word for p in r.chain.pieces} <= {"driven", "in-place"}
-        assert r.stats["certificate"]["end_error"] < 1e-6
+_SUITE = """
+import json, sys, nhplan
+from nhplan.planning import plan
+spec = nhplan.load_map(sys.argv[1])
+v = spec.default_vehicle()
+r = plan(spec.world, v, *spec.queries[0].states(v), time_limit=10, seed=0, restarts=0)
+print(json.dumps({"solved": r.solved, "cusps": r.chain.cusps, "driven": r.stats.get("driven", {}),
+                  "words": sorted({p.word for p in r.chain.pieces}), "end_error": r.stats["certificate"]["end_error"]}))
+"""
+
+
+@pytest.mark.parametrize("name, most", [("parallel-car-steer", 3), ("perpendicular-car-steer", 2)])
+def test_car_steer_parks_the_suite_slots_through_driven_runs(name, most):
+    out = subprocess.run([sys.executable, "-c", _SUITE, str(MAPS / "trailers" / f"{name}.yaml")], capture_output=True,
+                         text=True, cwd=ROOT, timeout=300)
+    r = json.loads(out.stdout.strip().splitlines()[-1])
+    assert r["solved"] and r["cusps"] <= most, (name, r)
+    assert r["driven"]["certified"]
+    assert set(r["words"]) <= {"driven", "in-place"}
+    assert r["end_error"] < 1e-6
