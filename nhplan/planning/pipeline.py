@@ -352,9 +352,9 @@ def _plan(world, vehicle, start, goal, *, planner: str = "auto", time_limit: flo
     """:func:`plan` after its arguments are checked: the method, stage by stage."""
     from nhplan.collision import warm_up
     warm = warm_up()      # numba compiles on a fresh install: not part of any time budget
-    if vehicle.model == "trailers":
+    if vehicle.model in ("trailers", "car-steer"):
         from nhplan.planning.search import warm_up as search_warm_up
-        warm += search_warm_up()
+        warm += search_warm_up(search=vehicle.model == "trailers")
     q = _Query(world, vehicle, start, goal, planner=planner, time_limit=time_limit, seed=seed,
                resolution=resolution, cusp_cost=cusp_cost, max_depth=max_depth, query=query)
     q.stats["warm_up_s"] = warm

@@ -683,6 +683,11 @@ def _run_curvatures(ar, vals, ramp):
 SHOOT_LENGTH = 40.0
 #: the bend is linear between knots this far apart (m)
 BEND_KNOT = 1.0
+#: the bend's Levenberg-Marquardt stops within this of the goal on the coarse integration (the
+#: fine one's Newton steps go on to ``tol``)
+COARSE_TOL = 1e-8
+#: ... its RK4 sub-steps at most this long (m)
+COARSE_STEP = 0.25
 
 
 def shoot_onto(x0, steps, steer_a, steer_b, wheelbase, hitches, goal, length=SHOOT_LENGTH, iterations=20,
@@ -702,7 +707,11 @@ def shoot_onto(x0, steps, steer_a, steer_b, wheelbase, hitches, goal, length=SHO
     from nhplan.planning.driven import follow_steering, substeps
     m = len(x0)
     steps = np.asarray(steps, dtype=float)
+    # Levenberg-Marquardt on RK4 with one sub-step per step (the bend's model), then Newton steps
+    # with that Jacobian on the fine integration (sub-steps of SUB_STEP: the certificate's model
+    # to 1e-10), which the two differ from by RK4's error only
     sub = substeps(steps)
+    coarse = max(1, int(math.ceil(float(np.abs(steps).max()) / COARSE_STEP - 1e-9)))
     arc = np.r_[0.0, np.cumsum(np.abs(steps))]
     L = arc[-1]
     lo, span = max(0.0, L - length), min(L, length)
@@ -724,20 +733,16 @@ def shoot_onto(x0, steps, steer_a, steer_b, wheelbase, hitches, goal, length=SHO
     Ba, Bb = modes(arc[:-1]), modes(arc[1:])
     c = np.zeros(nb)
 
-    def residual(c):
+    def residual(c, sub=coarse):
         X = follow_steering(x0, steps, steer_a + Ba @ c, steer_b + Bb @ c, wheelbase, hitches, sub)
         return X[-1] - goal, X
     r, X = residual(c)
     lam = None
+    J = None
     for _ in range(iterations):              # Levenberg-Marquardt
-        if np.abs(r).max() < tol:
+        if np.abs(r).max() < COARSE_TOL:
             break
-        J = np.empty((m, nb))
-        eps = 1e-7
-        for k in range(nb):
-            e = np.zeros(nb)
-            e[k] = eps
-            J[:, k] = (residual(c + e)[0] - r) / eps
+        J = _jacobian(residual, c, r, nb, m)
         A, grad = J.T @ J, J.T @ r
         if lam is None:
             lam = 1e-9 * max(float(np.diag(A).max()), 1e-12)
@@ -751,10 +756,29 @@ def shoot_onto(x0, steps, steer_a, steer_b, wheelbase, hitches, goal, length=SHO
             lam *= 8.0
         else:
             break
+    if np.abs(r).max() < COARSE_TOL:
+        if J is None:
+            J = _jacobian(residual, c, r, nb, m)
+        r, X = residual(c, sub)
+        for _ in range(4):
+            if np.abs(r).max() < tol:
+                break
+            c = c - np.linalg.lstsq(J, r, rcond=None)[0]
+            r, X = residual(c, sub)
     pa, pb = steer_a + Ba @ c, steer_b + Bb @ c
     if np.abs(r).max() >= tol or (max_steer is not None and max(np.abs(pa).max(), np.abs(pb).max()) >= max_steer):
         return None
     return pa, pb, X
+
+
+def _jacobian(residual, c, r, nb, m, eps=1e-7):
+    """Forward differences of ``residual`` at ``c`` (its value ``r``): (m, nb)."""
+    J = np.empty((m, nb))
+    for k in range(nb):
+        e = np.zeros(nb)
+        e[k] = eps
+        J[:, k] = (residual(c + e)[0] - r) / eps
+    return J
 
 
 @dataclass
@@ -861,20 +885,28 @@ def runs_from_search(space, result: SearchResult, goal, spacing: float = 0.5) ->
     return runs
 
 
-_warm = []
+_warm = set()
 
 
-def warm_up() -> float:
-    """Compile (or load from numba's cache) the search's kernels once per process: one small
-    search (0.45 s from the cache; a car's plan never needs them). Returns the seconds spent."""
-    if _warm:
-        return 0.0
-    _warm.append(True)
+def warm_up(search: bool = True) -> float:
+    """Compile (or load from numba's cache) the kernels a train or car-steer plan needs, once per
+    process: the driven runs' integration and the certificate's Chebyshev operators, and with
+    ``search`` one small train search (0.45 s from the cache; a car's plan never needs them).
+    Returns the seconds spent."""
     t = time.perf_counter()
-    from nhplan.collision import CollisionChecker
-    from nhplan.vehicles import Vehicle
-    from nhplan.world import World
-    v = Vehicle.preset("truck-trailer")
-    train_search(CollisionChecker(World((0.0, 0.0, 40.0, 20.0)), v, cell=0.25), v, [12.0, 10.0, 0.0, 0.0],
-                 [26.0, 10.0, 0.0, 0.0])
+    if "driven" not in _warm:
+        _warm.add("driven")
+        from nhplan.planning.driven import DrivenPiece, follow_steering
+        from nhplan.steering.sinusoid import _ops
+        _ops()
+        _ops(DrivenPiece.picard_nodes)
+        follow_steering(np.zeros(3), np.full(2, 0.25), np.zeros(2), np.zeros(2), 2.7, np.zeros(0))
+    if search and "search" not in _warm:
+        _warm.add("search")
+        from nhplan.collision import CollisionChecker
+        from nhplan.vehicles import Vehicle
+        from nhplan.world import World
+        v = Vehicle.preset("truck-trailer")
+        train_search(CollisionChecker(World((0.0, 0.0, 40.0, 20.0)), v, cell=0.25), v, [12.0, 10.0, 0.0, 0.0],
+                     [26.0, 10.0, 0.0, 0.0])
     return time.perf_counter() - t
