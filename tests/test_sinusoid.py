@@ -344,3 +344,26 @@ def test_chained_canonical_system_steered_chain_by_chain(m, k):
     assert p.goal_error < 1e-8
     # each sinusoid stage drives exactly two inputs
     assert all(len(stg.terms) == 2 for stg in p.stages[1:])
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.integers(1, 25), st.integers(0, 10_000))
+def test_chebyshev_at_is_numpys_chebval_piece_by_piece(n_pieces, seed):
+    """The vectorised evaluation of piecewise series (pieces of 1-160 terms, times in, at the
+    joints of and outside the pieces) against numpy's chebval applied piece by piece, the later
+    piece at a joint."""
+    from numpy.polynomial import chebyshev as C
+    from nhplan.steering.sinusoid import chebyshev_at
+    rng = np.random.default_rng(seed)
+    pieces, a = [], rng.uniform(-5, 5)
+    for _ in range(n_pieces):
+        b = a + rng.uniform(0.01, 2.0)
+        pieces.append((a, b, rng.normal(size=(int(rng.integers(1, 161)), 2))))
+        a = b if rng.random() < 0.8 else b + rng.uniform(0, 0.5)        # gaps between some
+    t = np.r_[rng.uniform(pieces[0][0] - 1, a + 1, 300), [p[0] for p in pieces], [p[1] for p in pieces]]
+    ref = np.zeros((len(t), 2))
+    for a0, b0, c in pieces:
+        m = (t >= a0) & (t <= b0)
+        ref[m] = C.chebval(np.clip(2 * (t[m] - a0) / (b0 - a0) - 1, -1, 1), c).T
+    got = chebyshev_at(pieces, t, 2)
+    assert np.abs(got - ref).max() <= 1e-12 * max(1.0, np.abs(ref).max())

@@ -185,8 +185,9 @@ def _integrated(chain, space, start, goal, step) -> _Trace:
     off = 0.0
     for piece in chain.pieces:
         nodes = getattr(piece, "picard_nodes", None)
+        guess = getattr(piece, "states_near", None)     # a driven run's own states: fewer iterations
         for a, b, coef in piece.path.input_pieces():
-            sol, q = _picard(rhs, q, a, b, coef, nodes=nodes)
+            sol, q = _picard(rhs, q, a, b, coef, nodes=nodes, guess=guess)
             segs += [(qa + off, qb + off, cc, (a + off, b + off, coef)) for qa, qb, cc in sol]
         off += piece.duration
 
@@ -199,17 +200,15 @@ def _integrated(chain, space, start, goal, step) -> _Trace:
     def inputs_at(ts):             # at a joint of two segments, the later one's
         return chebyshev_at(controls, ts, 2)
 
-    T, P = [], []
-    for k, (qa, qb, cc) in enumerate(states):
-        Pk = chebyshev_at([(qa, qb, cc)], np.linspace(qa, qb, 17), space.n)
-        K = int(min(MAX_SEGMENT_SAMPLES, math.ceil(1.3 * space.vehicle.motion_bound(Pk).sum() / step))) + 2
-        tt = np.linspace(qa, qb, K)
-        Pk = chebyshev_at([(qa, qb, cc)], tt, space.n)
-        if k:
-            tt, Pk = tt[1:], Pk[1:]
-        T.append(tt)
-        P.append(Pk)
-    T, P = np.concatenate(T), np.concatenate(P)
+    # each segment sampled so that no footprint point moves more than ``step`` between samples
+    # (its motion from 17 points of it), all segments evaluated at once
+    qa = np.array([a for a, _, _ in states])
+    qb = np.array([b for _, b, _ in states])
+    coarse = chebyshev_at(states, (qa[:, None] + (qb - qa)[:, None] * np.linspace(0.0, 1.0, 17)).ravel(), space.n)
+    motion = np.r_[space.vehicle.motion_bound(coarse), 0.0].reshape(len(states), 17)[:, :16].sum(axis=1)
+    K = np.minimum(MAX_SEGMENT_SAMPLES, np.ceil(1.3 * motion / step)).astype(int) + 2
+    T = np.concatenate([np.linspace(a, b, k)[1 if j else 0:] for j, (a, b, k) in enumerate(zip(qa, qb, K))])
+    P = chebyshev_at(states, T, space.n)
     U = inputs_at(0.5 * (T[1:] + T[:-1]))
     gear_i = np.where(U[:, 0] >= 0, 1, -1)
     # standing still (wheels turning in place) keeps the gear it had: no cusp there

@@ -161,6 +161,12 @@ class DrivenPiece(Gears):
         idx = np.unique(np.r_[np.arange(0, len(self._s), every), len(self._s) - 1])
         return self._P[idx].copy(), np.full(len(idx), self.gear, dtype=int), self._s[idx].copy()
 
+    def states_near(self, t) -> np.ndarray:
+        """The piece's own states at times ``t`` (arc length), interpolated between its RK4
+        sub-steps: the certificate's first iterate (its integration does not depend on it)."""
+        t = np.asarray(t, dtype=float)
+        return np.stack([np.interp(t, self._s, self._P[:, j]) for j in range(self._P.shape[1])], axis=1)
+
     def input_pieces(self):
         """The inputs (speed, steering rate) as ``(t_start, t_end, coef (1, 2))`` constant pieces,
         steps of the same steering rate merged."""

@@ -260,10 +260,13 @@ class SinusoidPath:
         return t, self._to_world(out)
 
 
-def _picard(rhs, q0, a, b, coef, tol: float = 1e-14, iters: int = 40, depth: int = 0, nodes: int | None = None):
+def _picard(rhs, q0, a, b, coef, tol: float = 1e-14, iters: int = 40, depth: int = 0, nodes: int | None = None,
+            guess=None):
     """Solve ``q' = rhs(q, u(t))``, ``q(a) = q0`` on ``[a, b]`` with ``u`` the Chebyshev series
     ``coef`` on ``[a, b]``; Picard iteration on Chebyshev-Lobatto nodes (``nodes`` of them: 160
-    by default; fewer serve short pieces of constant inputs). Returns the solution as
+    by default; fewer serve short pieces of constant inputs). ``guess(times)``, optional: the first
+    iterate at the nodes (the fixed point is unique, so it changes only how many iterations it
+    takes; a good one saves most of them). Returns the solution as
     ``[(start, end, state coefficients (M, n))]`` (negligible trailing terms trimmed) and the end
     state."""
     from numpy.polynomial import chebyshev as C
@@ -272,7 +275,8 @@ def _picard(rhs, q0, a, b, coef, tol: float = 1e-14, iters: int = 40, depth: int
     x = 2 * s01 - 1
     U = C.chebval(x, coef).T
     h = 0.5 * (b - a)
-    Qn = np.broadcast_to(q0, (len(x), len(q0))).copy()
+    Qn = np.broadcast_to(q0, (len(x), len(q0))).copy() if guess is None else \
+        np.array(guess(a + (b - a) * s01), dtype=float)
     for _ in range(iters):
         new = q0 + h * (Qint @ rhs(Qn, U))
         change = np.abs(new - Qn).max()
@@ -288,7 +292,7 @@ def _picard(rhs, q0, a, b, coef, tol: float = 1e-14, iters: int = 40, depth: int
     for lo, hi in ((a, mid), (mid, b)):
         xs = -1 + (hi - lo) / (b - a) * (x + 1) + 2 * (lo - a) / (b - a)
         sub = Vinv @ C.chebval(xs, coef).T
-        part, q = _picard(rhs, q, lo, hi, sub, tol, iters, depth + 1, nodes)
+        part, q = _picard(rhs, q, lo, hi, sub, tol, iters, depth + 1, nodes, guess)
         out += part
     return out, q
 

@@ -54,15 +54,48 @@ def _cheb_ops(M=_M):
 def chebyshev_at(pieces, t, width: int) -> np.ndarray:
     """A piecewise Chebyshev series at times ``t`` ``(K,)`` -> ``(K, width)``: ``pieces`` are
     ``(t0, t1, coef (M, width))``, each series on ``[t0, t1]`` mapped to ``[-1, 1]``; at a joint
-    the later piece's value (they agree to rounding). The one evaluation every piecewise solution
-    and input interpolant here uses."""
+    the later piece's value (they agree to rounding); zero outside every piece. The one
+    evaluation every piecewise solution and input interpolant here uses.
+
+    Pieces in order of time (each starting where or after the last ended) are evaluated together:
+    every time finds its piece by bisection, and one Clenshaw recurrence runs over all of them
+    with each time's own coefficients (the same recurrence as numpy's ``chebval``)."""
     from numpy.polynomial import chebyshev as C
     t = np.atleast_1d(np.asarray(t, dtype=float))
     out = np.zeros((len(t), width))
-    for a, b, coef in pieces:
-        m = (t >= a) & (t <= b)
-        if m.any():
-            out[m] = C.chebval(np.clip(2 * (t[m] - a) / (b - a) - 1, -1, 1), coef).T
+    if not len(pieces) or not len(t):
+        return out
+    A = np.array([p[0] for p in pieces], dtype=float)
+    B = np.array([p[1] for p in pieces], dtype=float)
+    if len(pieces) > 1 and np.any(A[1:] < B[:-1]):
+        for a, b, coef in pieces:                 # overlapping pieces: the later one wins
+            m = (t >= a) & (t <= b)
+            if m.any():
+                out[m] = C.chebval(np.clip(2 * (t[m] - a) / (b - a) - 1, -1, 1), coef).T
+        return out
+    idx = np.searchsorted(A, t, side="right") - 1
+    ok = idx >= 0
+    ok[ok] = t[ok] <= B[idx[ok]]
+    if not ok.any():
+        return out
+    lens = np.array([len(p[2]) for p in pieces])
+    coefs = np.zeros((len(pieces), int(lens.max()), width))
+    for k, (_, _, c) in enumerate(pieces):
+        c = np.asarray(c, dtype=float).reshape(len(c), -1)
+        coefs[k, :len(c)] = c
+    where = np.flatnonzero(ok)
+    # the times in groups of similar series lengths (a recurrence as long as its longest)
+    group = np.ceil(np.log2(lens[idx[where]])).astype(int)
+    for gk in np.unique(group):
+        sel = where[group == gk]
+        i = idx[sel]
+        M = int(lens[i].max())
+        x = np.clip(2 * (t[sel] - A[i]) / (B[i] - A[i]) - 1, -1, 1)[:, None]
+        b1 = np.zeros((len(sel), width))
+        b2 = np.zeros((len(sel), width))
+        for k in range(M - 1, 0, -1):
+            b1, b2 = coefs[i, k] + 2 * x * b1 - b2, b1
+        out[sel] = coefs[i, 0] + x * b1 - b2
     return out
 
 
