@@ -37,7 +37,7 @@ from nhplan.planning._ompl import PLANNERS
 @click.option("--optimize/--no-optimize", default=True, show_default=True,
               help="Shorten the path by random shortcuts with the same steering method.")
 @click.option("--cusp-cost", type=Number(0, 1e6), default=None,
-              help="Metres of path one cusp is worth to the shortcuts. Default: 1, and 10 for trailers.")
+              help="Metres of path one cusp is worth to the shortcuts. Default: 1; 3 for car-steer (a stop to turn the wheels); 10 for trailers.")
 @click.option("--restarts", type=Number(0, 1000, integer=True), default=2, show_default=True,
               help="Restarts at most (within --time), the cheapest certified result kept. A car's "
                    "restart starts from a holonomic path in a homotopy class not yet optimised, or "
