@@ -85,12 +85,15 @@ def follow_steering(s0, steps, pa, pb, wheelbase, hitches, sub: int | None = Non
     >>> X[-1].round(12).tolist()
     [1.0, 0.0, 0.0]
     """
-    steps = np.ascontiguousarray(steps, dtype=float)
     sub = substeps(steps) if sub is None else int(sub)
-    X = _follow_steering(np.asarray(s0, dtype=float), steps, np.ascontiguousarray(pa, dtype=float),
-                         np.ascontiguousarray(pb, dtype=float), float(wheelbase),
-                         np.ascontiguousarray(hitches, dtype=float), sub)
-    return X[::sub]
+    return _drive_all(s0, steps, pa, pb, wheelbase, hitches, sub)[::sub]
+
+
+def _drive_all(s0, steps, pa, pb, wheelbase, hitches, sub):
+    """:func:`_follow_steering` on any array-likes: every sub-step's state."""
+    c = np.ascontiguousarray
+    return _follow_steering(np.array(s0, dtype=float), c(steps, dtype=float), c(pa, dtype=float),
+                            c(pb, dtype=float), float(wheelbase), c(hitches, dtype=float), int(sub))
 
 
 class DrivenPiece(Gears):
@@ -122,9 +125,8 @@ class DrivenPiece(Gears):
         self.hitches = np.array(vehicle.hitches, dtype=float)
         self.sub = substeps(self.steps)
         m = len(self.q0) - 1
-        X = _follow_steering(self.q0[:m].copy(), np.ascontiguousarray(self.steps),
-                             np.ascontiguousarray(self.steer_a), np.ascontiguousarray(self.steer_b),
-                             float(vehicle.wheelbase), self.hitches, self.sub)
+        X = _drive_all(self.q0[:m], self.steps, self.steer_a, self.steer_b, vehicle.wheelbase, self.hitches,
+                       self.sub)
         frac = np.arange(self.sub + 1)[1:] / self.sub
         phi = (self.steer_a[:, None] + (self.steer_b - self.steer_a)[:, None] * frac[None, :]).ravel()
         self._P = np.concatenate([X, np.r_[self.q0[-1], phi][:, None]], axis=1)

@@ -7,10 +7,11 @@ trailers move only as the car drags them, and a path that swings a hitch angle w
 cannot swing it has to be repaired by ever deeper subdivision (the L corridor of the issue: stuck
 3 m from the start at depth 10; docks with 70-280 cusps). So for trailers the first stage is a
 search over what the train can really do: a Hybrid-A* (Dolgov et al. 2008) over motion
-primitives of the exact kinematics, compiled, whose states are all on driven arcs. The chained-form
-steering then only follows it between nearby states, and closes the last gap to the goal
-*exactly* (local controllability: the search need only come near the goal, not onto it, which a
-search over primitives cannot).
+primitives of the exact kinematics, compiled, whose states are all on driven arcs. Its path,
+made drivable and bent onto the goal *exactly* (:func:`drivable`: the search need only come near
+the goal, not onto it, which a search over primitives cannot), is the result's path itself
+(:mod:`~nhplan.planning.driven`); the chained-form subdivision follows it only where the
+certificate refuses that.
 
 The search
     A* over train states ``(x, y, yaw, trailer yaws)``; the closed set is a grid over the car's
