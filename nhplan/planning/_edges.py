@@ -137,13 +137,57 @@ def curve_edges(q0, q1, family, r, step, check, *field):
     """For rows ``k`` of ``q0``, ``q1`` (N, 3): the shortest curve's length (m), cusps, first and
     last gear, and - where ``check[k]`` - whether it is free (else False): every sample every
     ``step`` m passes the fast check, except those :func:`_room` proves free from an earlier
-    sample, which are skipped. ``field``: ``CollisionChecker.kernel_args``. (One thread: a
-    parallel version gained 1.3x on two cores and took seconds more to compile on a fresh
-    install.)"""
-    return curve_edges_serial(q0, q1, family, r, step, check, *field)
+    sample, which are skipped. ``field``: ``CollisionChecker.kernel_args``. Large batches are
+    split over threads (:func:`in_threads`; a numba ``parallel`` version took seconds more to
+    compile on a fresh install)."""
+    return in_threads(len(q0), lambda rows: curve_edges_serial(q0[rows], q1[rows], family, r, step, check[rows],
+                                                                *field))
 
 
-@njit(cache=True, nogil=True)
+#: a batch is split over threads when it has at least this many rows x unit of work: below it,
+#: handing the work to a thread (~50 microseconds) costs more than it saves
+THREAD_MIN_WORK = 1024
+_executors: dict = {}
+
+
+def _threads() -> int:
+    """numba's thread count: the cores, ``NUMBA_NUM_THREADS``, or 1 in a batch's workers (which
+    are parallel over runs)."""
+    import numba
+    return int(numba.get_num_threads())
+
+
+def in_threads(n, fn, work=1):
+    """``fn(rows)`` over ``rows = arange(n)``, split over :func:`_threads` threads when ``n x work``
+    is at least :data:`THREAD_MIN_WORK`: the rows interleaved (edges of one vertex cost alike and
+    come together), each part on its own thread (the kernels release the GIL), the results (an
+    array or a tuple of arrays, one row per input row) put back in row order. Every row is
+    computed alone, so the result does not depend on the split."""
+    T = _threads()
+    if T < 2 or n < 2 or n * work < THREAD_MIN_WORK:
+        return fn(np.arange(n))
+    import os
+    from concurrent.futures import ThreadPoolExecutor
+    pid = os.getpid()
+    ex = _executors.get(pid)
+    if ex is None or ex._max_workers != T - 1:
+        _executors.clear()                  # a pool made before a fork is not the child's
+        ex = _executors[pid] = ThreadPoolExecutor(T - 1, thread_name_prefix="nhplan-edges")
+    parts = [np.arange(t, n, T) for t in range(T)]
+    futures = [ex.submit(fn, p) for p in parts[1:]]
+    results = [fn(parts[0])] + [f.result() for f in futures]
+    single = not isinstance(results[0], tuple)
+    if single:
+        results = [(x,) for x in results]
+    out = []
+    for k, first in enumerate(results[0]):
+        a = np.empty((n,) + first.shape[1:], dtype=first.dtype)
+        for p, res in zip(parts, results):
+            a[p] = res[k]
+        out.append(a)
+    return out[0] if single else tuple(out)
+
+
 def nearest_among(A, B, k, family, r, same):
     """For each row ``i`` of ``A`` (N, 3): the ``k`` rows of ``B`` (M, 3) nearest by the curve
     length from ``A[i]`` (Reeds-Shepp: symmetric; Dubins: from ``A[i]`` to them), ``-1`` where
@@ -153,10 +197,15 @@ def nearest_among(A, B, k, family, r, same):
     distance between its ends and as ``r`` times the heading change (wrapped to [-pi, pi]: the
     heading turns only on arcs, at 1/r per metre), so the candidates are visited in order of the
     larger of the two and the search stops as soon as it reaches the k-th best length found."""
-    n = A.shape[0]
-    out = np.full((n, k), -1, dtype=np.int64)
-    for i in range(n):
-        _nearest_row(A, B, i, k, family, r, same, out[i])
+    return in_threads(A.shape[0], lambda rows: nearest_of(A, B, rows, k, family, r, same), work=B.shape[0] // 16)
+
+
+@njit(cache=True, nogil=True)
+def nearest_of(A, B, rows, k, family, r, same):
+    """:func:`nearest_among` for the rows ``rows`` of ``A`` only; (len(rows), k)."""
+    out = np.full((rows.shape[0], k), -1, dtype=np.int64)
+    for t in range(rows.shape[0]):
+        _nearest_row(A, B, rows[t], k, family, r, same, out[t])
     return out
 
 
@@ -294,7 +343,7 @@ def warm_up() -> float:
     S = np.ones(4, dtype=np.float32)       # the field's safe copy is float32
     e = np.zeros(1)
     for fam in (REEDS_SHEPP, DUBINS):
-        nearest_among(np.zeros((3, 3)), np.zeros((3, 3)), 2, fam, 1.0, True)
+        nearest_of(np.zeros((3, 3)), np.zeros((3, 3)), np.arange(3), 2, fam, 1.0, True)
         curve_edges_serial(q, q + 1.0, fam, 1.0, 0.1, np.ones(1, dtype=np.bool_), S, 2, 2, 0.0, 0.0, 1.0, 0.0,
                            0.1, e, e, e + 0.1, 0.0)
     z = np.zeros(1, dtype=np.int64)

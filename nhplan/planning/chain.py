@@ -28,6 +28,7 @@ class PathChain:
         self.offsets = np.concatenate([[0.0], np.cumsum(self._lengths)])
         self._gears = None
         self._cusp_s = None
+        self._table = None
 
     @property
     def length(self) -> float:
@@ -74,6 +75,27 @@ class PathChain:
         k = min(max(k, 0), len(self.pieces) - 1)
         return k, s - self.offsets[k]
 
+    def stretches(self, s, tol: float = 1e-9):
+        """For consecutive arc lengths ``s`` (increasing, (n,)): the length, the cusps and the first
+        and last gear of each stretch ``s[k] -> s[k + 1]`` of this chain, as :meth:`subchain` would
+        cut it but without cutting (ends within ``tol`` m of a segment's end fall on it);
+        four arrays of n - 1."""
+        if self._table is None:
+            g = np.array(self.gears(), dtype=np.int64)
+            ends = np.cumsum([abs(l) for p in self.pieces for l in p.lengths.tolist()])
+            changes = np.concatenate([[0], np.cumsum(g[1:] != g[:-1])]) if len(g) else np.zeros(0, dtype=np.int64)
+            self._table = (g, ends, changes)
+        g, ends, changes = self._table
+        s = np.asarray(s, dtype=float)
+        a, b = s[:-1], s[1:]
+        if not len(g):
+            one = np.ones(len(a), dtype=np.int64)
+            return b - a, np.zeros(len(a), dtype=np.int64), one, one
+        last = len(g) - 1
+        i0 = np.minimum(np.searchsorted(ends, a + tol, side="right"), last)
+        i1 = np.minimum(np.maximum(np.searchsorted(ends, b - tol, side="left"), i0), last)
+        return b - a, changes[i1] - changes[i0], g[i0], g[i1]
+
     def state(self, s: float) -> np.ndarray:
         """The configuration at arc length ``s``; a piece's own ends where ``s`` falls within
         1e-9 m of them (the sum of the pieces' lengths need not hit them exactly)."""
@@ -83,7 +105,8 @@ class PathChain:
             return np.array(p.q0, dtype=float)
         if t >= p.length - 1e-9:
             return np.array(p.q1, dtype=float)
-        return p.split(t)[0].q1
+        at = getattr(p, "state_at", None)
+        return at(t) if at is not None else p.split(t)[0].q1
 
     def replace(self, s0: float, s1: float, new_piece) -> "PathChain":
         """A new chain: this one up to ``s0``, then ``new_piece``, then this one from ``s1``.

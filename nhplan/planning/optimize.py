@@ -334,12 +334,11 @@ class _Graph:
     route by :func:`~nhplan.planning._edges.cheapest_route`."""
 
     def __init__(self, n, chain, s, cusp_cost):
-        subs = [PathChain(chain.subchain(s[k], s[k + 1])) for k in range(len(s) - 1)]
-        gears = [sub.gears() or [1] for sub in subs]
+        # the stretches' figures without cutting them: only those a route takes are cut
+        length, cusps, g0, g1 = chain.stretches(s)
         self.n, self.cusp_cost = n, cusp_cost
-        self.sets = [_Edges(np.arange(len(subs)), np.arange(1, len(subs) + 1),
-                            [sub.length + cusp_cost * sub.cusps for sub in subs],
-                            [gg[0] for gg in gears], [gg[-1] for gg in gears], lambda k: subs[k].pieces)]
+        self.sets = [_Edges(np.arange(len(s) - 1), np.arange(1, len(s)), length + cusp_cost * cusps, g0, g1,
+                            lambda k: chain.subchain(s[k], s[k + 1]))]
 
     def add(self, edges):
         if len(edges.I):

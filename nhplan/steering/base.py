@@ -142,6 +142,25 @@ class LocalPath(Gears):
                 break
         return np.array([x, y, th])
 
+    def state_at(self, s: float) -> np.ndarray:
+        """The pose at arc length ``s`` (m): where :meth:`split` cuts (its head's ``q1``)."""
+        length = self.length
+        s = min(max(float(s), 0.0), length)
+        x, y, th = (float(v) for v in self.q0[:3])
+        remaining = s
+        for k, l in zip(self.kinds, self.lengths.tolist()):
+            d = min(abs(l), remaining)
+            if d > 1e-12:
+                x, y, th = _advance(x, y, th, k, math.copysign(d, l), self.radius)
+            remaining -= d
+            if remaining <= 0.0:
+                break
+        if s >= length - 1e-9 or s <= 1e-9:    # at an end: the end itself, not its integration
+            mid = np.array((self.q1 if s > 1e-9 else self.q0)[:3], dtype=float)
+            mid[2] += 2 * math.pi * round((th - mid[2]) / (2 * math.pi))   # yaw continuous with the curve
+            return mid
+        return np.array([x, y, th])
+
     def split(self, s: float) -> tuple["LocalPath", "LocalPath"]:
         """Cut at arc length ``s`` (m) into a head ``q0 -> q(s)`` and a tail ``q(s) -> q1``.
 
@@ -149,24 +168,19 @@ class LocalPath(Gears):
         so following head then tail is following this path.
         """
         s = min(max(float(s), 0.0), self.length)
-        x, y, th = (float(v) for v in self.q0[:3])
         head_k, head_l, tail_k, tail_l = [], [], [], []
         remaining = s
-        for k, l in zip(self.kinds, self.lengths):
+        for k, l in zip(self.kinds, self.lengths.tolist()):
             d = min(abs(l), remaining)
             if d > 1e-12:
                 head_k.append(k)
                 head_l.append(math.copysign(d, l))
-                x, y, th = _advance(x, y, th, k, math.copysign(d, l), self.radius)
             rest = abs(l) - d
             if rest > 1e-12:
                 tail_k.append(k)
                 tail_l.append(math.copysign(rest, l))
             remaining -= d
-        mid = np.array([x, y, th])
-        if s >= self.length - 1e-9 or s <= 1e-9:    # at an end: the end itself, not its integration
-            mid = np.array((self.q1 if s > 1e-9 else self.q0)[:3], dtype=float)
-            mid[2] += 2 * math.pi * round((th - mid[2]) / (2 * math.pi))   # yaw continuous with the curve
+        mid = self.state_at(s)
         head = LocalPath(np.asarray(self.q0, dtype=float), mid, self.radius, tuple(head_k),
                          np.array(head_l), self.steer)
         tail = LocalPath(mid.copy(), np.asarray(self.q1, dtype=float), self.radius, tuple(tail_k),

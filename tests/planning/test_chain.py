@@ -73,3 +73,33 @@ def test_sample_is_dense_and_counts_cusps(ps):
     assert abs(s[-1] - ch.length) < 1e-9
     assert int(np.sum(g[1:-1] != g[:-2])) == ch.cusps == len(ch.cusp_positions())
     assert np.abs(np.diff(S[:, 2])).max() < 0.05 / RS.radius + 1e-9    # yaw unwrapped
+
+
+@settings(max_examples=60, deadline=None)
+@given(ps=st.lists(pose, min_size=2, max_size=6), cuts=st.lists(st.floats(0, 1), min_size=0, max_size=12))
+def test_stretches_are_the_subchains_figures(ps, cuts):
+    # what the shortcut rounds read off the path's own stretches without cutting them
+    ch = chain_of(ps)
+    if ch.length < 1e-6:
+        return
+    bounds = np.cumsum([abs(l) for p in ch.pieces for l in p.lengths.tolist()])
+    # cuts not within 1e-6 m of a segment's end (there the tolerance decides which side counts)
+    cs = [u * ch.length for u in cuts if np.min(np.abs(bounds - u * ch.length)) > 1e-6 and 1e-6 < u * ch.length]
+    s = np.unique(np.concatenate([[0.0, ch.length], cs]))
+    length, cusps, g0, g1 = ch.stretches(s)
+    for k in range(len(s) - 1):
+        sub = PathChain(ch.subchain(s[k], s[k + 1]))
+        assert abs(length[k] - sub.length) < 1e-8
+        assert cusps[k] == sub.cusps
+        assert (g0[k], g1[k]) == (sub.gears()[0], sub.gears()[-1])
+
+
+@settings(max_examples=60, deadline=None)
+@given(a=pose, b=pose, t=st.floats(0, 1))
+def test_state_at_is_on_the_curve(a, b, t):
+    # against interpolate (arc fraction, its own walk) and the head's own closed-form end
+    p = RS.path(a, b)
+    q = p.state_at(t * p.length)
+    for other in (p.interpolate(t), p.split(t * p.length)[0].end()):
+        assert np.allclose(q[:2], other[:2], atol=1e-9)
+        assert abs(math.remainder(q[2] - other[2], 2 * math.pi)) < 1e-9

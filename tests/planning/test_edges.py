@@ -87,3 +87,23 @@ def test_nearest_by_curve_is_the_brute_force_answer(steer, seed, k, n):
         got = out[i][out[i] >= 0]
         assert i not in got and len(set(got.tolist())) == len(got)
         assert np.allclose(np.sort(d[got]), want, atol=1e-9)
+
+
+@pytest.mark.parametrize("steer", STEERINGS, ids=lambda s: s.name)
+def test_batches_split_over_threads_give_the_serial_answer(steer, monkeypatch):
+    # the rows are computed one by one: the split over threads must not change a single bit
+    import nhplan.planning._edges as E
+    rng = np.random.default_rng(5)
+    V = _free_states(rng, 120)
+    I, J = rng.integers(0, 120, 3 * E.THREAD_MIN_WORK), rng.integers(0, 120, 3 * E.THREAD_MIN_WORK)
+    monkeypatch.setattr(E, "_threads", lambda: 1)
+    one = EdgeBatch(steer, CC, V, I, J, 0.05)
+    near1 = E.nearest_among(V, V, 6, REEDS_SHEPP if steer.reversible else DUBINS, steer.radius, True)
+    for threads in (2, 3):
+        monkeypatch.setattr(E, "_threads", lambda: threads)
+        many = EdgeBatch(steer, CC, V, I, J, 0.05)
+        for a in ("length", "cusps", "first_gear", "last_gear", "free"):
+            assert np.array_equal(getattr(one, a), getattr(many, a)), a
+        near = E.nearest_among(V, V, 6, REEDS_SHEPP if steer.reversible else DUBINS, steer.radius, True)
+        assert np.array_equal(near, near1)
+    assert one.free.any() and not one.free.all()      # both kinds of answer were compared

@@ -167,12 +167,16 @@ def test_restarts_explore_another_class_then_polish_while_the_bound_leaves_room(
 
 def _restarts_follow_the_rule(st):
     """In one class, a restart was made only while the best cost so far exceeded (1 + ROOM) x the
-    lower bound; restarts that ended for want of a class ended at or below it."""
-    from nhplan.planning.pipeline import ROOM
+    lower bound, and after the first that optimised the best path again only while that one
+    gained more than AGAIN_GAIN; restarts that ended for want of a class ended at or below the
+    bound, or after an attempt that gained no more than AGAIN_GAIN."""
+    from nhplan.planning.pipeline import AGAIN_GAIN, ROOM
     costs, bound = st["restart_costs"], (1 + ROOM) * st["lower_bound"]
     for k in range(1, len(costs)):
         assert min(costs[:k]) > bound
-    if st["stopped"].startswith("restarts:"):
+    if st["stopped"].startswith("restarts: optimising the best path again"):
+        assert len(costs) >= 2 and min(costs) > min(costs[:-1]) * (1 - AGAIN_GAIN) - 1e-3
+    elif st["stopped"].startswith("restarts:"):
         assert min(costs) <= bound + 1e-3
 
 
