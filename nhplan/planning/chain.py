@@ -29,6 +29,7 @@ class PathChain:
         self._gears = None
         self._cusp_s = None
         self._table = None
+        self._walk = None
 
     @property
     def length(self) -> float:
@@ -107,6 +108,33 @@ class PathChain:
             return np.array(p.q1, dtype=float)
         at = getattr(p, "state_at", None)
         return at(t) if at is not None else p.split(t)[0].q1
+
+    def states(self, s) -> np.ndarray:
+        """:meth:`state` at every arc length of ``s`` (n,), in one compiled walk where every piece
+        is a curve of arcs and straights; (n, 3)."""
+        s = np.asarray(s, dtype=float)
+        if not len(s) or not all(hasattr(p, "kinds") and len(p.q0) == 3 for p in self.pieces):
+            return np.array([self.state(v) for v in s]).reshape(len(s), -1)
+        from nhplan.steering._kernels import poses_along
+        if self._walk is None:
+            from nhplan.steering.base import KIND_CODE
+            codes = np.array([KIND_CODE[c] for p in self.pieces for c in p.kinds], dtype=np.int64)
+            lengths = np.array([l for p in self.pieces for l in p.lengths.tolist()], dtype=float)
+            first = np.concatenate([[0], np.cumsum([len(p.kinds) for p in self.pieces])]).astype(np.int64)
+            radius = np.array([float(p.radius) for p in self.pieces])
+            q0 = np.array([np.asarray(p.q0, dtype=float)[:3] for p in self.pieces])
+            q1 = np.array([np.asarray(p.q1, dtype=float)[:3] for p in self.pieces])
+            self._walk = (codes, lengths, first, radius, q0, q1, np.array(self._lengths, dtype=float))
+        codes, lengths, first, radius, q0, q1, plen = self._walk
+        # locate, as state() does
+        c = np.clip(s, 0.0, self.length)
+        K = np.clip(np.searchsorted(self.offsets, c, side="right") - 1, 0, len(self.pieces) - 1)
+        T = c - self.offsets[K]
+        out = poses_along(K, T, first, codes, lengths, radius, q0)
+        lo, hi = T <= 1e-9, T >= plen[K] - 1e-9
+        out[lo] = q0[K[lo]]
+        out[hi & ~lo] = q1[K[hi & ~lo]]
+        return out
 
     def replace(self, s0: float, s1: float, new_piece) -> "PathChain":
         """A new chain: this one up to ``s0``, then ``new_piece``, then this one from ``s1``.

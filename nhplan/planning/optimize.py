@@ -163,8 +163,8 @@ def shortcut(chain: PathChain, steering, checker, *, seed: int = 0, step: float 
         if not pairs:
             fails += m
             continue
-        A = np.array([chain.state(s0) for s0, _ in pairs])
-        B = np.array([chain.state(s1) for _, s1 in pairs])
+        AB = chain.states(np.array(pairs).T.ravel())
+        A, B = AB[:len(pairs)], AB[len(pairs):]
         length, cusps, free = _curves(steering, checker, A, B, step, None)
         # the cost the stretch has now, against the curve's (the junctions' cusps are counted
         # exactly below, for the candidates that get that far)
@@ -441,7 +441,7 @@ def _path_vertices(chain, nv):
     if len(cusp_s) > nv // 2:
         cusp_s = cusp_s[np.linspace(0, len(cusp_s) - 1, nv // 2).round().astype(int)]
     s = np.unique(np.round(np.concatenate([[0.0, L], cusp_s, np.linspace(0.0, L, max(2, nv - len(cusp_s)))]), 9))
-    Q = np.array([chain.state(v) for v in s])
+    Q = chain.states(s)
     Q[0], Q[-1] = chain.pieces[0].q0, chain.pieces[-1].q1
     return s, Q
 

@@ -252,8 +252,9 @@ ARTICULATED_BUDGET = Budget(max_depth=14, max_steers=6000, extra_attempts=4, fir
 #: holonomic paths a restart may draw to find one in a homotopy class not yet optimised, and the
 #: seed stride between them
 HOMOTOPY_TRIES, HOMOTOPY_SEED = 4, 1009
-#: each of those may take this many times the first attempt's global stage (at least the minimum, s)
-HOMOTOPY_TIME_FACTOR, HOMOTOPY_MIN_TIME = 1.0, 0.05
+#: all of those together may take this many times the first attempt's global stage (each at least
+#: the minimum, s)
+HOMOTOPY_TIME_FACTOR, HOMOTOPY_MIN_TIME = 2.0, 0.05
 #: the share of the time left after the first path that the first optimisation leaves to the
 #: escape search when an end is tight and the path has many cusps (see _Query.escape)
 ESCAPE_SHARE = 0.8
@@ -511,14 +512,16 @@ class _Query:
         best path again), or None (no more restarts)."""
         from nhplan.planning.homotopy import signature
         room = self.best[0].cost(self.cusp_cost) / max(self._lower_bound(), 1e-9) - 1.0
+        # the tries of one restart share HOMOTOPY_TIME_FACTOR x what the first attempt's global stage
+        # took (each at least HOMOTOPY_MIN_TIME): where a holonomic path is hard to find, fewer tries
+        share_end = time.perf_counter() + HOMOTOPY_TIME_FACTOR * self.first_global
         for t in range(0 if self.no_new_class else HOMOTOPY_TRIES):
             left = self.hard - time.perf_counter()
             if left < self.budget.min_attempt:
                 self.stats["stopped"] = "time budget"
                 return None
             t0 = time.perf_counter()
-            # a restart's holonomic path may take what the first attempt's global stage took, no more
-            cap = min(left, max(HOMOTOPY_MIN_TIME, HOMOTOPY_TIME_FACTOR * self.first_global))
+            cap = min(left, max(HOMOTOPY_MIN_TIME, share_end - t0))
             hp = holonomic_path(self.cc, self.start, self.goal, margin=self.margin, space=self.space,
                                 planner=self.planner, time_limit=cap, seed=self.seed + k + HOMOTOPY_SEED * t,
                                 direct=False)

@@ -453,6 +453,29 @@ def advance(x, y, th, c, d, r):
 
 
 @njit(cache=True)
+def poses_along(K, T, first, codes, lengths, radius, q0):
+    """Poses (N, 3) at arc length ``T[n]`` inside piece ``K[n]`` of a chain of segment paths:
+    piece ``k``'s segments are ``first[k]:first[k + 1]`` of ``codes``/``lengths`` (signed, m), its
+    radius ``radius[k]``, its start ``q0[k]``; walked as :meth:`LocalPath.state_at` walks them."""
+    n = K.shape[0]
+    out = np.empty((n, 3))
+    for row in range(n):
+        k = K[row]
+        x, y, th = q0[k, 0], q0[k, 1], q0[k, 2]
+        remaining = T[row]
+        for i in range(first[k], first[k + 1]):
+            l = lengths[i]
+            d = min(abs(l), remaining)
+            if d > 1e-12:
+                x, y, th = advance(x, y, th, codes[i], math.copysign(d, l), radius[k])
+            remaining -= d
+            if remaining <= 0.0:
+                break
+        out[row, 0], out[row, 1], out[row, 2] = x, y, th
+    return out
+
+
+@njit(cache=True)
 def sample_segments(x, y, th, codes, lengths, r, step):
     """States (M, 3), gear (M,), arc length (M,) along segments of signed length (m)."""
     total = 0
@@ -501,6 +524,8 @@ def warm_up(parts=("core", "optimize", "dubins")) -> float:
         rs_distance_serial(a, b, 1.0)
         rs_distance_parallel(np.repeat(a, 2, 0), np.repeat(b, 2, 0), 1.0)
         advance(0.0, 0.0, 0.0, 1, 1.0, 1.0)
+        z = np.zeros(1, dtype=np.int64)
+        poses_along(z, np.array([0.5]), np.array([0, 1]), np.array([1]), np.array([1.0]), np.array([1.0]), a)
     if "dubins" in parts:
         dubins_length(0.0, 0.0, 0.0, 1.0, 1.0, 1.0, 1.0)
         dubins_distance(a, b, 1.0)

@@ -103,3 +103,14 @@ def test_state_at_is_on_the_curve(a, b, t):
     for other in (p.interpolate(t), p.split(t * p.length)[0].end()):
         assert np.allclose(q[:2], other[:2], atol=1e-9)
         assert abs(math.remainder(q[2] - other[2], 2 * math.pi)) < 1e-9
+
+
+@settings(max_examples=60, deadline=None)
+@given(ps=st.lists(pose, min_size=2, max_size=6), us=st.lists(st.floats(-0.1, 1.1), min_size=1, max_size=20))
+def test_states_is_state_at_every_arc_length(ps, us):
+    # the compiled walk against the piece-by-piece one (beyond the ends: the ends)
+    ch = chain_of(ps)
+    if not len(ch):
+        return
+    s = np.array(us) * ch.length
+    assert np.allclose(ch.states(s), np.array([ch.state(v) for v in s]), atol=1e-12, rtol=0)
