@@ -262,8 +262,10 @@ ESCAPE_SHARE = 0.8
 #: (1 + ROOM) x the lower bound: the lower bound says there is room (a path with manoeuvres, where
 #: the local optima of one class differ by whole manoeuvres)
 ROOM = 0.5
-#: ... and again after that only while the last time gained more than this share of the cost
-AGAIN_GAIN = 1e-3
+#: a car's restart after the first runs only while the one before lowered the best cost by more
+#: than this share (measured on the bundled maps and TPCAP 1-10: a second restart after a first
+#: that gained nothing never gained more than this)
+RESTART_GAIN = 1e-3
 #: the search's runs are driven paths: subdivision keeps their gear, without cusps, down to
 #: this many levels above the depth bound (then any free piece)
 STRICT_SLACK = 4
@@ -440,7 +442,7 @@ class _Query:
         self.restarts = 0
         self._certified = None                          # (chain, certificate) of the last driven path
         self._tight = None                              # the ends an escape search is for (see escape)
-        self._again_from = None                         # the best cost when it was last optimised again
+        self._before = None                             # the best cost before the last attempt
 
     # -- the stages ----------------------------------------------------------------------
     def validate(self, checker, margin):
@@ -474,6 +476,13 @@ class _Query:
             return True
         if self.exhausted:
             return True
+        if self.classes is not None and self.best is not None and optimize:
+            cost = self.best[0].cost(self.cusp_cost)
+            if k >= 2 and self._before is not None and cost > self._before * (1.0 - RESTART_GAIN):
+                self.stats["stopped"] = f"restarts: the last one gained no more than {RESTART_GAIN:.1%}"
+                self.stats["restarts_skipped"] = max(0, restarts - k + 1)
+                return True
+            self._before = cost
         if k and self.hard - time.perf_counter() < self.budget.min_attempt:
             self.stats["restarts_skipped"] = max(0, restarts - k + 1)
             self.stats["time_capped"] = True
@@ -487,9 +496,10 @@ class _Query:
         homotopy class no attempt has ended in or started from (:mod:`~nhplan.planning.homotopy`),
         drawing up to :data:`HOMOTOPY_TRIES` of them. When every one is in a class already
         optimised, the restart optimises the best path again (new samples, new random shortcuts)
-        while its cost is more than (1 + :data:`ROOM`) x the lower bound and the last time it did
-        so lowered the cost by more than :data:`AGAIN_GAIN`, and the restarts end otherwise
-        (``stats["stopped"]`` says so); later restarts do not look for a class again."""
+        while its cost is more than (1 + :data:`ROOM`) x the lower bound, and the restarts end
+        otherwise (``stats["stopped"]`` says so); later restarts do not look for a class again.
+        Any restart after the first runs only while the one before gained more than
+        :data:`RESTART_GAIN` (:meth:`done`)."""
         hp = None
         if self.classes is not None and self.best is not None and k > 0:
             hp = self._path_in_new_class(k)
@@ -532,14 +542,8 @@ class _Query:
             if self._new_class(signature(hp.states, self.obstacle_points)):
                 return hp
         self.no_new_class = True          # the next restart does not look again
-        cost = self.best[0].cost(self.cusp_cost)
-        if self._again_from is not None and cost > self._again_from * (1.0 - AGAIN_GAIN):
-            self.stats["stopped"] = (f"restarts: optimising the best path again gained no more than "
-                                     f"{AGAIN_GAIN:.1%}")
-            return None
         if room > ROOM:
-            self._again_from = cost   # no new class, but the lower bound leaves room: optimise the best again
-            return "again"
+            return "again"        # no new class, but the lower bound leaves room: optimise the best again
         self.stats["stopped"] = (f"restarts: {HOMOTOPY_TRIES} holonomic paths all in homotopy classes already "
                                  f"optimised, and the best path is within {ROOM:.0%} of the lower bound")
         return None

@@ -167,15 +167,17 @@ def test_restarts_explore_another_class_then_polish_while_the_bound_leaves_room(
 
 def _restarts_follow_the_rule(st):
     """In one class, a restart was made only while the best cost so far exceeded (1 + ROOM) x the
-    lower bound, and after the first that optimised the best path again only while that one
-    gained more than AGAIN_GAIN; restarts that ended for want of a class ended at or below the
-    bound, or after an attempt that gained no more than AGAIN_GAIN."""
-    from nhplan.planning.pipeline import AGAIN_GAIN, ROOM
+    lower bound, and a restart after the first only when the one before had gained more than
+    RESTART_GAIN; restarts that ended for want of a class ended at or below the bound, those that
+    ended for want of gain after a restart that gained no more than RESTART_GAIN."""
+    from nhplan.planning.pipeline import RESTART_GAIN, ROOM
     costs, bound = st["restart_costs"], (1 + ROOM) * st["lower_bound"]
     for k in range(1, len(costs)):
         assert min(costs[:k]) > bound
-    if st["stopped"].startswith("restarts: optimising the best path again"):
-        assert len(costs) >= 2 and min(costs) > min(costs[:-1]) * (1 - AGAIN_GAIN) - 1e-3
+    for k in range(2, len(costs)):
+        assert min(costs[:k]) < min(costs[:k - 1]) * (1 - RESTART_GAIN) + 1e-3
+    if st["stopped"].startswith("restarts: the last one gained"):
+        assert len(costs) >= 2 and min(costs) > min(costs[:-1]) * (1 - RESTART_GAIN) - 1e-3
     elif st["stopped"].startswith("restarts:"):
         assert min(costs) <= bound + 1e-3
 
