@@ -262,9 +262,11 @@ ESCAPE_SHARE = 0.8
 #: (1 + ROOM) x the lower bound: the lower bound says there is room (a path with manoeuvres, where
 #: the local optima of one class differ by whole manoeuvres)
 ROOM = 0.5
-#: a car's restart after the first runs only while the one before lowered the best cost by more
-#: than this share (measured on the bundled maps and TPCAP 1-10: a second restart after a first
-#: that gained nothing never gained more than this)
+#: where the best path is within (1 + ROOM) x the lower bound, a car's restart after the first
+#: runs only while the one before lowered the best cost by more than this share (measured on the
+#: bundled maps and TPCAP 1-10: there, a second restart after a first that gained nothing never
+#: gained more than this; where the bound leaves more room, a parallel park's second restart
+#: finds the 2-cusp manoeuvre after a first that found nothing)
 RESTART_GAIN = 1e-3
 #: the search's runs are driven paths: subdivision keeps their gear, without cusps, down to
 #: this many levels above the depth bound (then any free piece)
@@ -478,7 +480,8 @@ class _Query:
             return True
         if self.classes is not None and self.best is not None and optimize:
             cost = self.best[0].cost(self.cusp_cost)
-            if k >= 2 and self._before is not None and cost > self._before * (1.0 - RESTART_GAIN):
+            near = cost <= (1.0 + ROOM) * self._lower_bound()       # little room: see RESTART_GAIN
+            if k >= 2 and near and self._before is not None and cost > self._before * (1.0 - RESTART_GAIN):
                 self.stats["stopped"] = f"restarts: the last one gained no more than {RESTART_GAIN:.1%}"
                 self.stats["restarts_skipped"] = max(0, restarts - k + 1)
                 return True
@@ -498,8 +501,8 @@ class _Query:
         optimised, the restart optimises the best path again (new samples, new random shortcuts)
         while its cost is more than (1 + :data:`ROOM`) x the lower bound, and the restarts end
         otherwise (``stats["stopped"]`` says so); later restarts do not look for a class again.
-        Any restart after the first runs only while the one before gained more than
-        :data:`RESTART_GAIN` (:meth:`done`)."""
+        Where the best path is within (1 + :data:`ROOM`) x the lower bound, a restart after the
+        first runs only while the one before gained more than :data:`RESTART_GAIN` (:meth:`done`)."""
         hp = None
         if self.classes is not None and self.best is not None and k > 0:
             hp = self._path_in_new_class(k)
