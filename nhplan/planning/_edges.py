@@ -168,11 +168,11 @@ def in_threads(n, fn, work=1):
         return fn(np.arange(n))
     import os
     from concurrent.futures import ThreadPoolExecutor
-    pid = os.getpid()
-    ex = _executors.get(pid)
-    if ex is None or ex._max_workers != T - 1:
+    key = (os.getpid(), T)
+    ex = _executors.get(key)
+    if ex is None:
         _executors.clear()                  # a pool made before a fork is not the child's
-        ex = _executors[pid] = ThreadPoolExecutor(T - 1, thread_name_prefix="nhplan-edges")
+        ex = _executors[key] = ThreadPoolExecutor(T - 1, thread_name_prefix="nhplan-edges")
     parts = [np.arange(t, n, T) for t in range(T)]
     futures = [ex.submit(fn, p) for p in parts[1:]]
     results = [fn(parts[0])] + [f.result() for f in futures]

@@ -76,6 +76,10 @@ class PathChain:
         k = min(max(k, 0), len(self.pieces) - 1)
         return k, s - self.offsets[k]
 
+    def _segment_lengths(self) -> np.ndarray:
+        """Every piece's signed segment lengths, in order, as one array."""
+        return np.array([l for p in self.pieces for l in p.lengths.tolist()], dtype=float)
+
     def stretches(self, s, tol: float = 1e-9):
         """For consecutive arc lengths ``s`` (increasing, (n,)): the length, the cusps and the first
         and last gear of each stretch ``s[k] -> s[k + 1]`` of this chain, as :meth:`subchain` would
@@ -83,7 +87,7 @@ class PathChain:
         four arrays of n - 1."""
         if self._table is None:
             g = np.array(self.gears(), dtype=np.int64)
-            ends = np.cumsum([abs(l) for p in self.pieces for l in p.lengths.tolist()])
+            ends = np.cumsum(np.abs(self._segment_lengths()))
             changes = np.concatenate([[0], np.cumsum(g[1:] != g[:-1])]) if len(g) else np.zeros(0, dtype=np.int64)
             self._table = (g, ends, changes)
         g, ends, changes = self._table
@@ -119,7 +123,7 @@ class PathChain:
         if self._walk is None:
             from nhplan.steering.base import KIND_CODE
             codes = np.array([KIND_CODE[c] for p in self.pieces for c in p.kinds], dtype=np.int64)
-            lengths = np.array([l for p in self.pieces for l in p.lengths.tolist()], dtype=float)
+            lengths = self._segment_lengths()
             first = np.concatenate([[0], np.cumsum([len(p.kinds) for p in self.pieces])]).astype(np.int64)
             radius = np.array([float(p.radius) for p in self.pieces])
             q0 = np.array([np.asarray(p.q0, dtype=float)[:3] for p in self.pieces])
