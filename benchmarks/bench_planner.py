@@ -21,6 +21,7 @@ straight drive of `maps/perpendicular.yaml` (a single Reeds-Shepp curve at the l
 `plan()` warm and the whole `nhplan plan` command in a fresh process.
 
     git worktree add /tmp/before <rev> && python benchmarks/bench_planner.py --baseline /tmp/before
+    python benchmarks/bench_planner.py --baseline /tmp/before --reuse --rounds 4   # + 3 alternating rounds
     python benchmarks/bench_planner.py --seeds 1 --peer-time 5            # a quick look
 
 Writes benchmarks/results/planner.csv and planner.md.
@@ -131,6 +132,11 @@ def worker(method, seed, limit, jobs, baseline, conn, straight=True):
     conn.close()
 
 
+def queries_only(method, seed, limit, jobs, baseline, conn):
+    """:func:`worker` without the straight drive."""
+    worker(method, seed, limit, jobs, baseline, conn, straight=False)
+
+
 def peer_rows(method, seed, limit, jobs):
     """A peer's rows, each query in its own process with a hard timeout: an OMPL planner that
     does not return (BIT* in the Reeds-Shepp space once ran on past its limit for minutes) is
@@ -187,6 +193,9 @@ def main():
     ap.add_argument("--rrtconnect-time", type=float, default=10.0)
     ap.add_argument("--out", default=os.path.join(HERE, "results"))
     ap.add_argument("--reuse", action="store_true", help="keep the runs already in results/planner.jsonl")
+    ap.add_argument("--rounds", type=int, default=1,
+                    help="run both nhplan sides this many more times, alternating, and report each round's "
+                         "plan() median (this VM's speed drifts; one run cannot tell 10 %% apart)")
     args = ap.parse_args()
     jobs = queries()
     mine = ["nhplan"] + (["nhplan-before"] if args.baseline else [])
@@ -227,7 +236,29 @@ def main():
         w.writeheader()
         for r in rows:
             w.writerow({k: r[k] for k in keys})
-    print("\n".join(report(rows, jobs, mine, wall, args)))
+    text = report(rows, jobs, mine, wall, args)
+    if args.rounds > 1:
+        text += rounds(args, jobs, mine)
+        with open(os.path.join(args.out, "planner.md"), "w") as fh:
+            fh.write("\n".join(text) + "\n")
+    print("\n".join(text))
+
+
+def rounds(args, jobs, mine):
+    """Both nhplan sides again, ``args.rounds - 1`` times, each (side, seed) in a fresh process,
+    the sides alternating seed by seed: each round's ``plan()`` total median per side."""
+    lines = ["", f"Repeated rounds (both sides alternating, {args.seeds} seeds each, fresh processes): "
+                 "plan() total median per round.", "",
+             "| round | " + " | ".join(LABEL[m] for m in mine) + " |", "|---|" + "---|" * len(mine)]
+    for k in range(1, args.rounds):
+        totals = {m: [] for m in mine}
+        for seed in range(args.seeds):
+            for m in mine:
+                got = in_fresh_process(queries_only, m, seed, 5.0, jobs, args.baseline)
+                totals[m] += [r["time_total"] for r in got]
+        lines.append(f"| {k + 1} | " + " | ".join(f"{median(totals[m]):.2f} s" for m in mine) + " |")
+        print(lines[-1], flush=True)
+    return lines
 
 
 def report(rows, jobs, mine, wall, args):
