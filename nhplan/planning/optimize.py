@@ -287,12 +287,9 @@ def _improve(chain, one_round, rounds, cusp_cost, deadline, patience=1):
     return chain, info
 
 
-#: a path with many cusps gets more vertices in the vertex stage (up to this many), so that most
-#: cusps can be one: 80 vertices for a path of 300 cusps leave most manoeuvres out of reach. A
-#: round costs the square of its vertices; the next round, on the shorter path, reaches what this
-#: one left: on the bundled maps and TPCAP 1-10 (3 seeds, twice), 120 took `plan()`'s median from
-#: 0.35 to 0.30 s, the summed cost 1758 -> 1740 m
-MAX_VERTICES = 120
+#: a path with many cusps gets more vertices in the vertex stage (up to this many), so that every
+#: cusp can be one: 80 vertices for a path of 300 cusps leave most manoeuvres out of reach
+MAX_VERTICES = 240
 
 
 def _vertex_round(chain, steering, checker, step, nv, cusp_cost, info, deadline):
