@@ -264,9 +264,10 @@ ESCAPE_SHARE = 0.8
 ROOM = 0.5
 #: where the best path is within (1 + ROOM) x the lower bound, a car's restart after the first
 #: runs only while the one before lowered the best cost by more than this share (measured on the
-#: bundled maps and TPCAP 1-10: there, a second restart after a first that gained nothing never
-#: gained more than this; where the bound leaves more room, a parallel park's second restart
-#: finds the 2-cusp manoeuvre after a first that found nothing)
+#: bundled maps and TPCAP 1-10, 63 runs: a second restart after a first that gained nothing never
+#: gained more than this). Where the bound leaves more room - manoeuvres, whose local optima differ
+#: by whole cusps (the parallel park ends with 2 or 6 by seed) - every restart is kept, as a
+#: precaution: the rule is measured, not proven
 RESTART_GAIN = 1e-3
 #: the search's runs are driven paths: subdivision keeps their gear, without cusps, down to
 #: this many levels above the depth bound (then any free piece)
