@@ -239,8 +239,8 @@ def main():
     text = report(rows, jobs, mine, wall, args)
     if args.rounds > 1:
         text += rounds(args, jobs, mine)
-        with open(os.path.join(args.out, "planner.md"), "w") as fh:
-            fh.write("\n".join(text) + "\n")
+    with open(os.path.join(args.out, "planner.md"), "w") as fh:
+        fh.write("\n".join(text) + "\n")
     print("\n".join(text))
 
 
@@ -319,10 +319,7 @@ def report(rows, jobs, mine, wall, args):
             f"+ 1 on {s['cusp_ok']}/{s['cusp_n']}; TPCAP 1-10 with <= 4 cusps: "
             f"{sum(c <= 4 for c in s['tpcap'])}/{len(s['tpcap'])}; the 7 m straight drive: plan() "
             f"{straight * 1e3:.1f} ms warm, `nhplan plan` {wall[meth]:.2f} s wall.")
-    text = lines
-    with open(os.path.join(args.out, "planner.md"), "w") as fh:
-        fh.write("\n".join(text) + "\n")
-    return text
+    return lines
 
 
 if __name__ == "__main__":

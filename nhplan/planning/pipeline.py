@@ -255,9 +255,6 @@ HOMOTOPY_TRIES, HOMOTOPY_SEED = 4, 1009
 #: all of those together may take this many times the first attempt's global stage (each at least
 #: the minimum, s)
 HOMOTOPY_TIME_FACTOR, HOMOTOPY_MIN_TIME = 2.0, 0.05
-#: the share of the time left after the first path that the first optimisation leaves to the
-#: escape search when an end is tight and the path has many cusps (see _Query.escape)
-ESCAPE_SHARE = 0.8
 #: ... and where none is new, a restart optimises the best path again while it costs more than
 #: (1 + ROOM) x the lower bound: the lower bound says there is room (a path with manoeuvres, where
 #: the local optima of one class differ by whole manoeuvres)
@@ -269,6 +266,9 @@ ROOM = 0.5
 #: by whole cusps (the parallel park ends with 2 or 6 by seed) - every restart is kept, as a
 #: precaution: the rule is measured, not proven
 RESTART_GAIN = 1e-3
+#: the share of the time left after the first path that the first optimisation leaves to the
+#: escape search when an end is tight and the path has many cusps (see _Query.escape)
+ESCAPE_SHARE = 0.8
 #: the search's runs are driven paths: subdivision keeps their gear, without cusps, down to
 #: this many levels above the depth bound (then any free piece)
 STRICT_SLACK = 4
@@ -481,8 +481,8 @@ class _Query:
             return True
         if self.classes is not None and self.best is not None and optimize:
             cost = self.best[0].cost(self.cusp_cost)
-            near = cost <= (1.0 + ROOM) * self._lower_bound()       # little room: see RESTART_GAIN
-            if k >= 2 and near and self._before is not None and cost > self._before * (1.0 - RESTART_GAIN):
+            if (k >= 2 and self._room() <= ROOM and self._before is not None
+                    and cost > self._before * (1.0 - RESTART_GAIN)):
                 self.stats["stopped"] = f"restarts: the last one gained no more than {RESTART_GAIN:.1%}"
                 self.stats["restarts_skipped"] = max(0, restarts - k + 1)
                 return True
@@ -525,7 +525,7 @@ class _Query:
         """A holonomic path whose class is new (see :meth:`feasible_path`), ``"again"`` (optimise the
         best path again), or None (no more restarts)."""
         from nhplan.planning.homotopy import signature
-        room = self.best[0].cost(self.cusp_cost) / max(self._lower_bound(), 1e-9) - 1.0
+        room = self._room()
         # the tries of one restart share HOMOTOPY_TIME_FACTOR x what the first attempt's global stage
         # took (each at least HOMOTOPY_MIN_TIME): where a holonomic path is hard to find, fewer tries
         share_end = time.perf_counter() + HOMOTOPY_TIME_FACTOR * self.first_global
@@ -847,6 +847,10 @@ class _Query:
             self.stats["stopped"] = "lower bound: the Reeds-Shepp distance (no path is shorter)"
             return True
         return False
+
+    def _room(self) -> float:
+        """How far the best path's cost is above the lower bound, as a share of the bound."""
+        return self.best[0].cost(self.cusp_cost) / max(self._lower_bound(), 1e-9) - 1.0
 
     def _lower_bound(self) -> float:
         """The car's Reeds-Shepp distance from start to goal (recorded in ``stats["lower_bound"]``)."""
