@@ -273,7 +273,7 @@ ESCAPE_SHARE = 0.8
 #: this many levels above the depth bound (then any free piece)
 STRICT_SLACK = 4
 #: a restart's train search and subdivision take at most this many times the first's (at least the
-#: minimum, s)
+#: minimum, s); for every vehicle, a restart's subdivision at most this many times the first's
 RESTART_FACTOR, RESTART_MIN_TIME = 3.0, 0.5
 #: the share of the time left that the train search may take before the holonomic path is tried
 SEARCH_SHARE = 0.6
@@ -631,8 +631,11 @@ class _Query:
                 t0 = time.perf_counter()
         if runs is None:
             if hp is None:
+                limit = max(hard - time.perf_counter(), 0.1)
+                if not searching:      # a restart: a few times the first path's time, as below
+                    limit = min(limit, max(RESTART_MIN_TIME, RESTART_FACTOR * self.times.get("first_path", 0.0)))
                 hp = holonomic_path(cc, start, goal, margin=margin, space=space, planner=planner,
-                                    time_limit=max(hard - time.perf_counter(), 0.1), seed=seed + k, direct=k == 0)
+                                    time_limit=limit, seed=seed + k, direct=k == 0)
             if hp.states is None:
                 times["global"] += time.perf_counter() - t0
                 return None, None, (PlanStatus.TIMEOUT if hp.status == "timeout" else PlanStatus.NO_PATH,
@@ -645,9 +648,12 @@ class _Query:
         # while nothing has succeeded, an attempt whose subdivision gets stuck leaves time for another
         share = budget.first_share if searching and not last else 1.0
         deadline = t0 + max(share * (hard - t0), budget.min_subdivision)
-        if searched and not searching and "approximate_first" in self.stats:
-            # a restart of the train search subdivides no longer than a few times the first did
-            deadline = min(deadline, t0 + max(RESTART_MIN_TIME, RESTART_FACTOR * self.stats["approximate_first"]))
+        if not searching:
+            # a restart subdivides no longer than a few times the first path's subdivision took
+            # (its whole first path where that was driven as searched): a restart whose path the
+            # subdivision cannot follow would otherwise hold the rest of the budget for nothing
+            ref = self.stats.get("approximate_first", self.times.get("first_path", 0.0))
+            deadline = min(deadline, t0 + max(RESTART_MIN_TIME, RESTART_FACTOR * ref))
         ap = approximate(runs, space, steer, cc, start, goal, step=resolution, max_depth=budget.max_depth,
                          max_steers=budget.max_steers, deadline=deadline,
                          strict_depth=budget.max_depth - STRICT_SLACK if searched else 0, driven=searched)
