@@ -944,9 +944,10 @@ def warm_up(search: bool = True) -> float:
     if "driven" not in _warm:
         _warm.add("driven")
         from nhplan.planning.driven import DrivenPiece, follow_steering
-        from nhplan.steering.sinusoid import _ops
+        from nhplan.steering.sinusoid import _ops, chebyshev_at
         _ops()
         _ops(DrivenPiece.picard_nodes)
+        chebyshev_at([(0.0, 1.0, np.ones((2, 1)))], np.array([0.5]), 1)
         follow_steering(np.zeros(3), np.full(2, 0.25), np.zeros(2), np.zeros(2), 2.7, np.zeros(0))
     if search and "search" not in _warm:
         _warm.add("search")

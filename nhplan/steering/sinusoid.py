@@ -30,6 +30,7 @@ import math
 from dataclasses import dataclass, field
 
 import numpy as np
+from numba import njit
 
 _M = 160          # Chebyshev-Lobatto points per stage
 
@@ -83,20 +84,30 @@ def chebyshev_at(pieces, t, width: int) -> np.ndarray:
     for k, (_, _, c) in enumerate(pieces):
         c = np.asarray(c, dtype=float).reshape(len(c), -1)
         coefs[k, :len(c)] = c
-    where = np.flatnonzero(ok)
-    # the times in groups of similar series lengths (a recurrence as long as its longest)
-    group = np.ceil(np.log2(lens[idx[where]])).astype(int)
-    for gk in np.unique(group):
-        sel = where[group == gk]
-        i = idx[sel]
-        M = int(lens[i].max())
-        x = np.clip(2 * (t[sel] - A[i]) / (B[i] - A[i]) - 1, -1, 1)[:, None]
-        b1 = np.zeros((len(sel), width))
-        b2 = np.zeros((len(sel), width))
-        for k in range(M - 1, 0, -1):
-            b1, b2 = coefs[i, k] + 2 * x * b1 - b2, b1
-        out[sel] = coefs[i, 0] + x * b1 - b2
+    idx[~ok] = -1
+    _clenshaw(A, B, coefs, lens, t, idx, out)
     return out
+
+
+@njit(cache=True, nogil=True)
+def _clenshaw(A, B, coefs, lens, t, idx, out):
+    """``out[j] = sum_k coefs[i, k] T_k(x)`` for each time ``t[j]`` in piece ``i = idx[j]`` (rows
+    with ``i < 0`` left alone), ``x`` the time mapped from ``[A[i], B[i]]`` onto ``[-1, 1]``: the
+    Clenshaw recurrence of numpy's ``chebval``, term by term in its order (the same floats), each
+    time with its own series' length. Compiled: most calls evaluate a few hundred times, where
+    numpy's per-term array operations cost more than the arithmetic."""
+    for j in range(len(t)):
+        i = idx[j]
+        if i < 0:
+            continue
+        x = 2.0 * (t[j] - A[i]) / (B[i] - A[i]) - 1.0
+        x = min(max(x, -1.0), 1.0)
+        for w in range(out.shape[1]):
+            b1 = 0.0
+            b2 = 0.0
+            for k in range(lens[i] - 1, 0, -1):
+                b1, b2 = coefs[i, k, w] + 2.0 * x * b1 - b2, b1
+            out[j, w] = coefs[i, 0, w] + x * b1 - b2
 
 
 _OPS = {}
