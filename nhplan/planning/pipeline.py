@@ -259,13 +259,12 @@ HOMOTOPY_TIME_FACTOR, HOMOTOPY_MIN_TIME = 2.0, 0.05
 #: (1 + ROOM) x the lower bound: the lower bound says there is room (a path with manoeuvres, where
 #: the local optima of one class differ by whole manoeuvres)
 ROOM = 0.5
-#: where the best path is within (1 + ROOM) x the lower bound, a car's restart after the first
-#: runs only while the one before lowered the best cost by more than this share (measured on the
-#: bundled maps and TPCAP 1-10, 63 runs: a second restart after a first that gained nothing never
-#: gained more than this). Where the bound leaves more room - manoeuvres, whose local optima differ
-#: by whole cusps (the parallel park ends with 2 or 6 by seed) - every restart is kept, as a
-#: precaution: the rule is measured, not proven
-RESTART_GAIN = 1e-3
+#: a car's restart after the first runs only while the one before lowered the best cost by more
+#: than this share. Measured on the bundled maps and TPCAP 1-10 (4 seeds, every restart run, 2026-12-17):
+#: a second restart gained at most 0.35 % over the best of the attempts before it, while it took
+#: 13 % of the suite's median plan() time; a first restart gained up to 20 % (cluttered), so the
+#: first always runs. With this share 24 of 36 second restarts are skipped, losing at most 0.3 %
+RESTART_GAIN = 1e-2
 #: the share of the time left after the first path that the first optimisation leaves to the
 #: escape search when an end is tight and the path has many cusps (see _Query.escape)
 ESCAPE_SHARE = 0.8
@@ -481,8 +480,7 @@ class _Query:
             return True
         if self.classes is not None and self.best is not None and optimize:
             cost = self.best[0].cost(self.cusp_cost)
-            if (k >= 2 and self._room() <= ROOM and self._before is not None
-                    and cost > self._before * (1.0 - RESTART_GAIN)):
+            if k >= 2 and self._before is not None and cost > self._before * (1.0 - RESTART_GAIN):
                 self.stats["stopped"] = f"restarts: the last one gained no more than {RESTART_GAIN:.1%}"
                 self.stats["restarts_skipped"] = max(0, restarts - k + 1)
                 return True
@@ -502,8 +500,8 @@ class _Query:
         optimised, the restart optimises the best path again (new samples, new random shortcuts)
         while its cost is more than (1 + :data:`ROOM`) x the lower bound, and the restarts end
         otherwise (``stats["stopped"]`` says so); later restarts do not look for a class again.
-        Where the best path is within (1 + :data:`ROOM`) x the lower bound, a restart after the
-        first runs only while the one before gained more than :data:`RESTART_GAIN` (:meth:`done`)."""
+        A restart after the first runs only while the one before gained more than
+        :data:`RESTART_GAIN` (:meth:`done`)."""
         hp = None
         if self.classes is not None and self.best is not None and k > 0:
             hp = self._path_in_new_class(k)

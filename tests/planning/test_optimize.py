@@ -170,13 +170,13 @@ def _restarts_follow_the_rule(st):
     lower bound, and a restart after the first only when the one before had gained more than
     RESTART_GAIN; restarts that ended for want of a class ended at or below the bound, those that
     ended for want of gain after a restart that gained no more than RESTART_GAIN."""
+    # restart_costs lists each attempt's own cost (an escape's candidate adds one)
     from nhplan.planning.pipeline import RESTART_GAIN, ROOM
     costs, bound = st["restart_costs"], (1 + ROOM) * st["lower_bound"]
     for k in range(1, len(costs)):
         assert min(costs[:k]) > bound
-    for k in range(2, len(costs)):
-        if min(costs[:k]) <= bound:           # little room left: only after a restart that gained
-            assert min(costs[:k]) < min(costs[:k - 1]) * (1 - RESTART_GAIN) + 1e-3
+    for k in range(2, len(costs)):            # only after a restart that gained
+        assert min(costs[:k]) < min(costs[:k - 1]) * (1 - RESTART_GAIN) + 1e-3
     if st["stopped"].startswith("restarts: the last one gained"):
         assert len(costs) >= 2 and min(costs) > min(costs[:-1]) * (1 - RESTART_GAIN) - 1e-3
     elif st["stopped"].startswith("restarts:"):
