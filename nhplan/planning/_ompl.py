@@ -88,7 +88,7 @@ class OmplOutcome:
 def solve(kind: str, bounds, start, goal, is_valid, *, radius: float = 1.0, motion_check=None,
           planner: str = "rrtconnect", time_limit: float = 5.0, iterations: int | None = None,
           seed: int = 0, resolution: float = 0.05, rotation_weight: float | None = None,
-          simplify: bool = False) -> OmplOutcome:
+          simplify: bool = False, max_iterations: int | None = None) -> OmplOutcome:
     """Plan once with OMPL geometric planning.
 
     Parameters
@@ -116,6 +116,9 @@ def solve(kind: str, bounds, start, goal, is_valid, *, radius: float = 1.0, moti
         SE(2) only: metres per radian in the distance (OMPL's default is 0.5).
     simplify : bool
         Run OMPL's simplifier on the result (the peer's usual post-processing).
+    max_iterations : int, optional
+        Any planner: give up after this many iterations (``"no-path"``: counted, so a seed decides
+        where it stops).
     """
     from ompl import geometric as og
 
@@ -136,7 +139,7 @@ def solve(kind: str, bounds, start, goal, is_valid, *, radius: float = 1.0, moti
     write(a, start)
     write(g, goal)
     ss.setStartAndGoalStates(a, g)
-    pl, ok, elapsed, count, timed_out = _run(ss, si, key, time_limit, iterations)
+    pl, ok, elapsed, count, timed_out = _run(ss, si, key, time_limit, iterations, max_iterations)
     if ok:
         if simplify:
             ss.simplifySolution(min(1.0, max(0.05, 0.1 * time_limit)))
@@ -202,7 +205,7 @@ def _space(kind, bounds, radius, rotation_weight):
 ANYTIME_ITERATIONS = 4000
 
 
-def _run(ss, si, key, time_limit, iterations):
+def _run(ss, si, key, time_limit, iterations, max_iterations=None):
     """Set up planner ``key`` on ``ss`` and solve: anytime planners stop after ``iterations``
     (default :data:`ANYTIME_ITERATIONS`), every planner at ``time_limit``. Returns the planner
     (keep it alive until ``ss`` goes), whether an exact path came back, the time, the iterations
@@ -215,6 +218,8 @@ def _run(ss, si, key, time_limit, iterations):
     ss.setPlanner(pl)
     anytime = PLANNERS[key][1]
     cap = float(iterations if iterations is not None else ANYTIME_ITERATIONS) if anytime else math.inf
+    if max_iterations is not None:
+        cap = min(cap, float(max_iterations))
     count = [0]
     t0 = time.perf_counter()
     deadline = t0 + float(time_limit)

@@ -25,6 +25,16 @@ from nhplan.planning.space import configuration_space
 #: random shortcut attempts on OMPL's path, and failures in a row that end them early
 SHORTCUT_ROUNDS, SHORTCUT_PATIENCE = 200, 40
 
+#: planner ``"auto"`` in SE(2): RRTConnect and BKPIECE1 in turn, each for a counted number of
+#: iterations (so the seed decides), the budgets growing, RRTConnect for the rest of the time last.
+#: Measured (2026-12-17): on the bundled maps and TPCAP 1-10 (6 seeds each) RRTConnect solves every
+#: query but two within 3,500 iterations (~20 ms), where it is 3-5x faster than BKPIECE1; TPCAP
+#: cases 8 and 9 (narrow passages) take it 22,000-39,000 iterations median, up to 129,000. Over 16
+#: seeds RRTConnect alone took 0.20 s median / 0.61 s p90 / 0.87 s max (case 8) and 0.23 / 0.88 /
+#: 1.53 s (case 9); this portfolio 0.06 / 0.08 / 0.11 s and 0.10 / 0.31 / 0.42 s. Each planner's
+#: time to a path has a heavy tail; a fresh start of the other one cuts it
+PORTFOLIO = (("rrtconnect", 5000), ("bkpiece", 5000), ("rrtconnect", 20000), ("bkpiece", 20000), ("rrtconnect", None))
+
 
 @dataclass
 class HolonomicPath:
@@ -44,6 +54,8 @@ class HolonomicPath:
     message : str
     motion : callable or None
         The motion check ``f(a, b) -> bool`` the path was planned with (the lift reuses it).
+    planner : str
+        The OMPL planner whose path it is (``""``: the straight motion, no planner).
     """
 
     states: np.ndarray | None
@@ -53,6 +65,7 @@ class HolonomicPath:
     iterations: int = 0
     message: str = ""
     motion: Callable | None = None
+    planner: str = ""
 
 
 def holonomic_path(checker, start, goal, *, margin: float, space=None, planner: str = "rrtconnect",
@@ -70,6 +83,10 @@ def holonomic_path(checker, start, goal, *, margin: float, space=None, planner: 
         Clearance (m) the fast check demands along the path.
     space : SE2Space or ArticulatedSpace, optional
         Default: :func:`~nhplan.planning.space.configuration_space` of the checker's vehicle.
+    planner : str
+        A key of :data:`~nhplan.planning._ompl.PLANNERS`, or ``"auto"``: in SE(2) the
+        :data:`PORTFOLIO` (RRTConnect and BKPIECE1 in turn, for growing numbers of iterations:
+        BKPIECE1 finds narrow passages faster), else RRTConnect.
     step : float, optional
         Motion checking spacing of the farthest body point; default the field's cell.
     shortcut_rounds : int
@@ -89,17 +106,28 @@ def holonomic_path(checker, start, goal, *, margin: float, space=None, planner: 
     t0 = time.perf_counter()
     if direct and motion(h0, h1):       # the straight motion is free: no search needed (any map size)
         return HolonomicPath(np.array([h0, h1]), "solved", time.perf_counter() - t0, 2, 0, motion=motion)
-    out = _ompl.solve(space.kind, space.bounds, h0, h1, is_valid, motion_check=motion, planner=planner,
-                      time_limit=time_limit, iterations=iterations, seed=seed, resolution=step,
-                      rotation_weight=getattr(space, "rotation_weight", None))
+    if planner == "auto":
+        phases = PORTFOLIO if space.kind == "se2" else (("rrtconnect", None),)
+    else:
+        phases = ((planner, None),)
+    spent, count = 0.0, 0
+    for name, cap in phases:
+        out = _ompl.solve(space.kind, space.bounds, h0, h1, is_valid, motion_check=motion, planner=name,
+                          time_limit=max(time_limit - spent, 1e-3), iterations=iterations, seed=seed,
+                          resolution=step, rotation_weight=getattr(space, "rotation_weight", None),
+                          max_iterations=cap)
+        spent += out.time
+        count += out.iterations
+        if out.states is not None or out.status == "timeout":
+            break
     if out.states is None:
-        return HolonomicPath(None, out.status, out.time, 0, out.iterations, out.message, motion)
+        return HolonomicPath(None, out.status, spent, 0, count, out.message, motion)
     H = out.states.copy()
     H[0], H[-1] = h0, h1
     raw = len(H)
     if shortcut_rounds:
         H = shortcut_polyline(H, motion, np.random.default_rng(seed), shortcut_rounds)
-    return HolonomicPath(H, "solved", out.time, raw, out.iterations, motion=motion)
+    return HolonomicPath(H, "solved", spent, raw, count, motion=motion, planner=name)
 
 
 def shortcut_polyline(S: np.ndarray, check, rng, rounds: int, patience: int = SHORTCUT_PATIENCE) -> np.ndarray:

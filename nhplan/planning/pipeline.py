@@ -412,15 +412,18 @@ class _Query:
         self.budget = ARTICULATED_BUDGET if self.articulated else CAR_BUDGET
         if max_depth is not None:
             self.budget = replace(self.budget, max_depth=max_depth)
+        #: what the holonomic stage asks OMPL for ("auto": holonomic.PORTFOLIO in SE(2))
+        self.holonomic_planner = planner
         if planner in (None, "auto"):
             # RRTConnect's second tree grows backwards, which a forward-only (asymmetric)
             # space makes slow; one tree with goal bias does much better there
             planner = "rrtconnect" if self.steer.locally_controllable else "rrt"
+            self.holonomic_planner = "auto" if self.steer.locally_controllable else planner
         _ompl.check_planner(planner, self.space.kind if self.steer.locally_controllable else "dubins")
         self.planner, self.seed, self.resolution, self.cusp_cost = planner, seed, resolution, cusp_cost
         self.start, self.goal = _ends(self.space, start, goal)
         self.times = {"global": 0.0, "approximate": 0.0, "optimize": 0.0, "certify": 0.0, "total": 0.0}
-        self.stats = {"planner": planner, "seed": int(seed), "steering": self.steer.name,
+        self.stats = {"planner": self.holonomic_planner, "seed": int(seed), "steering": self.steer.name,
                       "locally_controllable": self.steer.locally_controllable, "resolution": resolution,
                       "method": "decomposition" if self.steer.locally_controllable else "direct"}
         if self.articulated:
@@ -535,7 +538,7 @@ class _Query:
             t0 = time.perf_counter()
             cap = min(left, max(HOMOTOPY_MIN_TIME, share_end - t0))
             hp = holonomic_path(self.cc, self.start, self.goal, margin=self.margin, space=self.space,
-                                planner=self.planner, time_limit=cap, seed=self.seed + k + HOMOTOPY_SEED * t,
+                                planner=self.holonomic_planner, time_limit=cap, seed=self.seed + k + HOMOTOPY_SEED * t,
                                 direct=False)
             self.times["global"] += time.perf_counter() - t0
             self.stats["homotopy_tries"] = self.stats.get("homotopy_tries", 0) + 1
@@ -632,7 +635,7 @@ class _Query:
                 limit = max(hard - time.perf_counter(), 0.1)
                 if not searching:      # a restart: a few times the first path's time, as below
                     limit = min(limit, max(RESTART_MIN_TIME, RESTART_FACTOR * self.times.get("first_path", 0.0)))
-                hp = holonomic_path(cc, start, goal, margin=margin, space=space, planner=planner,
+                hp = holonomic_path(cc, start, goal, margin=margin, space=space, planner=self.holonomic_planner,
                                     time_limit=limit, seed=seed + k, direct=k == 0)
             if hp.states is None:
                 times["global"] += time.perf_counter() - t0
@@ -660,6 +663,8 @@ class _Query:
             self.stats["approximate_first"] = time.perf_counter() - t0
         stats.update(holonomic_vertices=[raw, len(holo)], ompl_iterations=iterations, depth=ap.depth,
                      steering_calls=ap.steers)
+        if hp is not None and hp.planner:
+            stats["holonomic_planner"] = hp.planner
         if not ap.ok:
             stats.setdefault("stuck", None if ap.stuck is None else [float(v) for v in ap.stuck])
             return None, None, (PlanStatus.TIMEOUT if ap.timeout else PlanStatus.NO_PATH, ap.message, holo)

@@ -55,3 +55,35 @@ def test_cli_offers_exactly_the_planners():
     from nhplan.cli.plan import plan
     (opt,) = [p for p in plan.params if p.name == "planner"]
     assert set(opt.type.choices) == set(_ompl.PLANNERS) | {"auto"}
+
+
+def wall_with_gap(x, y, th):
+    """A wall across x = 10 with a 1.2 m gap at y = 5: a narrow passage for a point."""
+    return abs(x - 10) > 0.5 or abs(y - 5) < 0.6
+
+
+def test_max_iterations_stops_any_planner_by_count():
+    out = _ompl.solve("se2", (0, 0, 20, 10), [2, 8, 0], [18, 8, 0], wall_with_gap, planner="rrtconnect",
+                      time_limit=5.0, max_iterations=3)
+    assert out.status == "no-path" and out.iterations <= 4 and out.time < 1.0
+
+
+def test_the_auto_portfolio_hands_over_to_the_next_planner(monkeypatch):
+    """Planner "auto" in SE(2) runs the portfolio's planners in turn: with a first phase too short
+    to find anything, the second planner's path comes back, free and on the ends."""
+    import shapely
+    import nhplan
+    from nhplan.collision import CollisionChecker
+    from nhplan.planning import holonomic
+    world = nhplan.World((0, 0, 30, 14), [shapely.box(14.5, 0, 15.5, 7.0), shapely.box(14.5, 10.5, 15.5, 14)])
+    car = nhplan.Vehicle.preset("car")
+    cc = CollisionChecker(world, car)
+    start, goal = np.array([4.0, 8.5, 0.0]), np.array([26.0, 8.5, 0.0])
+    monkeypatch.setattr(holonomic, "PORTFOLIO", (("rrtconnect", 1), ("bkpiece", None)))
+    hp = holonomic.holonomic_path(cc, start, goal, margin=0.1, planner="auto", time_limit=10.0, direct=False)
+    assert hp.status == "solved" and hp.planner == "bkpiece" and hp.iterations > 1
+    assert np.allclose(hp.states[0], start) and np.allclose(hp.states[-1], goal)
+    assert all(hp.motion(a, b) for a, b in zip(hp.states[:-1], hp.states[1:]))
+    monkeypatch.setattr(holonomic, "PORTFOLIO", (("rrtconnect", None),))
+    assert holonomic.holonomic_path(cc, start, goal, margin=0.1, planner="auto", time_limit=10.0,
+                                    direct=False).planner == "rrtconnect"
