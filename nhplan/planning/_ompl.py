@@ -151,6 +151,75 @@ def solve(kind: str, bounds, start, goal, is_valid, *, radius: float = 1.0, moti
     return out
 
 
+def solve_portfolio(kind, bounds, start, goal, is_valid, *, schedule, motion_check=None,
+                    time_limit: float = 5.0, seed: int = 0, resolution: float = 0.05,
+                    rotation_weight: float | None = None) -> OmplOutcome:
+    """Plan with several OMPL planners in turn, each resuming its own search.
+
+    ``schedule`` is ``((planner, iterations), ...)``: each entry runs that planner (one
+    :class:`SimpleSetup` per planner, made on first use and kept) for that many more iterations;
+    the last entry's planner runs on until ``time_limit``. An OMPL planner keeps its trees between
+    ``solve`` calls, so a slice adds to the search of the planner's earlier slices: nothing is
+    lost but the time given to the others. Iterations are counted, so the seed decides (the time
+    limit is a hard cap). Non-anytime planners only (their first exact path ends the search).
+    Returns the :class:`OmplOutcome` of the planner that found a path (``message`` names it), or
+    of the last one."""
+    from ompl import base as ob, geometric as og
+    seed_rng(seed)
+    setups = {}
+    t0 = time.perf_counter()
+    deadline = t0 + float(time_limit)
+    total = 0
+    for n, (name, cap) in enumerate(schedule):
+        key = check_planner(name, kind)
+        if PLANNERS[key][1] or key in _THREADED:
+            raise ValueError(f"solve_portfolio: {name} is anytime or threaded")
+        if key not in setups:
+            space, read, write = _space(kind, bounds, 1.0, rotation_weight)
+            ss = og.SimpleSetup(space)
+            ss.setStateValidityChecker(lambda s, read=read: bool(is_valid(*read(s))))
+            si = ss.getSpaceInformation()
+            si.setStateValidityCheckingResolution(min(0.5, max(1e-5, resolution / space.getMaximumExtent())))
+            if motion_check is not None:
+                si.setMotionValidator(_MotionValidator(si, motion_check, read))
+            a, g = space.allocState(), space.allocState()
+            write(a, start)
+            write(g, goal)
+            ss.setStartAndGoalStates(a, g)
+            ss.setOptimizationObjective(ob.PathLengthOptimizationObjective(si))
+            pl = getattr(og, PLANNERS[key][0])(si)
+            ss.setPlanner(pl)
+            setups[key] = (ss, si, pl, space, read)
+        ss, si, pl, space, read = setups[key]
+        last = n == len(schedule) - 1
+        budget = math.inf if last or cap is None else float(cap)
+        count = [0]
+
+        def stop(count=count, budget=budget):
+            count[0] += 1
+            return count[0] > budget or time.perf_counter() > deadline
+
+        ss.solve(ob.PlannerTerminationCondition(stop))
+        total += count[0]
+        if ss.haveExactSolutionPath():
+            path = og.PathGeometric(ss.getSolutionPath())
+            out = OmplOutcome(np.array([read(p) for p in path.getStates()], dtype=float), "solved",
+                              time.perf_counter() - t0, total, message=key)
+            break
+        if time.perf_counter() > deadline:
+            out = OmplOutcome(None, "timeout", time.perf_counter() - t0, total,
+                              f"{' / '.join(PLANNERS[k][0] for k in setups)} found no path in "
+                              f"{time.perf_counter() - t0:.2f} s")
+            break
+    else:
+        out = OmplOutcome(None, "no-path", time.perf_counter() - t0, total,
+                          f"{' / '.join(PLANNERS[k][0] for k in setups)} found no path ({total} iterations)")
+    for k in list(setups):
+        ss, si, pl, space, read = setups.pop(k)
+        del ss, si, pl
+    return out
+
+
 def _space(kind, bounds, radius, rotation_weight):
     """OMPL's state space for ``kind``, and functions reading a state into a tuple of floats and
     writing an array into a state."""

@@ -25,15 +25,19 @@ from nhplan.planning.space import configuration_space
 #: random shortcut attempts on OMPL's path, and failures in a row that end them early
 SHORTCUT_ROUNDS, SHORTCUT_PATIENCE = 200, 40
 
-#: planner ``"auto"`` in SE(2): RRTConnect and BKPIECE1 in turn, each for a counted number of
-#: iterations (so the seed decides), the budgets growing, RRTConnect for the rest of the time last.
-#: Measured (2026-12-17): on the bundled maps and TPCAP 1-10 (6 seeds each) RRTConnect solves every
-#: query but two within 3,500 iterations (~20 ms), where it is 3-5x faster than BKPIECE1; TPCAP
-#: cases 8 and 9 (narrow passages) take it 22,000-39,000 iterations median, up to 129,000. Over 16
-#: seeds RRTConnect alone took 0.20 s median / 0.61 s p90 / 0.87 s max (case 8) and 0.23 / 0.88 /
-#: 1.53 s (case 9); this portfolio 0.06 / 0.08 / 0.11 s and 0.10 / 0.31 / 0.42 s. Each planner's
-#: time to a path has a heavy tail; a fresh start of the other one cuts it
-PORTFOLIO = (("rrtconnect", 5000), ("bkpiece", 5000), ("rrtconnect", 20000), ("bkpiece", 20000), ("rrtconnect", None))
+#: planner ``"auto"`` in SE(2): RRTConnect and BKPIECE1 in turn (:func:`~nhplan.planning._ompl.solve_portfolio`:
+#: each resumes its own search), ``(planner, more iterations)``, RRTConnect to the end of the time
+#: last. Counted, so the seed decides. BKPIECE1's slices take about as long as RRTConnect's (an
+#: iteration costs it ~3x more). Measured (2026-12-17): RRTConnect solves every bundled and TPCAP
+#: query but two within 3,500 iterations (~20 ms), 3-5x faster there than BKPIECE1; in TPCAP
+#: cases 8 and 9 (narrow passages) it takes 22,000-39,000 iterations median, up to 129,000.
+#: Holonomic path time, median / max (12 seeds for the cases, 6 for the generated scenes of
+#: benchmarks/bench_heldout.py), RRTConnect alone -> this: TPCAP 8 0.17 / 0.60 -> 0.06 / 0.14 s,
+#: TPCAP 9 0.24 / 0.70 -> 0.06 / 0.41 s, clutter1 0.03 / 0.05 -> 0.01 / 0.11 s, the garage 0.24 /
+#: 0.28 -> 0.19 / 0.46 s, clutter4 (a maze RRTConnect needs ~200,000 iterations for) 1.15 / 2.39 ->
+#: 1.74 / 2.66 s: the BKPIECE1 slices are what a query BKPIECE1 cannot solve pays
+PORTFOLIO = (("rrtconnect", 5000), ("bkpiece", 1500), ("rrtconnect", 10000), ("bkpiece", 3000),
+             ("rrtconnect", 20000), ("bkpiece", 6000), ("rrtconnect", None))
 
 
 @dataclass
@@ -106,20 +110,18 @@ def holonomic_path(checker, start, goal, *, margin: float, space=None, planner: 
     t0 = time.perf_counter()
     if direct and motion(h0, h1):       # the straight motion is free: no search needed (any map size)
         return HolonomicPath(np.array([h0, h1]), "solved", time.perf_counter() - t0, 2, 0, motion=motion)
-    if planner == "auto":
-        phases = PORTFOLIO if space.kind == "se2" else (("rrtconnect", None),)
+    rw = getattr(space, "rotation_weight", None)
+    if planner == "auto" and space.kind == "se2":
+        out = _ompl.solve_portfolio(space.kind, space.bounds, h0, h1, is_valid, schedule=PORTFOLIO,
+                                    motion_check=motion, time_limit=time_limit, seed=seed, resolution=step,
+                                    rotation_weight=rw)
+        name = out.message
     else:
-        phases = ((planner, None),)
-    spent, count = 0.0, 0
-    for name, cap in phases:
+        name = "rrtconnect" if planner == "auto" else planner
         out = _ompl.solve(space.kind, space.bounds, h0, h1, is_valid, motion_check=motion, planner=name,
-                          time_limit=max(time_limit - spent, 1e-3), iterations=iterations, seed=seed,
-                          resolution=step, rotation_weight=getattr(space, "rotation_weight", None),
-                          max_iterations=cap)
-        spent += out.time
-        count += out.iterations
-        if out.states is not None or out.status == "timeout":
-            break
+                          time_limit=time_limit, iterations=iterations, seed=seed, resolution=step,
+                          rotation_weight=rw)
+    spent, count = out.time, out.iterations
     if out.states is None:
         return HolonomicPath(None, out.status, spent, 0, count, out.message, motion)
     H = out.states.copy()

@@ -62,15 +62,20 @@ def wall_with_gap(x, y, th):
     return abs(x - 10) > 0.5 or abs(y - 5) < 0.6
 
 
+def slit(x, y, th):
+    """A wall across x = 10 with a 4 cm slit: no planner gets through it in a few iterations."""
+    return abs(x - 10) > 0.5 or abs(y - 5) < 0.02
+
+
 def test_max_iterations_stops_any_planner_by_count():
-    out = _ompl.solve("se2", (0, 0, 20, 10), [2, 8, 0], [18, 8, 0], wall_with_gap, planner="rrtconnect",
+    out = _ompl.solve("se2", (0, 0, 20, 10), [2, 8, 0], [18, 8, 0], slit, planner="rrtconnect",
                       time_limit=5.0, max_iterations=3)
     assert out.status == "no-path" and out.iterations <= 4 and out.time < 1.0
 
 
 def test_the_auto_portfolio_hands_over_to_the_next_planner(monkeypatch):
     """Planner "auto" in SE(2) runs the portfolio's planners in turn: with a first phase too short
-    to find anything, the second planner's path comes back, free and on the ends."""
+    to find anything (none), the second planner's path comes back, free and on the ends."""
     import shapely
     import nhplan
     from nhplan.collision import CollisionChecker
@@ -79,7 +84,7 @@ def test_the_auto_portfolio_hands_over_to_the_next_planner(monkeypatch):
     car = nhplan.Vehicle.preset("car")
     cc = CollisionChecker(world, car)
     start, goal = np.array([4.0, 8.5, 0.0]), np.array([26.0, 8.5, 0.0])
-    monkeypatch.setattr(holonomic, "PORTFOLIO", (("rrtconnect", 1), ("bkpiece", None)))
+    monkeypatch.setattr(holonomic, "PORTFOLIO", (("rrtconnect", 0), ("bkpiece", None)))
     hp = holonomic.holonomic_path(cc, start, goal, margin=0.1, planner="auto", time_limit=10.0, direct=False)
     assert hp.status == "solved" and hp.planner == "bkpiece" and hp.iterations > 1
     assert np.allclose(hp.states[0], start) and np.allclose(hp.states[-1], goal)
@@ -87,3 +92,19 @@ def test_the_auto_portfolio_hands_over_to_the_next_planner(monkeypatch):
     monkeypatch.setattr(holonomic, "PORTFOLIO", (("rrtconnect", None),))
     assert holonomic.holonomic_path(cc, start, goal, margin=0.1, planner="auto", time_limit=10.0,
                                     direct=False).planner == "rrtconnect"
+
+
+def test_a_portfolio_counts_every_slice_and_names_who_solved():
+    out = _ompl.solve_portfolio("se2", (0, 0, 20, 10), [2, 8, 0], [18, 8, 0], wall_with_gap,
+                                schedule=(("rrtconnect", 2), ("bkpiece", 2), ("rrtconnect", None)), time_limit=5.0)
+    assert out.status == "solved" and out.message in ("rrtconnect", "bkpiece") and out.iterations >= 1
+    walled_in = _ompl.solve_portfolio("se2", (0, 0, 20, 10), [2, 8, 0], [18, 8, 0], lambda x, y, t: x < 10,
+                                      schedule=(("rrtconnect", 3), ("bkpiece", 4), ("rrtconnect", None)),
+                                      time_limit=0.3)
+    assert walled_in.status == "timeout" and walled_in.states is None
+    assert walled_in.iterations > 7                 # both capped slices counted, then the open one
+    S = out.states
+    assert np.allclose(S[0, :2], [2, 8]) and np.allclose(S[-1, :2], [18, 8]) and all(wall_with_gap(*s) for s in S)
+    with pytest.raises(ValueError, match="anytime"):
+        _ompl.solve_portfolio("se2", (0, 0, 20, 10), [2, 8, 0], [18, 8, 0], wall_with_gap,
+                              schedule=(("rrtstar", 10),), time_limit=1.0)
