@@ -124,21 +124,7 @@ def solve(kind: str, bounds, start, goal, is_valid, *, radius: float = 1.0, moti
 
     key = check_planner(planner, kind)
     seed_rng(seed)
-    space, read, write = _space(kind, bounds, radius, rotation_weight)
-    ss = og.SimpleSetup(space)
-
-    def valid(s):
-        return bool(is_valid(*read(s)))
-
-    ss.setStateValidityChecker(valid)
-    si = ss.getSpaceInformation()
-    si.setStateValidityCheckingResolution(min(0.5, max(1e-5, resolution / space.getMaximumExtent())))
-    if motion_check is not None:
-        si.setMotionValidator(_MotionValidator(si, motion_check, read))
-    a, g = space.allocState(), space.allocState()
-    write(a, start)
-    write(g, goal)
-    ss.setStartAndGoalStates(a, g)
+    ss, si, read = _setup(kind, bounds, start, goal, is_valid, motion_check, radius, resolution, rotation_weight)
     pl, ok, elapsed, count, timed_out = _run(ss, si, key, time_limit, iterations, max_iterations)
     if ok:
         if simplify:
@@ -175,22 +161,13 @@ def solve_portfolio(kind, bounds, start, goal, is_valid, *, schedule, motion_che
         if PLANNERS[key][1] or key in _THREADED:
             raise ValueError(f"solve_portfolio: {name} is anytime or threaded")
         if key not in setups:
-            space, read, write = _space(kind, bounds, 1.0, rotation_weight)
-            ss = og.SimpleSetup(space)
-            ss.setStateValidityChecker(lambda s, read=read: bool(is_valid(*read(s))))
-            si = ss.getSpaceInformation()
-            si.setStateValidityCheckingResolution(min(0.5, max(1e-5, resolution / space.getMaximumExtent())))
-            if motion_check is not None:
-                si.setMotionValidator(_MotionValidator(si, motion_check, read))
-            a, g = space.allocState(), space.allocState()
-            write(a, start)
-            write(g, goal)
-            ss.setStartAndGoalStates(a, g)
+            ss, si, read = _setup(kind, bounds, start, goal, is_valid, motion_check, 1.0, resolution,
+                                  rotation_weight)
             ss.setOptimizationObjective(ob.PathLengthOptimizationObjective(si))
             pl = getattr(og, PLANNERS[key][0])(si)
             ss.setPlanner(pl)
-            setups[key] = (ss, si, pl, space, read)
-        ss, si, pl, space, read = setups[key]
+            setups[key] = (ss, si, pl, read)
+        ss, si, pl, read = setups[key]
         last = n == len(schedule) - 1
         budget = math.inf if last or cap is None else float(cap)
         count = [0]
@@ -215,9 +192,31 @@ def solve_portfolio(kind, bounds, start, goal, is_valid, *, schedule, motion_che
         out = OmplOutcome(None, "no-path", time.perf_counter() - t0, total,
                           f"{' / '.join(PLANNERS[k][0] for k in setups)} found no path ({total} iterations)")
     for k in list(setups):
-        ss, si, pl, space, read = setups.pop(k)
+        ss, si, pl, read = setups.pop(k)
         del ss, si, pl
     return out
+
+
+def _setup(kind, bounds, start, goal, is_valid, motion_check, radius, resolution, rotation_weight):
+    """A :class:`SimpleSetup` in ``kind``'s space with the validity checker, the motion validator
+    (when given) and the start and goal: ``(setup, space information, read)``."""
+    from ompl import geometric as og
+    space, read, write = _space(kind, bounds, radius, rotation_weight)
+    ss = og.SimpleSetup(space)
+
+    def valid(s):
+        return bool(is_valid(*read(s)))
+
+    ss.setStateValidityChecker(valid)
+    si = ss.getSpaceInformation()
+    si.setStateValidityCheckingResolution(min(0.5, max(1e-5, resolution / space.getMaximumExtent())))
+    if motion_check is not None:
+        si.setMotionValidator(_MotionValidator(si, motion_check, read))
+    a, g = space.allocState(), space.allocState()
+    write(a, start)
+    write(g, goal)
+    ss.setStartAndGoalStates(a, g)
+    return ss, si, read
 
 
 def _space(kind, bounds, radius, rotation_weight):
