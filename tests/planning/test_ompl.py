@@ -1,5 +1,6 @@
 """The OMPL layer: every planner name works, yaw at +-pi is accepted, bad names are refused."""
 
+import json
 import math
 
 import numpy as np
@@ -108,3 +109,21 @@ def test_a_portfolio_counts_every_slice_and_names_who_solved():
     with pytest.raises(ValueError, match="anytime"):
         _ompl.solve_portfolio("se2", (0, 0, 20, 10), [2, 8, 0], [18, 8, 0], wall_with_gap,
                               schedule=(("rrtstar", 10),), time_limit=1.0)
+
+
+def test_the_portfolio_is_the_same_across_processes():
+    """TPCAP case 9 (a narrow passage): with seed 0 RRTConnect's first slice finds nothing and
+    BKPIECE1's first does; counted slices, so a fresh process gives the same path."""
+    import subprocess
+    import sys
+    from tests.conftest import ROOT
+    code = ("import json, nhplan; from nhplan.collision import CollisionChecker; "
+            "from nhplan.planning.holonomic import holonomic_path; "
+            "s = nhplan.load_map('tests/data/tpcap/Case9.csv'); v = s.default_vehicle(); a, b = s.queries[0].states(v); "
+            "hp = holonomic_path(CollisionChecker(s.world, v), a, b, margin=0.05, planner='auto', seed=0, "
+            "time_limit=30.0, direct=False); print(json.dumps([hp.planner, hp.iterations, hp.states.round(12).tolist()]))")
+    outs = [subprocess.run([sys.executable, "-c", code], cwd=ROOT, capture_output=True, text=True, check=True).stdout
+            for _ in range(2)]
+    assert outs[0] == outs[1]
+    planner, iterations, _ = json.loads(outs[0])
+    assert planner == "bkpiece" and iterations > 5000         # past RRTConnect's first slice
