@@ -25,7 +25,9 @@ from nhplan.planning._ompl import PLANNERS
 @vehicle_option
 @click.option("--planner", type=click.Choice(("auto",) + tuple(PLANNERS)), default="auto", show_default=True,
               help="OMPL planner for the holonomic path (Dubins vehicles: in the Dubins space). "
-                   "auto: rrtconnect, or rrt for Dubins (one tree suits a forward-only space).")
+                   "auto: for a car, rrtconnect and bkpiece in turn, each resuming its own search "
+                   "(bkpiece finds narrow passages faster); trailers rrtconnect; Dubins rrt (one tree "
+                   "suits a forward-only space).")
 @click.option("--time", "time_limit", type=Number(0, 86400, lo_open=True), default=5.0, show_default=True,
               help="Time budget in seconds for the whole query (each map query its own).")
 @click.option("--seed", type=Number(0, 2 ** 31 - 1, integer=True), default=0, show_default=True,
