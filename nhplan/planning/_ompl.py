@@ -120,8 +120,6 @@ def solve(kind: str, bounds, start, goal, is_valid, *, radius: float = 1.0, moti
         Any planner: give up after this many iterations (``"no-path"``: counted, so a seed decides
         where it stops).
     """
-    from ompl import geometric as og
-
     key = check_planner(planner, kind)
     seed_rng(seed)
     ss, si, read = _setup(kind, bounds, start, goal, is_valid, motion_check, radius, resolution, rotation_weight)
@@ -129,8 +127,7 @@ def solve(kind: str, bounds, start, goal, is_valid, *, radius: float = 1.0, moti
     if ok:
         if simplify:
             ss.simplifySolution(min(1.0, max(0.05, 0.1 * time_limit)))
-        path = og.PathGeometric(ss.getSolutionPath())
-        out = OmplOutcome(np.array([read(p) for p in path.getStates()], dtype=float), "solved", elapsed, count)
+        out = OmplOutcome(_path_states(ss, read), "solved", elapsed, count)
     else:
         out = _failure(key, elapsed, count, timed_out)
     del ss, si, pl
@@ -150,7 +147,7 @@ def solve_portfolio(kind, bounds, start, goal, is_valid, *, schedule, motion_che
     limit is a hard cap). Non-anytime planners only (their first exact path ends the search).
     Returns the :class:`OmplOutcome` of the planner that found a path (``message`` names it), or
     of the last one."""
-    from ompl import base as ob, geometric as og
+    from ompl import base as ob
     seed_rng(seed)
     setups = {}
     t0 = time.perf_counter()
@@ -163,10 +160,7 @@ def solve_portfolio(kind, bounds, start, goal, is_valid, *, schedule, motion_che
         if key not in setups:
             ss, si, read = _setup(kind, bounds, start, goal, is_valid, motion_check, 1.0, resolution,
                                   rotation_weight)
-            ss.setOptimizationObjective(ob.PathLengthOptimizationObjective(si))
-            pl = getattr(og, PLANNERS[key][0])(si)
-            ss.setPlanner(pl)
-            setups[key] = (ss, si, pl, read)
+            setups[key] = (ss, si, _attach_planner(ss, si, key), read)
         ss, si, pl, read = setups[key]
         last = n == len(schedule) - 1
         budget = math.inf if last or cap is None else float(cap)
@@ -179,9 +173,7 @@ def solve_portfolio(kind, bounds, start, goal, is_valid, *, schedule, motion_che
         ss.solve(ob.PlannerTerminationCondition(stop))
         total += count[0]
         if ss.haveExactSolutionPath():
-            path = og.PathGeometric(ss.getSolutionPath())
-            out = OmplOutcome(np.array([read(p) for p in path.getStates()], dtype=float), "solved",
-                              time.perf_counter() - t0, total, message=key)
+            out = OmplOutcome(_path_states(ss, read), "solved", time.perf_counter() - t0, total, message=key)
             break
         if time.perf_counter() > deadline:
             out = OmplOutcome(None, "timeout", time.perf_counter() - t0, total,
@@ -273,17 +265,30 @@ def _space(kind, bounds, radius, rotation_weight):
 ANYTIME_ITERATIONS = 4000
 
 
-def _run(ss, si, key, time_limit, iterations, max_iterations=None):
-    """Set up planner ``key`` on ``ss`` and solve: anytime planners stop after ``iterations``
-    (default :data:`ANYTIME_ITERATIONS`), every planner at ``time_limit``. Returns the planner
-    (keep it alive until ``ss`` goes), whether an exact path came back, the time, the iterations
-    and whether the time ran out."""
+def _attach_planner(ss, si, key):
+    """Planner ``key`` on ``ss``, minimising path length; returns it (keep it alive until ``ss`` goes)."""
     from ompl import base as ob, geometric as og
     ss.setOptimizationObjective(ob.PathLengthOptimizationObjective(si))
     pl = getattr(og, PLANNERS[key][0])(si)
     if key == "aorrtc":
         pl.setup()   # destroying an AORRTC that was never set up segfaults
     ss.setPlanner(pl)
+    return pl
+
+
+def _path_states(ss, read) -> np.ndarray:
+    """The solution path's states, copied out as floats (the path is a reference into ``ss``)."""
+    from ompl import geometric as og
+    return np.array([read(p) for p in og.PathGeometric(ss.getSolutionPath()).getStates()], dtype=float)
+
+
+def _run(ss, si, key, time_limit, iterations, max_iterations=None):
+    """Set up planner ``key`` on ``ss`` and solve: anytime planners stop after ``iterations``
+    (default :data:`ANYTIME_ITERATIONS`), every planner at ``time_limit``. Returns the planner
+    (keep it alive until ``ss`` goes), whether an exact path came back, the time, the iterations
+    and whether the time ran out."""
+    from ompl import base as ob
+    pl = _attach_planner(ss, si, key)
     anytime = PLANNERS[key][1]
     cap = float(iterations if iterations is not None else ANYTIME_ITERATIONS) if anytime else math.inf
     if max_iterations is not None:

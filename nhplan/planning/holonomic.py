@@ -31,11 +31,11 @@ SHORTCUT_ROUNDS, SHORTCUT_PATIENCE = 200, 40
 #: iteration costs it ~3x more). Measured (2026-12-17): RRTConnect solves every bundled and TPCAP
 #: query but two within 3,500 iterations (~20 ms), 3-5x faster there than BKPIECE1; in TPCAP
 #: cases 8 and 9 (narrow passages) it takes 22,000-39,000 iterations median, up to 129,000.
-#: Holonomic path time, median / max (12 seeds for the cases, 6 for the generated scenes of
-#: benchmarks/bench_heldout.py), RRTConnect alone -> this: TPCAP 8 0.17 / 0.60 -> 0.06 / 0.14 s,
-#: TPCAP 9 0.24 / 0.70 -> 0.06 / 0.41 s, clutter1 0.03 / 0.05 -> 0.01 / 0.11 s, the garage 0.24 /
-#: 0.28 -> 0.19 / 0.46 s, clutter4 (a maze RRTConnect needs ~200,000 iterations for) 1.15 / 2.39 ->
-#: 1.74 / 2.66 s: the BKPIECE1 slices are what a query BKPIECE1 cannot solve pays
+#: Holonomic path time, median / max over 12 seeds (`python benchmarks/bench_holonomic.py`), RRTConnect
+#: alone -> this: TPCAP 8 0.21 / 0.61 -> 0.05 / 0.48 s, TPCAP 9 0.37 / 0.82 -> 0.12 / 0.36 s,
+#: clutter1 0.04 / 0.06 -> 0.01 / 0.07 s, clutter4 (a maze RRTConnect needs ~200,000 iterations
+#: for) 2.10 / 3.31 -> 1.75 / 4.27 s, the garage 0.25 / 0.91 -> 0.37 / 0.52 s: the BKPIECE1 slices
+#: are what a query BKPIECE1 cannot solve pays
 PORTFOLIO = (("rrtconnect", 5000), ("bkpiece", 1500), ("rrtconnect", 10000), ("bkpiece", 3000),
              ("rrtconnect", 20000), ("bkpiece", 6000), ("rrtconnect", None))
 
@@ -121,15 +121,14 @@ def holonomic_path(checker, start, goal, *, margin: float, space=None, planner: 
         out = _ompl.solve(space.kind, space.bounds, h0, h1, is_valid, motion_check=motion, planner=name,
                           time_limit=time_limit, iterations=iterations, seed=seed, resolution=step,
                           rotation_weight=rw)
-    spent, count = out.time, out.iterations
     if out.states is None:
-        return HolonomicPath(None, out.status, spent, 0, count, out.message, motion)
+        return HolonomicPath(None, out.status, out.time, 0, out.iterations, out.message, motion)
     H = out.states.copy()
     H[0], H[-1] = h0, h1
     raw = len(H)
     if shortcut_rounds:
         H = shortcut_polyline(H, motion, np.random.default_rng(seed), shortcut_rounds)
-    return HolonomicPath(H, "solved", spent, raw, count, motion=motion, planner=name)
+    return HolonomicPath(H, "solved", out.time, raw, out.iterations, motion=motion, planner=name)
 
 
 def shortcut_polyline(S: np.ndarray, check, rng, rounds: int, patience: int = SHORTCUT_PATIENCE) -> np.ndarray:

@@ -271,8 +271,8 @@ ESCAPE_SHARE = 0.8
 #: the search's runs are driven paths: subdivision keeps their gear, without cusps, down to
 #: this many levels above the depth bound (then any free piece)
 STRICT_SLACK = 4
-#: a restart's train search and subdivision take at most this many times the first's (at least the
-#: minimum, s); for every vehicle, a restart's subdivision at most this many times the first's
+#: a restart's train search, holonomic path and subdivision each take at most this many times what
+#: the first attempt's took (at least the minimum, s): see _Query._restart_time
 RESTART_FACTOR, RESTART_MIN_TIME = 3.0, 0.5
 #: the share of the time left that the train search may take before the holonomic path is tried
 SEARCH_SHARE = 0.6
@@ -634,7 +634,7 @@ class _Query:
             if hp is None:
                 limit = max(hard - time.perf_counter(), 0.1)
                 if not searching:      # a restart: a few times the first path's time, as below
-                    limit = min(limit, max(RESTART_MIN_TIME, RESTART_FACTOR * self.times.get("first_path", 0.0)))
+                    limit = min(limit, self._restart_time(self.times.get("first_path", 0.0)))
                 hp = holonomic_path(cc, start, goal, margin=margin, space=space, planner=self.holonomic_planner,
                                     time_limit=limit, seed=seed + k, direct=k == 0)
             if hp.states is None:
@@ -654,7 +654,7 @@ class _Query:
             # (its whole first path where that was driven as searched): a restart whose path the
             # subdivision cannot follow would otherwise hold the rest of the budget for nothing
             ref = self.stats.get("approximate_first", self.times.get("first_path", 0.0))
-            deadline = min(deadline, t0 + max(RESTART_MIN_TIME, RESTART_FACTOR * ref))
+            deadline = min(deadline, t0 + self._restart_time(ref))
         ap = approximate(runs, space, steer, cc, start, goal, step=resolution, max_depth=budget.max_depth,
                          max_steers=budget.max_steers, deadline=deadline,
                          strict_depth=budget.max_depth - STRICT_SLACK if searched else 0, driven=searched)
@@ -687,7 +687,7 @@ class _Query:
         deadline = now + SEARCH_SHARE * max(self.hard - now, 0.0)
         if k and self.stats.get("search"):
             # a restart's search may take a few times what the first took, no more
-            deadline = min(deadline, now + max(RESTART_MIN_TIME, RESTART_FACTOR * self.stats["search"][0]["time_s"]))
+            deadline = min(deadline, now + self._restart_time(self.stats["search"][0]["time_s"]))
         sr = train_search(self.cc, self.vehicle, self.start[:m], self.goal[:m], margin=self.margin,
                           deadline=deadline, cfg=cfg)
         info = {"status": sr.status, "expansions": sr.expansions, "nodes": sr.nodes,
@@ -856,6 +856,11 @@ class _Query:
             self.stats["stopped"] = "lower bound: the Reeds-Shepp distance (no path is shorter)"
             return True
         return False
+
+    @staticmethod
+    def _restart_time(first: float) -> float:
+        """What a restart's stage may take (s), given what the first attempt's took."""
+        return max(RESTART_MIN_TIME, RESTART_FACTOR * first)
 
     def _room(self) -> float:
         """How far the best path's cost is above the lower bound, as a share of the bound."""
