@@ -245,21 +245,28 @@ def escape_manoeuvre(root, steering, checker, *, open_clearance: float = ESCAPE_
             fr_idx = idx
             while len(fr_idx) and found is None:
                 Pf = poses[fr_idx]
+                vis = seen[g]
                 new_P, new_par, new_code = [], [], []
                 for c in (1, 2, 3):
-                    ok = np.ones(len(Pf), dtype=bool)
-                    for j in range(1, sub + 1):
-                        ok &= free(_advance_many(Pf, c, g * step * j / sub, r))
-                    Q = _advance_many(Pf[ok], c, g * step, r)
-                    new_P.append(Q)
+                    Q = _advance_many(Pf, c, g * step, r)
+                    # an arc ending in a cell this gear has taken adds nothing, free or not: most
+                    # arcs do (a level re-expands every state of the last), so they are not checked
+                    ok = np.array([k not in vis for k in keys(Q).tolist()], dtype=bool)
+                    live = np.flatnonzero(ok)
+                    for j in (sub, *range(1, sub)):           # the arc's end first: most misses
+                        if not len(live):
+                            break
+                        live = live[free(_advance_many(Pf[live], c, g * step * j / sub, r))]
+                    ok[:] = False
+                    ok[live] = True
+                    new_P.append(Q[ok])
                     new_par.append(fr_idx[ok])
-                    new_code.append(np.full(len(Q), c))
+                    new_code.append(np.full(int(ok.sum()), c))
                 Q = np.concatenate(new_P)
                 par = np.concatenate(new_par)
                 cc_ = np.concatenate(new_code)
                 kk = keys(Q)
                 keep = []
-                vis = seen[g]
                 for i, key in enumerate(kk.tolist()):
                     if key not in vis:
                         vis.add(key)
