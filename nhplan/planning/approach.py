@@ -323,3 +323,112 @@ def escape_manoeuvre(root, steering, checker, *, open_clearance: float = ESCAPE_
     gears = [p.first_gear for p in pieces]
     cusp_count = sum(a != b for a, b in zip(gears, gears[1:]))
     return Escape(pieces, q, cusp_count, expanded)
+
+
+# ---------------------------------------------------------------------------------------------
+# Into a slot in three curves
+
+#: an end closer than TIGHT_CLEARANCE whose optimised path has more than this many cusps gets a
+#: slot manoeuvre (:func:`slot_manoeuvre`)
+SLOT_CUSPS = 2
+#: the lattices of :func:`slot_manoeuvre`, in the tight end's frame and in turning radii r:
+#: half-spans (along, across) and spacings (m) of the poses beside the end (M) and of the
+#: poses where the manoeuvre begins (P); their headings (deg) relative to the end's
+SLOT_NEAR, SLOT_NEAR_STEP, SLOT_NEAR_YAW = (0.5, 0.15), 0.1, (30.0, 3.0)
+SLOT_FAR, SLOT_FAR_STEP, SLOT_FAR_YAW = (2.5, 1.25), 0.5, (45.0, 7.5)
+#: the poses M kept (cheapest to the end first), and the poses P tried for each (nearest first)
+SLOT_MAX_NEAR, SLOT_NEIGHBOURS = 200, 40
+
+
+def _lattice(end, half, step, yaw):
+    """Poses on a grid through ``end`` in its frame: ``half`` = (along, across) half-spans (m), ``step``
+    (m), headings within +-``yaw[0]`` of the end's every ``yaw[1]`` (rad); (n, 3)."""
+    def centred(h, d):                   # through 0: the end's own axis and heading are on it
+        k = np.arange(1, int(h / d + 1e-9) + 1) * d
+        return np.concatenate([-k[::-1], [0.0], k])
+    a, b, t = centred(half[0], step), centred(half[1], step), centred(yaw[0], yaw[1])
+    A, B, T = (g.ravel() for g in np.meshgrid(a, b, t, indexing="ij"))
+    c, s = math.cos(end[2]), math.sin(end[2])
+    return np.column_stack([end[0] + c * A - s * B, end[1] + s * A + c * B, end[2] + T])
+
+
+def slot_manoeuvre(end, other, steering, checker, *, cusp_cost: float = 1.0, step: float = 0.05):
+    """The cheapest way from ``other`` into ``end`` (a tight slot) by three shortest curves of
+    ``steering`` (Reeds-Shepp), through a pose ``P`` where the manoeuvre begins and a pose ``M``
+    beside the end: other -> P -> M -> end, or other -> M -> end.
+
+    A parallel park is two curves and a short straight: forwards to beside the slot, an S-curve
+    back into it, forwards to the end. The subdivision's path and the shortcuts between its
+    points rarely find that shape, and a tree of maximal arcs (:func:`manoeuvre_tree`) cannot
+    bend its S in the middle. Here ``M`` ranges over a fine lattice in the end's frame (every
+    0.1 m within half a turning radius along it, 3 deg), ``P`` over a coarse one around it (every
+    0.5 m within 2.5 radii, 7.5 deg, both ways round); the curves are solved, measured and
+    checked in compiled batches (:class:`~nhplan.planning._edges.EdgeBatch`, the fast check): the
+    ``SLOT_MAX_NEAR`` cheapest free ``M -> end``, the ``P`` free from ``other``, and each ``M``
+    with its ``SLOT_NEIGHBOURS`` nearest ``P``. Cost: length + ``cusp_cost`` x cusps, including
+    those at ``P`` and ``M``. Returns the local paths ``[other -> (P ->) M -> end]`` or None.
+
+    Examples
+    --------
+    A slot 7.8 m long between two parked cars, the car driving past it:
+
+    >>> import numpy as np, shapely
+    >>> from nhplan.collision import CollisionChecker
+    >>> from nhplan.steering import ReedsShepp
+    >>> from nhplan.vehicles import Vehicle
+    >>> from nhplan.world import World
+    >>> car = Vehicle.preset("car")
+    >>> cars = [shapely.box(x - 2.25, 1.2, x + 2.25, 3.0) for x in (4.0, 16.3)]
+    >>> cc = CollisionChecker(World((0, 0, 30, 12), cars), car)
+    >>> p = slot_manoeuvre(np.array([9.6, 2.1, 0.0]), np.array([2.0, 6.0, 0.0]), ReedsShepp(car.min_turning_radius), cc)
+    >>> sum(q.cusps for q in p) + sum(a.last_gear != b.first_gear for a, b in zip(p, p[1:])) <= 2
+    True
+    """
+    from nhplan.planning._edges import REEDS_SHEPP, EdgeBatch, nearest_among
+    end = np.asarray(end, dtype=float)[:3]
+    other = np.asarray(other, dtype=float)[:3]
+    r = float(steering.radius)
+    rad = math.radians
+    # M: beside the end, with a free curve to it
+    M = _lattice(end, (SLOT_NEAR[0] * r, SLOT_NEAR[1] * r), SLOT_NEAR_STEP, (rad(SLOT_NEAR_YAW[0]), rad(SLOT_NEAR_YAW[1])))
+    M = M[checker.valid(M, 0.0)]
+    if not len(M):
+        return None
+    V = np.concatenate([end[None], M])
+    e = EdgeBatch(steering, checker, V, np.arange(1, len(V)), np.zeros(len(M), dtype=np.int64), step)
+    cM = np.where(e.free, e.length + cusp_cost * e.cusps, np.inf)
+    keep = np.argsort(cM, kind="stable")[:SLOT_MAX_NEAR]
+    keep = keep[np.isfinite(cM[keep])]
+    if not len(keep):
+        return None
+    M, cM, gM = M[keep], cM[keep], e.first_gear[keep]
+    # P: around it, both ways round, with a free curve from the other end; and M itself
+    P = _lattice(end, (SLOT_FAR[0] * r, SLOT_FAR[1] * r), SLOT_FAR_STEP, (rad(SLOT_FAR_YAW[0]), rad(SLOT_FAR_YAW[1])))
+    P = np.concatenate([P, P + [0.0, 0.0, math.pi]])
+    P = P[checker.valid(P, 0.0)]
+    V = np.concatenate([other[None], P, M])
+    nP = len(P)
+    e = EdgeBatch(steering, checker, V, np.zeros(nP + len(M), dtype=np.int64), np.arange(1, len(V)), step)
+    cO = np.where(e.free, e.length + cusp_cost * e.cusps, np.inf)
+    gO = e.last_gear
+    # other -> M -> end
+    two = cO[nP:] + cM + cusp_cost * (gO[nP:] != gM)
+    best, via = float(np.min(two)), (None, int(np.argmin(two)))
+    ok = np.flatnonzero(np.isfinite(cO[:nP]))
+    if len(ok):
+        near = nearest_among(np.ascontiguousarray(M), np.ascontiguousarray(P[ok]), SLOT_NEIGHBOURS, REEDS_SHEPP, r, False)
+        I = np.repeat(np.arange(len(M)), near.shape[1])
+        J = near.ravel()
+        I, J = I[J >= 0], ok[J[J >= 0]]
+        e = EdgeBatch(steering, checker, np.concatenate([P, M]), J, nP + I, step)
+        three = (cO[J] + e.length + cusp_cost * (e.cusps + (gO[J] != e.first_gear) + (e.last_gear != gM[I]))
+                 + cM[I])
+        three[~e.free] = np.inf
+        if len(three) and float(np.min(three)) < best:
+            k = int(np.argmin(three))
+            best, via = float(three[k]), (int(J[k]), int(I[k]))
+    if not math.isfinite(best):
+        return None
+    p, m = via
+    poses = [other] + ([P[p]] if p is not None else []) + [M[m], end]
+    return [steering.path(a, b) for a, b in zip(poses, poses[1:])]

@@ -391,6 +391,7 @@ def _plan(world, vehicle, start, goal, *, planner: str = "auto", time_limit: flo
         q.keep_if_cheaper(chain)
         if optimize and k == 0:
             q.escape()                             # a tight end the shortcuts left shuffling
+            q.slot()                               # a tight end entered in three curves
         q.note_class(chain)
         if q.at_lower_bound():
             break
@@ -805,6 +806,36 @@ class _Query:
             self.keep_if_cheaper(cand)
             info[which]["kept"] = self.best is not before
         self.times["approximate"] += time.perf_counter() - t0
+
+    def slot(self):
+        """Where the best path still has more than :data:`~nhplan.planning.approach.SLOT_CUSPS`
+        cusps and an end is closer than :data:`~nhplan.planning.approach.TIGHT_CLEARANCE` to an
+        obstacle, the cheapest way into that end by three Reeds-Shepp curves
+        (:func:`~nhplan.planning.approach.slot_manoeuvre`); kept when it is certified and cheaper
+        (``stats["slot"]`` says what was tried)."""
+        from nhplan.planning._edges import batch_supported
+        from nhplan.planning.approach import SLOT_CUSPS, TIGHT_CLEARANCE, slot_manoeuvre
+        if (self.vehicle.model != "car" or self.steer.name != "reeds-shepp" or self.best is None
+                or self.best[0].cusps <= SLOT_CUSPS or not batch_supported(self.steer, self.cc)):
+            return
+        t0 = time.perf_counter()
+        info = self.stats.setdefault("slot", {})
+        for which, end, other in (("goal", self.goal, self.start), ("start", self.start, self.goal)):
+            if time.perf_counter() > self.hard or float(self.cc.clearance(end[:3])) >= TIGHT_CLEARANCE:
+                continue
+            pieces = slot_manoeuvre(end, other, self.steer, self.cc, cusp_cost=self.cusp_cost, step=self.resolution)
+            if pieces is None:
+                info[which] = {"found": False}
+                continue
+            if which == "start":                  # found from the goal: driven the other way
+                pieces = [p.reversed() for p in reversed(pieces)]
+            cand = PathChain(pieces)
+            before = self.best
+            self.keep_if_cheaper(cand)
+            info[which] = {"found": True, "cost": round(cand.cost(self.cusp_cost), 3), "cusps": cand.cusps,
+                           "kept": self.best is not before}
+        info["time_s"] = time.perf_counter() - t0
+        self.times["optimize"] += info["time_s"]
 
     def _tight_ends(self):
         """``[(which, configuration)]``: the ends an escape search is for (see :meth:`escape`),
