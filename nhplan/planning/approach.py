@@ -431,4 +431,5 @@ def slot_manoeuvre(end, other, steering, checker, *, cusp_cost: float = 1.0, ste
         return None
     p, m = via
     poses = [other] + ([P[p]] if p is not None else []) + [M[m], end]
-    return [steering.path(a, b) for a, b in zip(poses, poses[1:])]
+    pieces = [steering.path(a, b) for a, b in zip(poses, poses[1:])]
+    return [p for p in pieces if p.length > 0] or None

@@ -142,3 +142,56 @@ def test_tpcap_case_7_parks_with_the_escape_in_tens_of_cusps_not_hundreds():
     assert d["status"] == "solved" and d["stats"]["certificate"]["ok"]
     assert d["stats"]["escape"]["goal"]["kept"]
     assert d["metrics"]["cusps"] <= 30
+
+
+def _joined_free_cusps(cc, pieces, a, b):
+    """The pieces run from ``a`` to ``b`` end to end, free by the exact check every centimetre;
+    their cusps (within the pieces and where they join)."""
+    assert np.allclose(pieces[0].q0, a) and np.allclose(pieces[-1].q1, b)
+    for p, q in zip(pieces, pieces[1:]):
+        assert np.allclose(p.end(), q.q0, atol=1e-9)
+    assert np.allclose(pieces[-1].end(), b, atol=1e-9)
+    Q = np.concatenate([p.sample(0.01)[0] for p in pieces])
+    assert (cc.clearance(Q) > 0).all()
+    return sum(p.cusps for p in pieces) + sum(p.last_gear != q.first_gear for p, q in zip(pieces, pieces[1:]))
+
+
+@pytest.mark.parametrize("spare, most", [(1.6, 3), (2.0, 3), (4.0, 2)])
+def test_slot_manoeuvre_parks_in_three_free_curves_with_few_cusps(spare, most):
+    from nhplan.planning.approach import slot_manoeuvre
+    world, q = parallel_slot(spare)
+    cc = CollisionChecker(world, CAR)
+    street = np.array([-10.0, 5.0, 0.0])
+    p = slot_manoeuvre(q, street, RS, cc, cusp_cost=3.0)       # car-steer's price of a cusp
+    assert p is not None and 1 <= len(p) <= 3 and all(x.length > 0 for x in p)
+    assert _joined_free_cusps(cc, p, street, q) <= most
+    # never shorter than the Reeds-Shepp distance (a lower bound on every path), and a driver's
+    # manoeuvre, not a detour: within twice it
+    d = float(RS.distance(street, q))
+    assert d - 1e-9 <= sum(x.length for x in p) <= 2 * d
+
+
+def test_slot_manoeuvre_is_none_where_no_curve_reaches_the_end():
+    from nhplan.planning.approach import slot_manoeuvre
+    world, q = parallel_slot(0.3)                  # 0.15 m at either end: no curve gets in
+    cc = CollisionChecker(world, CAR)
+    assert slot_manoeuvre(q, np.array([-10.0, 5.0, 0.0]), RS, cc) is None
+
+
+@pytest.mark.parametrize("into", [True, False])
+def test_the_plan_takes_the_slot_manoeuvre_at_either_end(into, monkeypatch):
+    # with the shortcuts and the escape search off the subdivided path keeps its cusps; the slot
+    # manoeuvre then parks in (or leaves: the goal's way reversed) with two at most, certified
+    import nhplan.planning.pipeline as P
+    monkeypatch.setattr(P, "optimize_chain", lambda chain, *a, **k: (chain, {}))
+    monkeypatch.setattr(P._Query, "escape", lambda self: None)
+    world, q = parallel_slot(2.0)
+    street = np.array([-10.0, 5.0, 0.0])
+    a, b = (street, q) if into else (q, street)
+    r = plan(world, CAR, a, b, seed=0, restarts=0, cusp_cost=3.0)
+    assert r.solved and r.stats["certificate"]["ok"]
+    assert r.stats["cusps_before"] > 2
+    which = "goal" if into else "start"
+    assert r.stats["slot"][which]["found"] and r.stats["slot"][which]["kept"]
+    cc = CollisionChecker(world, CAR)
+    assert _joined_free_cusps(cc, r.chain.pieces, a, b) == r.metrics["cusps"] <= 2
