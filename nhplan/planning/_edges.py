@@ -59,7 +59,8 @@ def _room(px, py, th, S, nx, ny, x0, y0, inv, bdx, bdr, dx, dy, dr, m, r):
 
 
 @njit(cache=True, inline="always")
-def _edge(ax, ay, ath, bx, by, bth, family, r, step, check, S, nx, ny, x0, y0, inv, bdx, bdr, dx, dy, dr, m):
+def _edge(ax, ay, ath, bx, by, bth, family, r, step, check, limit, S, nx, ny, x0, y0, inv, bdx, bdr, dx, dy, dr,
+          m):
     """One pair: (length, cusps, first gear, last gear, free); see :func:`curve_edges`."""
     seg = np.zeros(5)
     if family == REEDS_SHEPP:
@@ -90,7 +91,7 @@ def _edge(ax, ay, ath, bx, by, bth, family, r, step, check, S, nx, ny, x0, y0, i
         last = g
     if first == 0:
         first = last = 1
-    if not check:
+    if not check or not total < limit:
         return total, nc, first, last, False
     ok = (_free(ax, ay, ath, S, nx, ny, x0, y0, inv, bdx, bdr, dx, dy, dr, m)
           and _free(bx, by, bth, S, nx, ny, x0, y0, inv, bdx, bdr, dx, dy, dr, m))
@@ -119,7 +120,7 @@ def _edge(ax, ay, ath, bx, by, bth, family, r, step, check, S, nx, ny, x0, y0, i
 
 
 @njit(cache=True, nogil=True)
-def curve_edges_serial(q0, q1, family, r, step, check, S, nx, ny, x0, y0, inv, bdx, bdr, dx, dy, dr, m):
+def curve_edges_serial(q0, q1, family, r, step, check, limit, S, nx, ny, x0, y0, inv, bdx, bdr, dx, dy, dr, m):
     n = q0.shape[0]
     length = np.empty(n)
     cusps = np.zeros(n, dtype=np.int64)
@@ -128,20 +129,22 @@ def curve_edges_serial(q0, q1, family, r, step, check, S, nx, ny, x0, y0, inv, b
     free = np.zeros(n, dtype=np.bool_)
     for k in range(n):
         length[k], cusps[k], g_first[k], g_last[k], free[k] = _edge(
-            q0[k, 0], q0[k, 1], q0[k, 2], q1[k, 0], q1[k, 1], q1[k, 2], family, r, step, check[k],
+            q0[k, 0], q0[k, 1], q0[k, 2], q1[k, 0], q1[k, 1], q1[k, 2], family, r, step, check[k], limit[k],
             S, nx, ny, x0, y0, inv, bdx, bdr, dx, dy, dr, m)
     return length, cusps, g_first, g_last, free
 
 
-def curve_edges(q0, q1, family, r, step, check, *field):
+def curve_edges(q0, q1, family, r, step, check, limit, *field):
     """For rows ``k`` of ``q0``, ``q1`` (N, 3): the shortest curve's length (m), cusps, first and
-    last gear, and - where ``check[k]`` - whether it is free (else False): every sample every
+    last gear, and - where ``check[k]`` and the length is below ``limit[k]`` (a curve no longer
+    than that could not be used: it is solved once, and checked only if it may be) - whether it
+    is free (else False): every sample every
     ``step`` m passes the fast check, except those :func:`_room` proves free from an earlier
     sample, which are skipped. ``field``: ``CollisionChecker.kernel_args``. Large batches are
     split over threads (:func:`in_threads`; a numba ``parallel`` version took seconds more to
     compile on a fresh install)."""
     return in_threads(len(q0), lambda rows: curve_edges_serial(q0[rows], q1[rows], family, r, step, check[rows],
-                                                                *field))
+                                                                limit[rows], *field))
 
 
 #: a batch is split over threads when it has at least this many rows x unit of work: below it,
@@ -318,16 +321,21 @@ class EdgeBatch:
     ----------
     length, cusps, first_gear, last_gear : ndarray (K,)
     free : ndarray (K,) bool
+        False also where the length is not below ``limit`` (not checked).
+    checked : ndarray (K,) bool
+        The edges whose collision check ran: ``check`` and the length below ``limit``.
     """
 
-    def __init__(self, steering, checker, V, I, J, step, check=True):
+    def __init__(self, steering, checker, V, I, J, step, check=True, limit=None):
         V = np.ascontiguousarray(V[:, :3], dtype=float)
         a, b = np.ascontiguousarray(V[I]), np.ascontiguousarray(V[J])
         args = checker.kernel_args(0.0)
         fam = REEDS_SHEPP if steering.reversible else DUBINS
         chk = np.full(len(a), bool(check))
+        lim = np.full(len(a), np.inf) if limit is None else np.ascontiguousarray(limit, dtype=float)
         self.length, self.cusps, self.first_gear, self.last_gear, self.free = curve_edges(
-            a, b, fam, float(steering.radius), float(step), chk, *args)
+            a, b, fam, float(steering.radius), float(step), chk, lim, *args)
+        self.checked = chk & (self.length < lim)
 
 
 def batch_supported(steering, checker) -> bool:
@@ -344,8 +352,8 @@ def warm_up() -> float:
     e = np.zeros(1)
     for fam in (REEDS_SHEPP, DUBINS):
         nearest_of(np.zeros((3, 3)), np.zeros((3, 3)), np.arange(3), 2, fam, 1.0, True)
-        curve_edges_serial(q, q + 1.0, fam, 1.0, 0.1, np.ones(1, dtype=np.bool_), S, 2, 2, 0.0, 0.0, 1.0, 0.0,
-                           0.1, e, e, e + 0.1, 0.0)
+        curve_edges_serial(q, q + 1.0, fam, 1.0, 0.1, np.ones(1, dtype=np.bool_), np.full(1, np.inf), S, 2, 2, 0.0,
+                           0.0, 1.0, 0.0, 0.1, e, e, e + 0.1, 0.0)
     z = np.zeros(1, dtype=np.int64)
     cheapest_route(2, z, z + 1, np.ones(1), z + 1, z + 1, 1.0, 0, 1)
     return time.perf_counter() - t

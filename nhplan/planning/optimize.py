@@ -298,10 +298,8 @@ def _vertex_round(chain, steering, checker, step, nv, cusp_cost, info, deadline)
     g = _Graph(n, chain, s, cusp_cost)
     # candidate edges: the steering's length below the path's own length between the vertices
     I, J = np.triu_indices(n, 2)
-    d = steering.distance(Q[I], Q[J])
-    keep = d < (s[J] - s[I]) - 1e-6
-    g.add(_free_edges(steering, checker, Q, I[keep], J[keep], step, cusp_cost, info, deadline,
-                      bound=_bounds(steering, Q, chain.cost(cusp_cost))))
+    g.add(_free_edges(steering, checker, Q, I, J, step, cusp_cost, info, deadline,
+                      bound=_bounds(steering, Q, chain.cost(cusp_cost)), shorter_than=(s[J] - s[I]) - 1e-6))
     return g.route(0, n - 1) or chain
 
 
@@ -362,7 +360,7 @@ class _Graph:
 
 
 def _free_edges(steering, checker, V, I, J, step, cusp_cost, info, deadline, bound=None,
-                both_ways=False) -> _Edges:
+                both_ways=False, shorter_than=None) -> _Edges:
     """The collision-free local paths ``V[i] -> V[j]`` among the pairs ``(I[k], J[k])``.
     Compiled in one batch where the steering and vehicle allow
     (:mod:`~nhplan.planning._edges`), else path by path in batches of 256.
@@ -371,26 +369,32 @@ def _free_edges(steering, checker, V, I, J, step, cusp_cost, info, deadline, bou
     and from each vertex to the goal (the steering distance: no path is shorter), and the cost of
     the path the round must beat. An edge no route through which can beat it
     (``to_start[i] + cost(i, j) + to_goal[j] >= cost``, either way round when ``both_ways``) is
-    dropped before its collision check (``info["edges_pruned"]``): it cannot change the answer."""
+    dropped before its collision check (``info["edges_pruned"]``): it cannot change the answer.
+    ``shorter_than`` (K,): only a curve shorter than this is a candidate (the others are not
+    counted at all). Compiled, each curve is solved once and checked only where it may be used."""
     from nhplan.planning._edges import EdgeBatch, batch_supported
     I, J = np.asarray(I, dtype=np.int64), np.asarray(J, dtype=np.int64)
-    if batch_supported(steering, checker) and len(I) and bound is not None:
-        to_start, to_goal, best = bound
-        eb = EdgeBatch(steering, checker, V, I, J, step, check=False)
-        via = to_start[I] + eb.length + to_goal[J]
-        if both_ways:
-            via = np.minimum(via, to_start[J] + eb.length + to_goal[I])
-        useful = via < best - 1e-9
-        info["edges_pruned"] = info.get("edges_pruned", 0) + int((~useful).sum())
-        I, J = I[useful], J[useful]
     if batch_supported(steering, checker) and len(I):
-        eb = EdgeBatch(steering, checker, V, I, J, step)
-        info["edges_checked"] += len(I)
+        cand = np.full(len(I), np.inf) if shorter_than is None else np.asarray(shorter_than, dtype=float)
+        limit = cand
+        if bound is not None:
+            to_start, to_goal, best = bound
+            ends = to_start[I] + to_goal[J]
+            if both_ways:
+                ends = np.minimum(ends, to_start[J] + to_goal[I])
+            limit = np.minimum(cand, (best - 1e-9) - ends)
+        eb = EdgeBatch(steering, checker, V, I, J, step, limit=limit)
+        if bound is not None:
+            info["edges_pruned"] = info.get("edges_pruned", 0) + int(((eb.length < cand) & ~eb.checked).sum())
+        info["edges_checked"] += int(eb.checked.sum())
         ok = np.flatnonzero(eb.free & (eb.length > 0))
         info["edges_free"] += len(ok)
         Iok, Jok = I[ok], J[ok]
         return _Edges(Iok, Jok, eb.length[ok] + cusp_cost * eb.cusps[ok], eb.first_gear[ok], eb.last_gear[ok],
                       lambda k: [steering.path(V[Iok[k]], V[Jok[k]])])
+    if shorter_than is not None and len(I):
+        keep = steering.distance(V[I], V[J]) < np.asarray(shorter_than, dtype=float)
+        I, J = I[keep], J[keep]
     out, batch, samples = [], [], []
     for idx, (i, j) in enumerate(zip(I.tolist(), J.tolist())):
         p = steering.path(V[i], V[j])

@@ -64,6 +64,24 @@ def test_free_means_free_and_refused_means_a_sample_fails(steer, seed):
             assert not CC.valid(p.sample(0.05)[0], 0.0).all()
 
 
+@pytest.mark.parametrize("steer", STEERINGS, ids=lambda s: s.name)
+@settings(max_examples=20, deadline=None)
+@given(seed=st.integers(0, 10_000))
+def test_a_limit_checks_exactly_the_curves_below_it_with_the_same_answer(steer, seed):
+    # the shortcut stages solve a curve once and check it only where it could be used
+    rng = np.random.default_rng(seed)
+    V = _free_states(rng, 30)
+    I, J = rng.integers(0, 30, 80), rng.integers(0, 30, 80)
+    full = EdgeBatch(steer, CC, V, I, J, 0.05)
+    limit = rng.uniform(0.0, 1.2, len(I)) * np.where(np.isfinite(full.length), full.length, 1.0)
+    part = EdgeBatch(steer, CC, V, I, J, 0.05, limit=limit)
+    below = full.length < limit
+    assert np.array_equal(part.checked, below) and np.array_equal(full.checked, full.length < np.inf)
+    assert np.array_equal(part.free, full.free & below)
+    for a in ("length", "cusps", "first_gear", "last_gear"):
+        assert np.array_equal(getattr(part, a), getattr(full, a))
+
+
 def test_only_curve_steerings_of_one_body_are_batched():
     from nhplan.steering.vehicle import ChainedSteering
     truck = Vehicle.preset("truck-trailer")
