@@ -95,6 +95,22 @@ def _edge(ax, ay, ath, bx, by, bth, family, r, step, check, limit, S, nx, ny, x0
         return total, nc, first, last, False
     ok = (_free(ax, ay, ath, S, nx, ny, x0, y0, inv, bdx, bdr, dx, dy, dr, m)
           and _free(bx, by, bth, S, nx, ny, x0, y0, inv, bdx, bdr, dx, dy, dr, m))
+    # most candidate curves collide, and mostly in their middle (their ends are free): each
+    # segment's middle sample first. It is one of the samples below, and a sample the room skips
+    # is one the fast check passes, so the answer is the same, found sooner
+    x, y, th = ax, ay, ath
+    for i in range(nseg):
+        if not ok:
+            break
+        l = seg[i] * r
+        c = codes[i]
+        if c == 0 or abs(l) < 1e-12:
+            continue
+        ns = max(1, int(math.ceil(abs(l) / step - 1e-9)))
+        if ns >= 2:
+            px, py, pt = advance(x, y, th, c, l * (ns // 2) / ns, r)
+            ok = _free(px, py, pt, S, nx, ny, x0, y0, inv, bdx, bdr, dx, dy, dr, m)
+        x, y, th = advance(x, y, th, c, l * ns / ns, r)
     x, y, th = ax, ay, ath
     skip = 0.0           # arc length (m) ahead that is known free
     for i in range(nseg):
