@@ -276,8 +276,7 @@ STRICT_SLACK = 4
 RESTART_FACTOR, RESTART_MIN_TIME = 3.0, 0.5
 #: the share of the time left that the train search may take before the holonomic path is tried
 #: (0.6 left the truck backing into maps/trailers/yard-reverse.yaml, whose search needs ~3.5 s on a
-#: slow day of this VM, to time out with 5 s; the fallback has never rescued a scenario the
-#: search ran out of time on)
+#: slow day of this VM, to time out with 5 s: the fallback did not finish in what was left)
 SEARCH_SHARE = 0.8
 #: a car-steer's holonomic path is the Reeds-Shepp car's path with one of these x its turning
 #: radius (attempt k takes the k-th, round): a little room for the ramps and the bend
