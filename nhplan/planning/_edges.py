@@ -59,6 +59,17 @@ def _room(px, py, th, S, nx, ny, x0, y0, inv, bdx, bdr, dx, dy, dr, m, r):
 
 
 @njit(cache=True, inline="always")
+def _samples(seg, codes, i, r, step):
+    """Segment ``i``'s signed length (m), its code and how many samples the check takes on it
+    (0 for a segment the steering drops)."""
+    l = seg[i] * r
+    c = codes[i]
+    if c == 0 or abs(l) < 1e-12:
+        return l, c, 0
+    return l, c, max(1, int(math.ceil(abs(l) / step - 1e-9)))
+
+
+@njit(cache=True, inline="always")
 def _edge(ax, ay, ath, bx, by, bth, family, r, step, check, limit, S, nx, ny, x0, y0, inv, bdx, bdr, dx, dy, dr,
           m):
     """One pair: (length, cusps, first gear, last gear, free); see :func:`curve_edges`."""
@@ -100,27 +111,22 @@ def _edge(ax, ay, ath, bx, by, bth, family, r, step, check, limit, S, nx, ny, x0
     # is one the fast check passes, so the answer is the same, found sooner
     x, y, th = ax, ay, ath
     for i in range(nseg):
+        l, c, ns = _samples(seg, codes, i, r, step)
         if not ok:
             break
-        l = seg[i] * r
-        c = codes[i]
-        if c == 0 or abs(l) < 1e-12:
-            continue
-        ns = max(1, int(math.ceil(abs(l) / step - 1e-9)))
         if ns >= 2:
             px, py, pt = advance(x, y, th, c, l * (ns // 2) / ns, r)
             ok = _free(px, py, pt, S, nx, ny, x0, y0, inv, bdx, bdr, dx, dy, dr, m)
-        x, y, th = advance(x, y, th, c, l * ns / ns, r)
+        if ns:
+            x, y, th = advance(x, y, th, c, l * ns / ns, r)
     x, y, th = ax, ay, ath
     skip = 0.0           # arc length (m) ahead that is known free
     for i in range(nseg):
+        l, c, ns = _samples(seg, codes, i, r, step)
         if not ok:
             break
-        l = seg[i] * r
-        c = codes[i]
-        if c == 0 or abs(l) < 1e-12:
+        if not ns:
             continue
-        ns = max(1, int(math.ceil(abs(l) / step - 1e-9)))
         h = abs(l) / ns
         for j in range(1, ns + 1):
             px, py, pt = advance(x, y, th, c, l * j / ns, r)
