@@ -38,10 +38,13 @@ def hostile_runs(tmp_path_factory):
             return cid, r.returncode, r.stdout, r.stderr, time.perf_counter() - t0
         except subprocess.TimeoutExpired:
             return cid, None, "", "", time.perf_counter() - t0
-    # numba compiles its kernels once after an install (20 s on this machine) and caches them:
-    # once here, before the clock of any case starts, not in two cases at once
+    # numba compiles its kernels once after an install (20-47 s on this machine) and caches them:
+    # once here, before the clock of any case starts, not in two cases at once. In the cases'
+    # folder, so that it is the nhplan they import (from the checkout's root, ``-c`` imports the
+    # source tree, whose cache is not the installed package's: the first two plan cases then
+    # compiled everything at once and passed 30 s on a slow day)
     subprocess.run([sys.executable, "-c", "from nhplan.collision import warm_up; warm_up()"], check=True,
-                   capture_output=True)
+                   capture_output=True, cwd=work)
     with ThreadPoolExecutor(2) as ex:
         results = {r[0]: r for r in ex.map(run, cases)}
     after = {p.relative_to(base) for p in base.rglob("*")}

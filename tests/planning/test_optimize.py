@@ -73,7 +73,9 @@ def test_the_compiled_round_finds_at_least_what_the_path_by_path_round_finds(fir
 
 def test_pruning_by_the_lower_bound_changes_no_route(first, monkeypatch):
     r, cc, steer, _, _ = first
-    ch = O.vertex_shortcut(r.chain, steer, cc)[0]          # near its optimum: the bound bites
+    # at its optimum the bound bites (after the vertex stage alone it pruned 28-164 edges over
+    # seeds 0-5 of the dead end's first path, and none in one process where the first path differed)
+    ch = O.optimize(r.chain, steer, None, cc, seed=0)[0]
     info = {"edges_checked": 0, "edges_free": 0}
     pruned = O._roadmap_round(ch, steer, cc, np.random.default_rng(3), 0.05, 60, 160, 12, 8.0, 1.0, info, np.inf)
     real = O._free_edges
