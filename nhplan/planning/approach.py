@@ -1,4 +1,6 @@
-"""Parking-grade manoeuvres: trees of maximal arcs grown from a tight start or goal.
+"""Parking-grade manoeuvres at a tight start or goal: trees of maximal arcs
+(:func:`manoeuvre_tree`), the fewest-gear-changes way out of a slot with centimetres to spare
+(:func:`escape_manoeuvre`), and the way in by three curves (:func:`slot_manoeuvre`).
 
 Out of a tight parallel slot a driver turns the wheels to full lock and drives until the car
 nearly touches, then changes gear and lock and drives again: few manoeuvres, each as long as the
