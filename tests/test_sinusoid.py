@@ -167,6 +167,17 @@ def test_rolling_sphere_correction_closes_the_error():
     assert p.design_error > 1e-6 and p.converged       # the correction was needed, and it closed the gap
 
 
+def test_rolling_sphere_kernel_compile_is_not_the_steerings_time(monkeypatch):
+    # after an install numba compiles the sphere's kernels (7 s on a slow day of this VM): that
+    # is outside the deadline, as a plan's warm-up is outside its clock
+    import time
+    import nhplan.steering.examples as E
+
+    monkeypatch.setattr(E, "warm_up", lambda: 30.0)            # a compile that took 30 s
+    p = E.steer_rolling_sphere(np.zeros(5), np.array([0.0, 0.0, 0.0, 0.1, 0.0]), deadline=time.perf_counter())
+    assert p.converged and p.goal_error < 1e-8, p.notes      # the deadline moved by those 30 s
+
+
 @pytest.mark.parametrize("goal", [(0, 0, 0.1, 0, 0), (0, 0, 0.3, 0.2, 0), (0.2, -0.1, 0.5, 0.4, 0.3),
                                   (0, 0, 3.0, 2.0, 0)])
 def test_rolling_sphere_long_steps_reach_the_goal(goal):

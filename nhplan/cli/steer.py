@@ -178,6 +178,9 @@ def _steer_system(ctx, system_name, method, from_, to, json_out, png, svg, time_
     q1 = parse_state(to, "--to", sysm.n, ang)
     example = system_name.partition(":")[0] in ("hopper", "rolling-sphere", "brockett", "chained-canonical")
     tol = 1e-8 if system_name == "rolling-sphere" else SYSTEM_TOL
+    if system_name == "rolling-sphere":
+        from nhplan.steering.examples import warm_up
+        warm_up()                                 # its kernels' compile is not the steering's time
     t0 = time.perf_counter()
     try:
         with time_budget(time_limit + 1.0):      # a backstop: the rolling sphere stops on its own deadline

@@ -331,6 +331,21 @@ def _sphere_rk4_py(P, x0, true, rho, steps, a):
 
 _sphere_traj = njit(cache=True)(_sphere_traj_py)
 _sphere_rk4 = njit(cache=True)(_sphere_rk4_py)
+_sphere_warm: list = []
+
+
+def warm_up() -> float:
+    """Compile (or load from numba's cache) the sphere's kernels once per process; the seconds
+    spent. Outside the steering's deadline, as a plan's warm-up is outside its clock: after an
+    install the compile alone took longer than ``--time`` on a slow machine."""
+    if _sphere_warm:
+        return 0.0
+    import time
+    t = time.perf_counter()
+    _sphere_end(np.zeros((1, 5)), np.zeros(5), True, steps=1)
+    _sphere_traj(np.zeros(5), np.zeros(5), True, 1.0, 1, SPHERE_DRIVE, 1)
+    _sphere_warm.append(True)
+    return time.perf_counter() - t
 
 
 def _newton_batch(F, p0, target, tol, iters=20, h=1e-6, deadline=None):
@@ -424,6 +439,9 @@ def steer_rolling_sphere(q0, q1, rho: float = 1.0, tol: float = 1e-8, deadline: 
     every sub-step, ``design_error`` the last one's before its correction; ``converged`` says whether the goal was reached within ``tol`` before
     ``deadline`` (a ``time.perf_counter()`` value) and :data:`SPHERE_MAX_SUBSTEPS`."""
     import time
+    warm = warm_up()
+    if deadline is not None:
+        deadline += warm
     s = get_system("rolling-sphere")
     q0, q1 = np.asarray(q0, dtype=float), np.asarray(q1, dtype=float)
     X1 = sphere_to_approx(q1, rho)
