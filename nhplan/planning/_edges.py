@@ -234,6 +234,11 @@ def nearest_of(A, B, rows, k, family, r, same):
     return out
 
 
+#: the candidates :func:`_nearest_row` orders first (by a selection, not a sort of them all): the
+#: search stops after about twice ``k`` of them on the roadmaps' vertices
+NEAREST_PREFIX = 48
+
+
 @njit(cache=True, nogil=True)
 def _nearest_row(A, B, i, k, family, r, same, idx):
     nb = B.shape[0]
@@ -243,9 +248,17 @@ def _nearest_row(A, B, i, k, family, r, same, idx):
     for j in range(nb):
         dth = (B[j, 2] - A[i, 2] + math.pi) % (2.0 * math.pi) - math.pi
         e[j] = max(math.hypot(B[j, 0] - A[i, 0], B[j, 1] - A[i, 1]), r * abs(dth) * (1.0 - 1e-12))
-    order = np.argsort(e, kind="mergesort")
-    for t in range(nb):
+    # the candidates in order of e (ties by index, as a stable sort of all of them gives), the
+    # first NEAREST_PREFIX of them by a selection; the rest sorted only if the search gets there
+    m = min(NEAREST_PREFIX, nb)
+    order = _stable_prefix(e, m)
+    t = 0
+    while t < nb:
+        if t == m and m < nb:
+            order = np.argsort(e, kind="mergesort")       # its first m are the prefix
+            m = nb
         j = order[t]
+        t += 1
         if same and j == i:
             continue
         if e[j] >= best[k - 1]:
@@ -265,6 +278,32 @@ def _nearest_row(A, B, i, k, family, r, same, idx):
             p -= 1
         best[p] = d
         idx[p] = j
+
+
+@njit(cache=True, nogil=True)
+def _stable_prefix(e, m):
+    """The first ``m`` indices of ``np.argsort(e, kind="mergesort")`` (by value, ties by index),
+    by a selection (O(len(e))) and a sort of those ``m`` only. ``e`` has no NaN."""
+    n = e.shape[0]
+    if m >= n:
+        return np.argsort(e, kind="mergesort")
+    v = np.partition(e.copy(), m - 1)[m - 1]          # the m-th smallest value
+    out = np.empty(m, dtype=np.int64)
+    c = 0
+    for j in range(n):                                # all below it, in index order
+        if e[j] < v:
+            out[c] = j
+            c += 1
+    for j in range(n):                                # then the ties at it, in index order
+        if c >= m:
+            break
+        if e[j] == v:
+            out[c] = j
+            c += 1
+    sub = np.empty(m)
+    for q in range(m):
+        sub[q] = e[out[q]]
+    return out[np.argsort(sub, kind="mergesort")]     # stable: ties stay in index order
 
 
 def nearest_by_curve(V, k, family, r):

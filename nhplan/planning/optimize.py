@@ -576,7 +576,7 @@ def _roadmap_round(chain, steering, checker, rng, step, nv, ns, k, spread, cusp_
     want = want[want[:, 0] != want[:, 1]]
     if sym:
         want = np.sort(want, axis=1)
-    want = np.unique(want, axis=0).reshape(-1, 2)
+    want = _unique_pairs(want, n)
     start, goal = V[0], V[n_path - 1]
     edges = _free_edges(steering, checker, V, want[:, 0], want[:, 1], step, cusp_cost, info, deadline,
                         bound=(steering.distance(start, V), steering.distance(V, goal), chain.cost(cusp_cost)),
@@ -592,6 +592,14 @@ def _roadmap_round(chain, steering, checker, rng, step, nv, ns, k, spread, cusp_
         if sym:
             g.add(arcs.reversed())
     return g.route(0, n_path - 1) or chain
+
+
+def _unique_pairs(pairs, n):
+    """``np.unique(pairs, axis=0)`` for pairs of indices below ``n``, (M, 2) int64: the same rows
+    in the same (lexicographic) order, by one 1-D sort of ``i n + j`` (the 2-D form sorts a
+    structured view, ten times slower on the roadmap's tens of thousands of pairs)."""
+    key = np.unique(pairs[:, 0].astype(np.int64) * n + pairs[:, 1])
+    return np.column_stack([key // n, key % n])
 
 
 def _flipped(P, checker):
