@@ -92,8 +92,9 @@ def test_only_curve_steerings_of_one_body_are_batched():
 
 @pytest.mark.parametrize("steer", STEERINGS, ids=lambda s: s.name)
 @settings(max_examples=30, deadline=None)
-@given(seed=st.integers(0, 10_000), k=st.integers(1, 15), n=st.integers(1, 60))
+@given(seed=st.integers(0, 10_000), k=st.integers(1, 50), n=st.integers(1, 120))
 def test_nearest_by_curve_is_the_brute_force_answer(steer, seed, k, n):
+    # n and k beyond NEAREST_PREFIX: the search runs past the selected prefix into the full sort
     rng = np.random.default_rng(seed)
     V = np.column_stack([rng.uniform(0, 10, n), rng.uniform(0, 10, n), rng.uniform(-np.pi, np.pi, n)])
     fam = REEDS_SHEPP if steer.reversible else DUBINS
@@ -105,6 +106,17 @@ def test_nearest_by_curve_is_the_brute_force_answer(steer, seed, k, n):
         got = out[i][out[i] >= 0]
         assert i not in got and len(set(got.tolist())) == len(got)
         assert np.allclose(np.sort(d[got]), want, atol=1e-9)
+
+
+@settings(max_examples=200, deadline=None)
+@given(e=st.lists(st.sampled_from([0.0, 0.5, 1.0, 2.0, 3.5]) | st.floats(0, 10), min_size=1, max_size=90),
+       m=st.integers(1, 90))
+def test_the_selected_prefix_is_the_stable_sorts_prefix(e, m):
+    # the nearest search visits candidates in this order: ties by index, as mergesort gives
+    from nhplan.planning._edges import _stable_prefix
+    e = np.array(e)
+    m = min(m, len(e))
+    assert np.array_equal(_stable_prefix(e, m), np.argsort(e, kind="mergesort")[:m])
 
 
 @pytest.mark.parametrize("steer", STEERINGS, ids=lambda s: s.name)

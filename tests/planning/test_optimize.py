@@ -294,3 +294,10 @@ def test_a_weave_is_driven_forwards_on_every_seed(write_map, xs, gap):
     for r in runs:
         assert r["rev"] < 2.0                  # at most a short shuffle at an end, never the weave
         assert r["L"] <= 1.05 * best           # reversing through, 1.19x
+
+
+@settings(max_examples=100, deadline=None)
+@given(n=st.integers(1, 400), rows=st.integers(0, 300), seed=st.integers(0, 1000))
+def test_unique_pairs_is_numpys_unique_rows(n, rows, seed):
+    w = np.random.default_rng(seed).integers(0, n, (rows, 2))
+    assert np.array_equal(O._unique_pairs(w, n), np.unique(w, axis=0).reshape(-1, 2))
