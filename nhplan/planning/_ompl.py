@@ -137,7 +137,7 @@ def solve(kind: str, bounds, start, goal, is_valid, *, radius: float = 1.0, moti
 def solve_portfolio(kind, bounds, start, goal, is_valid, *, schedule, motion_check=None,
                     time_limit: float = 5.0, seed: int = 0, resolution: float = 0.05,
                     rotation_weight: float | None = None, iterations: float | None = None,
-                    before_slice=None) -> OmplOutcome:
+                    before_slice=None, ranges: dict | None = None) -> OmplOutcome:
     """Plan with several OMPL planners in turn, each resuming its own search.
 
     ``schedule`` is ``((planner, iterations), ...)``: each entry runs that planner (one
@@ -149,7 +149,9 @@ def solve_portfolio(kind, bounds, start, goal, is_valid, *, schedule, motion_che
     Returns the :class:`OmplOutcome` of the planner that found a path (``message`` names it), or
     of the last one. ``iterations``: all the planners' iterations together stop there (counted,
     so the seed decides; status ``"no-path"``). ``before_slice(n)``, if given, is called before
-    slice ``n`` runs (the caller may loosen the checks there: what the trees hold must stay valid)."""
+    slice ``n`` runs (the caller may loosen the checks there: what the trees hold must stay valid).
+    ``ranges`` ``{planner: range}``: those planners' longest motion in one extension (OMPL's
+    ``setRange``, in the space's distance; OMPL's default is a fifth of the space's extent)."""
     from ompl import base as ob
     seed_rng(seed)
     total_cap = math.inf if iterations is None else float(iterations)
@@ -164,7 +166,10 @@ def solve_portfolio(kind, bounds, start, goal, is_valid, *, schedule, motion_che
         if key not in setups:
             ss, si, read = _setup(kind, bounds, start, goal, is_valid, motion_check, 1.0, resolution,
                                   rotation_weight)
-            setups[key] = (ss, si, _attach_planner(ss, si, key), read)
+            pl = _attach_planner(ss, si, key)
+            if ranges and key in ranges:
+                pl.setRange(float(ranges[key]))
+            setups[key] = (ss, si, pl, read)
         ss, si, pl, read = setups[key]
         last = n == len(schedule) - 1
         if total >= total_cap:

@@ -35,7 +35,8 @@ SHORTCUT_ROUNDS, SHORTCUT_PATIENCE = 200, 40
 #: alone -> this: TPCAP 8 0.21 / 0.61 -> 0.05 / 0.48 s, TPCAP 9 0.37 / 0.82 -> 0.12 / 0.36 s,
 #: clutter1 0.04 / 0.06 -> 0.01 / 0.07 s, clutter4 (a maze RRTConnect needs ~200,000 iterations
 #: for) 2.10 / 3.31 -> 1.75 / 4.27 s, the garage 0.25 / 0.91 -> 0.37 / 0.52 s: the BKPIECE1 slices
-#: are what a query BKPIECE1 cannot solve pays
+#: are what a query BKPIECE1 cannot solve pays (these with OMPL's default RRTConnect range, before
+#: RRTCONNECT_RANGE below)
 PORTFOLIO = (("rrtconnect", 5000), ("bkpiece", 1500), ("rrtconnect", 10000), ("bkpiece", 3000),
              ("rrtconnect", 20000), ("bkpiece", 6000), ("rrtconnect", 40000), ("bkpiece", 10000),
              ("rrtconnect", None))
@@ -48,6 +49,14 @@ PORTFOLIO = (("rrtconnect", 5000), ("bkpiece", 1500), ("rrtconnect", 10000), ("b
 #: and a 0.2 m / 5 deg grid of the fast check splits start and goal into different components;
 #: at 0.05 m RRTConnect alone needed 82,000 iterations (1.5 s), at 0.02 m 149,000
 PORTFOLIO_MARGINS = (1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1 / 3, 1 / 3, 0.1)
+
+#: the portfolio's RRTConnect extends its trees by at most this share of the vehicle's length per
+#: step (OMPL's default, a fifth of the space's extent, is 11 m on a 40 m map and grows with the
+#: map). Measured (2026-12-22, the holonomic stage alone, 4 seeds, 44 car queries: the bundled,
+#: TPCAP 1-10, the held-out and 20 fresh clutter scenes): the sum of the median times 5.98 s with
+#: OMPL's default, 2.38 / 2.24 / 2.59 / 3.79 / 4.62 s at 1 / 1.5 / 2 / 3 / 5 m; in clutter 3-40x
+#: fewer iterations (a fresh scene 16,392 -> 1,574), in the open a few more (TPCAP 10: 370 -> 462)
+RRTCONNECT_RANGE: float | None = 1 / 3          # None: OMPL's default
 
 
 @dataclass
@@ -139,7 +148,9 @@ def holonomic_path(checker, start, goal, *, margin: float, space=None, planner: 
         out = _ompl.solve_portfolio(space.kind, space.bounds, h0, h1, lambda *q: current[0][0](*q),
                                     schedule=PORTFOLIO, motion_check=lambda a, b: current[0][1](a, b),
                                     time_limit=time_limit, seed=seed, resolution=step, rotation_weight=rw,
-                                    iterations=iterations, before_slice=at_slice)
+                                    iterations=iterations, before_slice=at_slice,
+                                    ranges=None if RRTCONNECT_RANGE is None else
+                                    {"rrtconnect": RRTCONNECT_RANGE * _length(checker.vehicle)})
         _, motion, margin = current[0]
         name = out.message
     else:
@@ -155,6 +166,11 @@ def holonomic_path(checker, start, goal, *, margin: float, space=None, planner: 
     if shortcut_rounds:
         H = shortcut_polyline(H, motion, np.random.default_rng(seed), shortcut_rounds)
     return HolonomicPath(H, "solved", out.time, raw, out.iterations, motion=motion, planner=name, margin=margin)
+
+
+def _length(vehicle) -> float:
+    """The vehicle's longest body (m)."""
+    return max(float(getattr(b, "length", 0.0) or 2.0 * (b.radius or 0.0)) for b in vehicle.bodies)
 
 
 def shortcut_polyline(S: np.ndarray, check, rng, rounds: int, patience: int = SHORTCUT_PATIENCE) -> np.ndarray:

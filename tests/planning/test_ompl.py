@@ -153,6 +153,35 @@ def test_a_plan_through_a_passage_narrower_than_the_margin_is_certified(monkeypa
     assert r.stats["holonomic_margin"] == pytest.approx(0.05) and r.stats["certificate"]["ok"]
 
 
+def _se2_steps(S, w=0.5):
+    """OMPL's SE(2) distance between consecutive states: plane distance + w x the yaw change."""
+    dyaw = np.abs((np.diff(S[:, 2]) + math.pi) % (2 * math.pi) - math.pi)
+    return np.hypot(*np.diff(S[:, :2], axis=0).T) + w * dyaw
+
+
+def test_a_portfolio_planner_extends_no_further_than_its_range():
+    # OMPL's default range is a fifth of the space's extent (~4 m here): some step is longer
+    kw = dict(schedule=(("rrtconnect", None),), time_limit=10.0, seed=0)
+    wide = _ompl.solve_portfolio("se2", (0, 0, 20, 10), [2, 8, 0], [18, 8, 0], wall_with_gap, **kw)
+    short = _ompl.solve_portfolio("se2", (0, 0, 20, 10), [2, 8, 0], [18, 8, 0], wall_with_gap,
+                                  ranges={"rrtconnect": 0.7}, **kw)
+    assert wide.status == short.status == "solved"
+    assert _se2_steps(wide.states).max() > 1.0
+    assert _se2_steps(short.states).max() <= 0.7 + 1e-9 and len(short.states) > len(wide.states)
+
+
+def test_the_auto_portfolio_extends_by_a_share_of_the_vehicle_length():
+    car = Vehicle.preset("car")
+    world, _ = _gap_world(1.5)
+    cc = CollisionChecker(world, car)
+    from nhplan.planning.space import configuration_space
+    w = configuration_space(car, world.bounds).rotation_weight
+    hp = holonomic.holonomic_path(cc, [5.0, 8.0, 0.3], [25.0, 12.0, -0.3], margin=0.15, planner="auto",
+                                  time_limit=20.0, seed=0, direct=False, shortcut_rounds=0)
+    assert hp.status == "solved" and hp.planner == "rrtconnect"
+    assert _se2_steps(hp.states, w).max() <= holonomic.RRTCONNECT_RANGE * car.body.length + 1e-9
+
+
 def test_a_portfolio_stops_at_its_iteration_budget():
     """``iterations`` caps all the slices together (counted, so the seed decides): walled in, it
     ends ``no-path`` at the cap, long before its time limit."""
