@@ -170,7 +170,7 @@ def holonomic_path(checker, start, goal, *, margin: float, space=None, planner: 
 
 def _length(vehicle) -> float:
     """The vehicle's longest body (m)."""
-    return max(float(getattr(b, "length", 0.0) or 2.0 * (b.radius or 0.0)) for b in vehicle.bodies)
+    return max(float(b.length or 2.0 * (b.radius or 0.0)) for b in vehicle.bodies)
 
 
 def shortcut_polyline(S: np.ndarray, check, rng, rounds: int, patience: int = SHORTCUT_PATIENCE) -> np.ndarray:

@@ -197,13 +197,16 @@ def test_a_portfolio_stops_at_its_iteration_budget():
 
 
 def test_the_portfolio_is_the_same_across_processes():
-    """TPCAP case 9 (a narrow passage): with seed 0 RRTConnect's first slice finds nothing and
-    BKPIECE1's first does; counted slices, so a fresh process gives the same path."""
+    """TPCAP case 9 (a narrow passage), with a first RRTConnect slice too short for it (500
+    iterations; with seed 0 RRTConnect alone needs ~2,400): the search hands over between the
+    planners, and the slices are counted, so a fresh process gives the same path."""
     import subprocess
     import sys
     from tests.conftest import ROOT
     code = ("import json, nhplan; from nhplan.collision import CollisionChecker; "
-            "from nhplan.planning.holonomic import holonomic_path; "
+            "from nhplan.planning import holonomic; from nhplan.planning.holonomic import holonomic_path; "
+            "holonomic.PORTFOLIO = (('rrtconnect', 500), ('bkpiece', 1500), ('rrtconnect', 10000), ('bkpiece', 3000), "
+            "('rrtconnect', None)); "
             "s = nhplan.load_map('tests/data/tpcap/Case9.csv'); v = s.default_vehicle(); a, b = s.queries[0].states(v); "
             "hp = holonomic_path(CollisionChecker(s.world, v), a, b, margin=0.05, planner='auto', seed=0, "
             "time_limit=30.0, direct=False); print(json.dumps([hp.planner, hp.iterations, hp.states.round(12).tolist()]))")
@@ -211,4 +214,4 @@ def test_the_portfolio_is_the_same_across_processes():
             for _ in range(2)]
     assert outs[0] == outs[1]
     planner, iterations, _ = json.loads(outs[0])
-    assert planner == "bkpiece" and iterations > 5000         # past RRTConnect's first slice
+    assert planner in ("rrtconnect", "bkpiece") and iterations > 500         # past RRTConnect's first slice

@@ -150,7 +150,8 @@ def test_the_seed_decides_not_the_clock():
     clock's safety nets (``time_limit``, ``optimize_time``) do not bind. TPCAP case 7 (a slot
     with 0.2-0.3 m to spare; a first path of thousands of cusps) has its first optimisation
     stopped by a counted work budget, which leaves the escape search its time; before, a share
-    of the time left stopped it, so the clock decided where."""
+    of the time left stopped it, so the clock decided where. (Seed 2: on some seeds, 0 and 1 among
+    them, the vertex stage ends on its own rule before the budget, and the budget is not tested.)"""
     code = ("import sys, time, json\n"
             "if sys.argv[1] == 'slower':\n"
             "    pc = time.perf_counter; t0 = pc()\n"
@@ -159,7 +160,7 @@ def test_the_seed_decides_not_the_clock():
             "    time.perf_counter = clock\n"
             "import nhplan; from nhplan.planning import plan\n"
             "s = nhplan.load_map('tests/data/tpcap/Case7.csv'); q = s.queries[0]; v = s.default_vehicle()\n"
-            "a, b = q.states(v); r = plan(s.world, v, a, b, seed=1, time_limit=120, optimize_time=60)\n"
+            "a, b = q.states(v); r = plan(s.world, v, a, b, seed=2, time_limit=120, optimize_time=60)\n"
             "print(json.dumps([r.solved, bool(r.stats.get('time_capped')), r.stats['optimization'][0]['vertex']['stopped'],"
             " r.metrics['length'], r.samples[::25].round(9).tolist()]))\n")
     from tests.conftest import ROOT
