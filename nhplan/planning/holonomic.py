@@ -54,8 +54,9 @@ PORTFOLIO_MARGINS = (1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1 / 3, 1 / 3, 0.1)
 #: step (OMPL's default, a fifth of the space's extent, is 11 m on a 40 m map and grows with the
 #: map). Measured (2026-12-22, the holonomic stage alone, 4 seeds, 44 car queries: the bundled,
 #: TPCAP 1-10, the held-out and 20 fresh clutter scenes): the sum of the median times 5.98 s with
-#: OMPL's default, 2.38 / 2.24 / 2.59 / 3.79 / 4.62 s at 1 / 1.5 / 2 / 3 / 5 m; in clutter 3-40x
-#: fewer iterations (a fresh scene 16,392 -> 1,574), in the open a few more (TPCAP 10: 370 -> 462)
+#: OMPL's default, 2.38 / 2.24 / 2.59 / 3.79 / 4.62 s at 1 / 1.5 / 2 / 3 / 5 m; at 1.5 m the 24
+#: clutter scenes a median 3x fewer iterations (a fresh scene 16,392 -> 1,574, up to 20x; three easy
+#: ones a few more), in the open a few more (TPCAP 10: 370 -> 462)
 RRTCONNECT_RANGE: float | None = 1 / 3          # None: OMPL's default
 
 

@@ -214,4 +214,4 @@ def test_the_portfolio_is_the_same_across_processes():
             for _ in range(2)]
     assert outs[0] == outs[1]
     planner, iterations, _ = json.loads(outs[0])
-    assert planner in ("rrtconnect", "bkpiece") and iterations > 500         # past RRTConnect's first slice
+    assert planner == "bkpiece" and iterations > 500         # past RRTConnect's first slice
