@@ -27,6 +27,16 @@ from nhplan.vehicles import Vehicle
 from nhplan.world import World
 
 
+def _rectangles(corners):
+    """Shapely polygons of ``(N, 4, 2)`` corners, built from one ragged array (the same polygons
+    as ``shapely.polygons(corners)``, closed, with the same coordinates, a few times faster)."""
+    import shapely
+    n = len(corners)
+    ring = np.concatenate([corners, corners[:, :1]], axis=1).reshape(-1, 2)
+    return shapely.from_ragged_array(shapely.GeometryType.POLYGON, np.ascontiguousarray(ring, dtype=float),
+                                     (np.arange(0, 5 * n + 1, 5), np.arange(n + 1)))
+
+
 class CollisionChecker:
     """Validity of vehicle states in a world.
 
@@ -234,7 +244,7 @@ class CollisionChecker:
                 out.append(("disc", poses[:, b, :2], body.radius))
             else:
                 corners = body.corners(poses[:, b])
-                out.append(("poly", shapely.polygons(corners), corners))
+                out.append(("poly", _rectangles(corners), corners))
         return out
 
     def exact_valid(self, states) -> np.ndarray:
@@ -400,26 +410,45 @@ def _at(S, nx, ny, x0, y0, inv, x, y):
     return S[i * nx + j]
 
 
+@njit(cache=True, nogil=True, inline="always")
+def _pose_free(poses, k, S, nx, ny, x0, y0, inv, bd, starts, dx, dy, r, m):
+    """Whether pose ``k`` of ``poses`` (n, bodies, 3) is free: each body's bounding disk first,
+    then its disks."""
+    for b in range(poses.shape[1]):
+        px, py, th = poses[k, b, 0], poses[k, b, 1], poses[k, b, 2]
+        c, s = np.cos(th), np.sin(th)
+        if _at(S, nx, ny, x0, y0, inv, px + bd[b, 0] * c, py + bd[b, 0] * s) > bd[b, 1] + m:
+            continue
+        for d in range(starts[b], starts[b + 1]):
+            if not _at(S, nx, ny, x0, y0, inv, px + dx[d] * c - dy[d] * s,
+                       py + dx[d] * s + dy[d] * c) > r[d] + m:
+                return False
+    return True
+
+
 @njit(cache=True, nogil=True)
 def _kernel_valid(poses, S, nx, ny, x0, y0, inv, bd, starts, dx, dy, r, m):
-    n, nb = poses.shape[0], poses.shape[1]
+    n = poses.shape[0]
     out = np.ones(n, dtype=np.bool_)
     for k in range(n):
-        for b in range(nb):
-            px, py, th = poses[k, b, 0], poses[k, b, 1], poses[k, b, 2]
-            c, s = np.cos(th), np.sin(th)
-            if _at(S, nx, ny, x0, y0, inv, px + bd[b, 0] * c, py + bd[b, 0] * s) > bd[b, 1] + m:
-                continue
-            hit = False
-            for d in range(starts[b], starts[b + 1]):
-                if not _at(S, nx, ny, x0, y0, inv, px + dx[d] * c - dy[d] * s,
-                           py + dx[d] * s + dy[d] * c) > r[d] + m:
-                    hit = True
-                    break
-            if hit:
-                out[k] = False
-                break
+        out[k] = _pose_free(poses, k, S, nx, ny, x0, y0, inv, bd, starts, dx, dy, r, m)
     return out
+
+
+@njit(cache=True, nogil=True)
+def _kernel_all_free(poses, S, nx, ny, x0, y0, inv, bd, starts, dx, dy, r, m, stride):
+    """Whether every pose of ``poses`` (n, bodies, 3) is free (the test of :func:`_kernel_valid`),
+    stopping at the first that is not: every ``stride``-th pose and the last first, then the
+    rest, so that a motion blocked part of the way along is refused after a few poses."""
+    n = poses.shape[0]
+    stride = max(1, stride)
+    if n and not _pose_free(poses, n - 1, S, nx, ny, x0, y0, inv, bd, starts, dx, dy, r, m):
+        return False
+    for phase in range(stride):
+        for k in range(phase, n - 1, stride):
+            if not _pose_free(poses, k, S, nx, ny, x0, y0, inv, bd, starts, dx, dy, r, m):
+                return False
+    return True
 
 
 @njit(cache=True, nogil=True)

@@ -5,6 +5,7 @@ import math
 import numpy as np
 import pytest
 import shapely
+from hypothesis import given, settings, strategies as st
 
 from nhplan.collision import CollisionChecker
 from nhplan.vehicles import Vehicle
@@ -134,3 +135,41 @@ def test_half_turn_is_checked_the_way_it_is_interpolated():
     S = segment_states(a, b, cc.vehicle.reach, 0.05)
     assert S[-1, 2] - S[0, 2] == pytest.approx(float(shorter_arc(np.pi)))
     assert cc.segment_free(a, b, cc.vehicle.reach, 0.05, 0.0) == bool(cc.valid(S, 0.0).all())
+
+
+@pytest.mark.parametrize("name", ["car", "truck-trailer", "car-2-trailers"])
+@pytest.mark.parametrize("stride", [1, 3, 4, 50])
+def test_the_early_exit_check_is_the_fast_check(world50, name, stride):
+    """_kernel_all_free (every stride-th pose first, stopping at the first hit) answers whether
+    every pose passes _kernel_valid, on runs of poses that pass and that fail anywhere."""
+    from nhplan.collision import _kernel_all_free, _kernel_valid
+    v = Vehicle.preset(name)
+    cc = CollisionChecker(world50, v)
+    rng = np.random.default_rng(stride)
+    starts, dx, dy, r, bd = cc._pack()
+    f = cc.field
+    args = (f.safe_flat, f.shape[1], f.shape[0], f.x0, f.y0, 1.0 / f.h, bd, starts, dx, dy, r, 0.1)
+    free = _random_states(v, 4000, rng)
+    free = free[cc.valid(free, 0.1)]
+    bad = _random_states(v, 4000, rng)
+    bad = bad[~cc.valid(bad, 0.1) & cc.within_limits(bad)]
+    seen = set()
+    for _ in range(300):
+        n = int(rng.integers(0, 12))
+        S = free[rng.integers(0, len(free), n)]
+        if n and rng.random() < 0.5:
+            S[rng.integers(0, n)] = bad[rng.integers(0, len(bad))]
+        poses = np.ascontiguousarray(v.body_poses(S)) if n else np.zeros((0, len(v.bodies), 3))
+        want = bool(_kernel_valid(poses, *args).all())
+        assert _kernel_all_free(poses, *args, stride) == want
+        seen.add(want)
+    assert seen == {True, False}
+
+
+@settings(max_examples=50, deadline=None)
+@given(st.integers(0, 40), st.integers(0, 10_000))
+def test_rectangles_are_shapelys_polygons(n, seed):
+    from nhplan.collision import _rectangles
+    c = np.random.default_rng(seed).uniform(-100, 100, (n, 4, 2))
+    got = _rectangles(c)
+    assert len(got) == n and all(shapely.equals_exact(got, shapely.polygons(c), 0.0))

@@ -57,3 +57,30 @@ def test_the_compiled_iteration_has_the_numpy_fixed_point(seed, k, T):
     rhs = lambda t, y: chain.rhs(y, C.chebval(2 * t / T - 1, coef))
     dop = solve_ivp(rhs, (0.0, T), q0, method="DOP853", rtol=1e-12, atol=1e-12).y[:, -1]
     assert np.allclose(q, dop, rtol=0, atol=1e-8)
+
+
+@settings(max_examples=25, deadline=None)
+@given(seed=st.integers(0, 10_000), k=st.integers(0, len(CHAINS) - 1), n=st.integers(1, 12),
+       iters=st.sampled_from([12, 40]))
+def test_runs_of_constant_inputs_in_one_call_are_the_pieces_one_by_one(seed, k, n, iters):
+    """_picard_pieces (a run of constant-input pieces in one compiled call) gives, bit for bit,
+    what _picard gives piece after piece, each from the end of the one before; with few
+    iterations some pieces do not contract and are halved the same way."""
+    from nhplan.steering.chained import _picard_pieces
+    chain = CHAINS[k]
+    rng = np.random.default_rng(seed)
+    q0 = _start(chain, rng)
+    ends = np.r_[0.0, np.cumsum(rng.uniform(0.2, 4.0, n))]
+    pieces = [(a, b, np.array([[rng.choice([-1.0, 1.0]), rng.uniform(-0.1, 0.1)]]))
+              for a, b in zip(ends[:-1], ends[1:])]
+    if n > 3:                       # a piece of varying inputs inside the run: it breaks the run
+        pieces[2] = (pieces[2][0], pieces[2][1], np.array([[1.0, 0.02], [0.1, 0.01]]))
+    sol, q = _picard_pieces(chain.rhs, q0, pieces, nodes=40, iters=iters)
+    ref, r = [], q0
+    for a, b, coef in pieces:
+        part, r = _picard(chain.rhs, r, a, b, coef, iters=iters, nodes=40)
+        ref += part
+    assert np.array_equal(q, r)
+    assert len(sol) == len(ref)
+    for (a, b, c), (ra, rb, rc) in zip(sol, ref):
+        assert a == ra and b == rb and np.array_equal(c, rc)

@@ -179,9 +179,23 @@ def _closed_form(chain, space, start, goal, step, tol) -> _Trace:
     return tr
 
 
+def _joined_linspace(a, b, k):
+    """``np.linspace(a[j], b[j], k[j])`` for every j, joined, each after the first without its
+    first point (the one before's last): the same floats as the loop, in one pass."""
+    k = np.asarray(k, dtype=np.int64)
+    seg = np.repeat(np.arange(len(k)), k)
+    i = np.arange(len(seg)) - np.repeat(np.cumsum(k) - k, k)
+    step = (b - a) / (k - 1)
+    T = a[seg] + i * step[seg]
+    T[np.cumsum(k) - 1] = b                 # linspace's last point is its end exactly
+    keep = np.ones(len(T), dtype=bool)
+    keep[(np.cumsum(k) - k)[1:]] = False
+    return T[keep]
+
+
 def _integrated(chain, space, start, goal, step) -> _Trace:
     """The true kinematics integrated from ``start`` with every piece's inputs in turn."""
-    from nhplan.steering.chained import _picard
+    from nhplan.steering.chained import _picard_pieces
     from nhplan.steering.sinusoid import chebyshev_at
     rhs = space.chain.rhs
     q = np.asarray(start, dtype=float)
@@ -190,9 +204,15 @@ def _integrated(chain, space, start, goal, step) -> _Trace:
     for piece in chain.pieces:
         nodes = getattr(piece, "picard_nodes", None)
         guess = getattr(piece, "states_near", None)     # a driven run's own states: fewer iterations
-        for a, b, coef in piece.path.input_pieces():
-            sol, q = _picard(rhs, q, a, b, coef, nodes=nodes, guess=guess)
-            segs += [(qa + off, qb + off, cc, (a + off, b + off, coef)) for qa, qb, cc in sol]
+        ins = piece.path.input_pieces()
+        sol, q = _picard_pieces(rhs, q, ins, nodes=nodes, guess=guess)
+        # each solved interval's input: the piece's own (a halved piece's halves share it)
+        k = 0
+        for qa, qb, cc in sol:
+            while qa >= ins[k][1] and k + 1 < len(ins):
+                k += 1
+            a, b, coef = ins[k]
+            segs.append((qa + off, qb + off, cc, (a + off, b + off, coef)))
         off += piece.duration
 
     states = [(qa, qb, cc) for qa, qb, cc, _ in segs]
@@ -211,7 +231,7 @@ def _integrated(chain, space, start, goal, step) -> _Trace:
     coarse = chebyshev_at(states, (qa[:, None] + (qb - qa)[:, None] * np.linspace(0.0, 1.0, 17)).ravel(), space.n)
     motion = np.r_[space.vehicle.motion_bound(coarse), 0.0].reshape(len(states), 17)[:, :16].sum(axis=1)
     K = np.minimum(MAX_SEGMENT_SAMPLES, np.ceil(1.3 * motion / step)).astype(int) + 2
-    T = np.concatenate([np.linspace(a, b, k)[1 if j else 0:] for j, (a, b, k) in enumerate(zip(qa, qb, K))])
+    T = _joined_linspace(qa, qb, K)
     P = chebyshev_at(states, T, space.n)
     U = inputs_at(0.5 * (T[1:] + T[:-1]))
     gear_i = np.where(U[:, 0] >= 0, 1, -1)

@@ -29,7 +29,8 @@ Heuristic
 Goal
     a node within ``tol_xy`` / ``tol_ang`` of the goal arriving straight, or one from which the
     analytic expansion reaches the goal's pose (a Dubins curve and a straight final approach in one
-    gear, the trailers dragged along and ending within ``tol_ang`` of theirs). Such a candidate's
+    gear, the trailers dragged along and ending within ``tol_ang`` of theirs; tried from every
+    ``expand_every``-th node within ``expand_radius`` of the goal). Such a candidate's
     path is made drivable with a continuous steering angle and bent onto the goal exactly
     (:func:`drivable`); a candidate that cannot be is refused and the search goes on. The
     analytic expansion straight from the start is tried first and kept aside: the search's own
@@ -49,9 +50,13 @@ from numba import njit
 from numba import types
 from numba.typed import Dict
 
-from nhplan.collision import _kernel_valid
+from nhplan.collision import _kernel_all_free
 from nhplan.steering._kernels import DUBINS_TYPES, dubins_solve, rs_length, sample_segments
 from nhplan.steering._kernels import train_rates as _rates
+
+#: the fast check of a motion looks at every FREE_STRIDE-th state first (and the last), then at
+#: the rest: a blocked motion is refused after a few (the same answer, sooner)
+FREE_STRIDE = 4
 
 #: the most cells of the heuristic's 2-D grid (a city-sized map gets coarser cells)
 HEURISTIC_CELLS = 1_000_000
@@ -59,8 +64,10 @@ HEURISTIC_CELLS = 1_000_000
 #: after this many candidates refused, the search's goal tolerance shrinks by TIGHTEN (to MIN_TOL)
 TIGHTEN_EVERY, TIGHTEN, MIN_TOL = 10, 0.6, math.radians(0.5)
 
-#: the analytic expansion's straight final approach forwards, in multiples of the one backwards
-FORWARD_APPROACH = 2.0
+#: the analytic expansion's straight final approaches forwards after the longest (1 + N times
+#: the train's length), in multiples of the train's length, tried longest first: the longer, the
+#: straighter the trailers arrive, the shorter, the nearer the goal the expansion still fits
+FORWARD_APPROACHES = (2.0, 1.0, 0.5)
 
 #: expansions the search may spend looking for a path shorter than the start's analytic expansion
 START_PATIENCE = 20_000
@@ -83,7 +90,7 @@ class SearchConfig:
     switch_cost: float = 8.0
     curv_change_cost: float = 1.0
     weight: float = 2.0
-    expand_every: int = 4
+    expand_every: int = 2
     expand_radius: float = 20.0
     approach: float | None = None
     ramp: float = 1.0
@@ -208,11 +215,7 @@ def _free(states, hitches, hitch_lim, S, nx, ny, x0, y0, inv, bd, starts, dx, dy
                 return False
             prev = states[k, 3 + i]
     _poses(states, hitches, poses)
-    ok = _kernel_valid(poses[:M], S, nx, ny, x0, y0, inv, bd, starts, dx, dy, r, margin)
-    for k in range(M):
-        if not ok[k]:
-            return False
-    return True
+    return _kernel_all_free(poses[:M], S, nx, ny, x0, y0, inv, bd, starts, dx, dy, r, margin, FREE_STRIDE)
 
 
 @njit(cache=True)
@@ -345,7 +348,7 @@ def _tail(s, c2, l2, goal, hitches, r_h, ds, tol_ang, hitch_lim, S, nx, ny, x0, 
     # a corner fails here (the train's check below checks the car again: the same outcome)
     cp = np.empty((M, 1, 3))                     # the car alone: body 0 of the kernel's bodies
     cp[:, 0, :] = car
-    if not _kernel_valid(cp, S, nx, ny, x0, y0, inv, bd, starts, dx, dy, rr, margin).all():
+    if not _kernel_all_free(cp, S, nx, ny, x0, y0, inv, bd, starts, dx, dy, rr, margin, FREE_STRIDE):
         return False, empty, np.empty(0), np.empty(0)
     out = np.empty((M, m))
     curv = np.empty(M)
@@ -389,23 +392,30 @@ def _expand_to_goal(s, goal, hitches, r_h, ds, approach, tol_ang, hitch_lim, S, 
     s to a pose on the goal's heading line, then straight onto the goal (forwards from behind it,
     or backwards from ahead of it, the Dubins curve driven backwards: the wheels end straight, as
     the goal's are), the trailers dragged along. A Dubins curve, not a Reeds-Shepp one: a tail
-    with a manoeuvre of its own is the search's to find. The shorter of the two that passes
-    :func:`_tail`: (ok, states, gear, curvature)."""
+    with a manoeuvre of its own is the search's to find. Forwards, the approach is (1 + N) times
+    the train's length, else the longest of :data:`FORWARD_APPROACHES` that passes: a train
+    already in the goal's corridor less than twice its length from the goal has no room for a
+    longer one (a Dubins curve to a point behind it turns round; on the 8 m L with three
+    trailers the search expanded 1,296 nodes to the goal where it now expands 30). The shorter
+    of the forward and the backward tail that passes :func:`_tail`: (ok, states, gear,
+    curvature)."""
     m = len(s)
     best_len = np.inf
     res = (False, np.empty((0, m)), np.empty(0), np.empty(0))
     c, sn = math.cos(goal[2]), math.sin(goal[2])
     seg = np.zeros(3)
     N = m - 3
-    for t in range(3):
+    n_fw = 1 + len(FORWARD_APPROACHES)
+    for t in range(n_fw + 1):
         # forwards the trailers line up behind the car as it drives straight (the longer the
         # approach, the closer: a train of N trailers aligns its last like (s/d)^(N-1) e^(-s/d)),
-        # backwards they fan out: a shorter straight. A long approach forwards is tried first
-        # and kept when it passes (the trailers end straightest)
-        gr = -1.0 if t == 1 else 1.0
-        D = approach * ((1.0 + N) if t == 0 else (1.0 if t == 1 else FORWARD_APPROACH))
-        if t == 2 and res[0] and res[2][-1] > 0:
-            break
+        # backwards they fan out: a shorter straight. The forward approaches are tried longest
+        # first and the first that passes is kept (the trailers end straightest); the last try
+        # is backwards
+        gr = -1.0 if t == n_fw else 1.0
+        D = approach * ((1.0 + N) if t == 0 else (1.0 if t == n_fw else FORWARD_APPROACHES[t - 1]))
+        if 0 < t < n_fw and res[0]:
+            continue
         px, py = goal[0] - gr * D * c, goal[1] - gr * D * sn
         flip = 0.0 if gr > 0 else math.pi      # backwards: a forward curve of the reversed car
         typ, L = dubins_solve(s[0], s[1], s[2] + flip, px, py, goal[2] + flip, r_h, seg)
@@ -644,12 +654,15 @@ def _search_steps(cc, vehicle, start, goal, *, margin, deadline, cfg, shared=Non
     f = cc.field
     fargs = (f.safe_flat, f.shape[1], f.shape[0], f.x0, f.y0, 1.0 / f.h, bd, starts, dx, dy, rr, float(margin))
     cap = cfg.max_nodes
+    # the node arrays uninitialised (the kernel writes each node as it makes it; filling 600,000
+    # entries costs more than a short search), the root's entries set
     X = np.empty((cap, m))
-    parent = np.full(cap, -1, dtype=np.int64)
-    gear = np.zeros(cap, dtype=np.int64)
-    cidx = np.zeros(cap, dtype=np.int64)
-    g = np.zeros(cap)
+    parent = np.empty(cap, dtype=np.int64)
+    gear = np.empty(cap, dtype=np.int64)
+    cidx = np.empty(cap, dtype=np.int64)
+    g = np.empty(cap)
     hk, hv = np.empty(cap), np.empty(cap, dtype=np.int64)
+    parent[0], gear[0], cidx[0], g[0] = -1, 0, 0, 0.0
     X[0] = s0
     counters = np.array([1, 0, 0], dtype=np.int64)
     counters[1] = _heap_push(hk, hv, 0, 0.0, 0)

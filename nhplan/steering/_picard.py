@@ -63,6 +63,32 @@ def picard_fixed_point(q0, U, h, Qint, Q, sc, hitch, l, front, tol, iters):
     return False
 
 
+@njit(cache=True, nogil=True)
+def picard_runs(q0, U, h, Qint, Q, sc, hitch, l, front, tol, iters, from_start):
+    """Pieces of constant inputs in turn, each from the end of the one before (the first from
+    ``q0``): piece ``k`` has inputs ``U[k]`` (2,) for half its duration ``h[k]``, and its nodes'
+    states ``Q[k]`` ``(M, n)`` hold its first iterate (``from_start``: the piece's start state at
+    every node, set here) and get its solution (in place), as :func:`picard_fixed_point` gives
+    them piece by piece. Returns how many pieces converged before the first that did not
+    (``len(h)`` when all did): the caller halves that one."""
+    K, M, n = Q.shape
+    q = q0.copy()
+    Ub = np.empty((M, 2))
+    for k in range(K):
+        if from_start:
+            for i in range(M):
+                for j in range(n):
+                    Q[k, i, j] = q[j]
+        for i in range(M):
+            Ub[i, 0] = U[k, 0]
+            Ub[i, 1] = U[k, 1]
+        if not picard_fixed_point(q, Ub, h[k], Qint, Q[k], sc, hitch, l, front, tol, iters):
+            return k
+        for j in range(n):
+            q[j] = Q[k, M - 1, j]
+    return K
+
+
 def warm_up():
     """Load (or compile) the kernel."""
     picard_fixed_point(np.zeros(4), np.zeros((3, 2)), 0.5, np.eye(3), np.zeros((3, 4)), 3, np.zeros(0), 1.0,

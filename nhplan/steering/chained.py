@@ -305,6 +305,65 @@ def _picard(rhs, q0, a, b, coef, tol: float = 1e-14, iters: int = 40, depth: int
     return out, q
 
 
+#: :func:`~nhplan.steering.sinusoid.trim`'s default threshold
+TRIM_REL = 1e-17
+
+
+def _picard_pieces(rhs, q0, pieces, nodes: int | None = None, guess=None, tol: float = 1e-14,
+                   iters: int = 40):
+    """:func:`_picard` over ``pieces`` ``[(a, b, coef)]`` in turn, each from the end of the one
+    before: ``(solution, end state)`` with the solutions of all of them in one list. Runs of
+    constant inputs (``coef`` of one row) go to the compiled kernel in one call
+    (:func:`nhplan.steering._picard.picard_runs`: the same iteration from the same first iterate,
+    so the same result without a Python call per piece); any other piece, and one that does not
+    contract, to :func:`_picard`."""
+    from nhplan.steering.sinusoid import _M, _ops
+    spec = _kernel_spec(rhs)
+    q = np.asarray(q0, dtype=float)
+    out = []
+    i = 0
+    while i < len(pieces):
+        j = i
+        while spec is not None and j < len(pieces) and pieces[j][2].shape[0] == 1:
+            j += 1
+        if j - i < 2:                     # not a run: one piece as before
+            a, b, coef = pieces[i]
+            sol, q = _picard(rhs, q, a, b, coef, tol, iters, nodes=nodes, guess=guess)
+            out += sol
+            i += 1
+            continue
+        from nhplan.steering._picard import picard_runs
+        s01, Vinv, Qint = _ops(nodes or _M)
+        run = pieces[i:j]
+        a = np.array([p[0] for p in run])
+        b = np.array([p[1] for p in run])
+        U = np.ascontiguousarray(np.concatenate([p[2] for p in run]), dtype=float)
+        M = len(s01)
+        if guess is None:           # each piece's first iterate: its own start (set by the kernel)
+            Q = np.empty((len(run), M, len(q)))
+        else:
+            times = (a[:, None] + (b - a)[:, None] * s01[None, :]).ravel()
+            Q = np.ascontiguousarray(np.array(guess(times), dtype=float).reshape(len(run), M, len(q)))
+        done = picard_runs(q, U, 0.5 * (b - a), Qint, Q, *spec, tol, iters, guess is None)
+        if done:
+            # every converged piece's coefficients at once, each trimmed as trim() does
+            coef = np.matmul(Vinv, Q[:done])
+            mag = np.abs(coef).max(axis=2)
+            big = mag > TRIM_REL * np.maximum(mag.max(axis=1), 1e-300)[:, None]
+            keep = np.where(big.any(axis=1), M - np.argmax(big[:, ::-1], axis=1), 1)
+            for k in range(done):
+                out.append((a[k], b[k], coef[k, :keep[k]]))
+        if done:
+            q = Q[done - 1, -1].copy()
+        i += done
+        if done < len(run):               # does not contract: _picard halves it
+            aa, bb, coef = run[done]
+            sol, q = _picard(rhs, q, aa, bb, coef, tol, iters, nodes=nodes, guess=guess)
+            out += sol
+            i += 1
+    return out, q
+
+
 def _kernel_spec(rhs):
     """The compiled kernel's description of ``rhs`` (``(steering column, hitches, wheelbase,
     front)``, see :func:`nhplan.steering._picard.picard_fixed_point`) when it is the kinematics of

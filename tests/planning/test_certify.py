@@ -4,6 +4,7 @@ import math
 
 import numpy as np
 import pytest
+from hypothesis import given, settings, strategies as st
 
 from nhplan.collision import CollisionChecker
 from nhplan.planning.certify import certify
@@ -143,3 +144,14 @@ def test_the_motion_bound_never_overstates_a_clearance(open_field):
         filled += int((~np.isnan(clr.exact)).sum())
         total += len(S)
     assert filled < total / 2           # it did not simply compute every sample
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.lists(st.tuples(st.floats(0.0, 50.0), st.floats(1e-6, 5.0), st.integers(2, 60)), min_size=1, max_size=30))
+def test_joined_linspace_is_the_loop_of_linspaces(segs):
+    from nhplan.planning.certify import _joined_linspace
+    a = np.array([s[0] for s in segs])
+    b = a + np.array([s[1] for s in segs])
+    k = np.array([s[2] for s in segs])
+    ref = np.concatenate([np.linspace(x, y, z)[1 if j else 0:] for j, (x, y, z) in enumerate(zip(a, b, k))])
+    assert np.array_equal(_joined_linspace(a, b, k), ref)

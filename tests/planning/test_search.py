@@ -268,23 +268,26 @@ def test_a_restart_whose_search_finds_nothing_ends_there(monkeypatch):
 
 
 def test_a_second_grid_finds_the_corridor_the_standard_one_shuts():
-    """A generated L corridor (not tuned on) where the standard grid's closed cells shut the only
-    way round for three long trailers: it runs out; the portfolio's finer grid, interleaved with
-    it, answers, exactly on the goal and free. Where the standard grid answers, the portfolio
-    gives its answer."""
+    """A generated U corridor (not tuned on: seed 702 of benchmarks/bench_trailer_fresh.py, the
+    one of 200 seeds where this happens) where the standard grid's closed cells shut the only way
+    round for one trailer: it runs out; the portfolio's finer grid, interleaved with it, answers,
+    exactly on the goal and free. Where the standard grid answers, the portfolio gives its
+    answer."""
     from nhplan.planning.search import PORTFOLIO, train_search_portfolio
-    v = vehicle_from_spec({"model": "trailers", "wheelbase": 2.6, "min_turning_radius": 4.017148193408833,
+    v = vehicle_from_spec({"model": "trailers", "wheelbase": 2.6, "min_turning_radius": 5.2877962142342465,
                            "length": 4.5, "width": 1.8, "rear_overhang": 0.9,
-                           "trailers": [{"hitch": 3.488462826576132, "length": 3.0, "width": 1.6,
-                                         "rear_overhang": 0.7}] * 3})
-    width, cx = 8.10245951015604, 21.077237782710526
+                           "trailers": [{"hitch": 3.081255600339564, "length": 3.0, "width": 1.6,
+                                         "rear_overhang": 0.7}]})
+    width, island, top = 6.978669729674113, 2.098576469140218, 19.055915928488446
     import shapely
-    walls = [[(0, 0), (60, 0), (60, 3), (0, 3)], [(0, 3 + width), (cx, 3 + width), (cx, 60), (0, 60)],
-             [(cx + width, 3), (60, 3), (60, 60), (cx + width, 60)]]
-    cc = CollisionChecker(nhplan.World((0, 0, 60, 60), [shapely.Polygon(p) for p in walls]), v)
-    s0 = v.complete_state([14.0, 3 + 0.5 * width, 0.0])
-    g0 = v.complete_state([cx + 0.5 * width, 40.0, math.pi / 2])
-    capped = [replace(c, max_nodes=40_000) for c in PORTFOLIO]
+    walls = [[(0, 0), (70, 0), (70, 3), (0, 3)],
+             [(0, 3 + width), (45, 3 + width), (45, 3 + width + island), (0, 3 + width + island)],
+             [(0, top), (70, top), (70, top + 3), (0, top + 3)],
+             [(45 + width + 2, 3), (70, 3), (70, top), (45 + width + 2, top)]]
+    cc = CollisionChecker(nhplan.World((0, 0, 70, top + 3), [shapely.Polygon(p) for p in walls]), v)
+    s0 = v.complete_state([12.0, 3 + 0.5 * width, 0.0])
+    g0 = v.complete_state([14.0, 3 + width + island + 0.5 * width, math.pi])
+    capped = [replace(c, max_nodes=3_000) for c in PORTFOLIO]
     alone = train_search(cc, v, s0, g0, margin=0.15, cfg=capped[0])
     assert alone.status == "no path"
     r = train_search_portfolio(cc, v, s0, g0, margin=0.15, cfgs=capped)
@@ -298,3 +301,32 @@ def test_a_second_grid_finds_the_corridor_the_standard_one_shuts():
     one = train_search(cc2, v2, a0, b0, margin=0.15)
     both = train_search_portfolio(cc2, v2, a0, b0, margin=0.15)
     assert both.grid == 0 and np.array_equal(one.states, both.states)
+
+
+@pytest.mark.parametrize("n", [2, 3])
+def test_the_analytic_expansion_fits_near_the_goal_in_a_corridor(n):
+    """A train 11 m behind its goal in a straight corridor 7 m wide, on the goal's line: the
+    expansion's straight final approach of the train's length fits (one of the train's length,
+    or of twice it or more, would start behind the train: a turn round the corridor, which the
+    walls refuse), and it reaches the goal's pose with the trailers on its heading."""
+    import shapely
+    from nhplan.planning.search import LIMIT_SHARE, _expand_to_goal
+    v = _train(n, hitch=3.0)
+    w = nhplan.World((0, 0, 80, 13), [shapely.box(0, 0, 80, 3), shapely.box(0, 10, 80, 13)])
+    cc = CollisionChecker(w, v)
+    m = 3 + n
+    s = v.complete_state([49.0, 6.5, 0.0])[:m]
+    goal = v.complete_state([60.0, 6.5, 0.0])[:m]
+    hitches = np.array(v.hitches)
+    kmax = math.tan(LIMIT_SHARE * v.max_steer) / v.wheelbase
+    starts, dx, dy, rr, bd = cc._pack()
+    f = cc.field
+    fargs = (f.safe_flat, f.shape[1], f.shape[0], f.x0, f.y0, 1.0 / f.h, bd, starts, dx, dy, rr, 0.15)
+    approach = float(hitches.sum())
+    assert approach < 11.0 < 2 * approach           # the longer approaches start behind the train
+    ok, states, gear, curv = _expand_to_goal(s, goal, hitches, 1 / kmax, 0.25, approach, math.radians(6.0),
+                                             LIMIT_SHARE * v.max_hitch_angle, *fargs)
+    assert ok and (gear > 0).all()
+    assert np.abs(states[-1, :3] - goal[:3]).max() < 1e-9
+    assert np.abs(states[-1, 3:] - goal[3:]).max() < math.radians(6.0)
+    assert cc.exact_valid(states).all()
