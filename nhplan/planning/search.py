@@ -705,6 +705,11 @@ def _search_steps(cc, vehicle, start, goal, *, margin, deadline, cfg, shared=Non
             # goal exactly, and free; else the search goes on (the node is closed already)
             states, G, C = _path_to(node, status, X, parent, gear, cidx, curvs, hitches, n_sub, ds, s0, gl, r_h,
                                     approach, tol_ang, hitch_lim, fargs)
+            if fallback is not None and \
+                    np.hypot(*np.diff(states[:, :2], axis=0).T).sum() > _length(fallback) + 1e-9:
+                # the bend keeps a path's steps (its length): one longer than the start's
+                # expansion would not replace it, so it need not be bent
+                return result(None, True)
             smooth = drivable(states, G, C, **smoothing, free=free)
             if smooth is not None:
                 return result(smooth, status == 2)
