@@ -326,11 +326,16 @@ def field_key(world, h: float, band: float) -> str:
     return d.hexdigest()
 
 
+def _digest(values) -> str:
+    """The SHA-256 of an array's bytes, read in place (``tobytes`` would copy a city's field)."""
+    import hashlib
+    return hashlib.sha256(memoryview(np.ascontiguousarray(values)).cast("B")).hexdigest()
+
+
 def cached_field(world, h: float, band: float) -> "ClearanceField":
     """The field from the disk cache when a valid entry is there (its key, shape, type and
     checksum all match; anything else is rebuilt and the entry replaced), else built (and stored
     when it has at least ``CACHE_MIN_POINTS`` points)."""
-    import hashlib
     root = field_cache_dir()
     ny, nx = field_shape(world.bounds, h)
     if root is None or ny * nx < CACHE_MIN_POINTS:
@@ -342,7 +347,7 @@ def cached_field(world, h: float, band: float) -> "ClearanceField":
             values = z["values"]
             dtype = np.float32 if _lattice_factor(world, h) else np.float64
             ok = (str(z["key"]) == key and values.dtype == dtype and values.shape == (ny, nx)
-                  and str(z["checksum"]) == hashlib.sha256(values.tobytes()).hexdigest())
+                  and str(z["checksum"]) == _digest(values))
         if ok:
             return ClearanceField(world, h, band, values=values)
     except Exception:   # noqa: BLE001 - unreadable, truncated or foreign: a bad entry is rebuilt
@@ -353,7 +358,7 @@ def cached_field(world, h: float, band: float) -> "ClearanceField":
         tmp = f"{path}.{os.getpid()}.tmp"
         with open(tmp, "wb") as fh:
             np.savez(fh, values=f.values, key=np.array(key),
-                     checksum=np.array(hashlib.sha256(f.values.tobytes()).hexdigest()))
+                     checksum=np.array(_digest(f.values)))
         os.replace(tmp, path)          # atomic: a reader sees the old entry or the new, never half
     except OSError:
         pass                           # a read-only or full disk: the cache is an optimisation

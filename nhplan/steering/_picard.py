@@ -93,3 +93,5 @@ def warm_up():
     """Load (or compile) the kernel."""
     picard_fixed_point(np.zeros(4), np.zeros((3, 2)), 0.5, np.eye(3), np.zeros((3, 4)), 3, np.zeros(0), 1.0,
                        False, 1e-14, 2)
+    picard_runs(np.zeros(4), np.zeros((1, 2)), np.full(1, 0.5), np.eye(3), np.zeros((1, 3, 4)), 3, np.zeros(0),
+                1.0, False, 1e-14, 2, True)
