@@ -69,6 +69,10 @@ TIGHTEN_EVERY, TIGHTEN, MIN_TOL = 10, 0.6, math.radians(0.5)
 #: straighter the trailers arrive, the shorter, the nearer the goal the expansion still fits
 FORWARD_APPROACHES = (2.0, 1.0, 0.5)
 
+#: a refused candidate counts as this many expansions of a chunk (:func:`train_search_portfolio`
+#: interleaves counted work): the bend's solves on a refusal take about as long as 500 expansions
+REFUSAL_WORK = 500
+
 #: expansions the search may spend looking for a path shorter than the start's analytic expansion
 START_PATIENCE = 20_000
 
@@ -693,9 +697,12 @@ def _search_steps(cc, vehicle, start, goal, *, margin, deadline, cfg, shared=Non
         return SearchResult("solved", smooth.P, smooth.G, smooth.C, driven=smooth,
                             expansions=int(counters[2]), nodes=int(counters[0]),
                             time=time.perf_counter() - t0, expanded_to_goal=status2, refused=refused)
+    budget = cfg.chunk          # the work left in this chunk: expansions, and REFUSAL_WORK a refusal
     while True:
+        done_before = counters[2]
         status, node = _search_chunk(X[0], *args, X, parent, gear, cidx, g, hk, hv, counters, best, closed,
-                                     cfg.chunk)
+                                     max(1, budget))
+        budget -= counters[2] - done_before
         fallback = shared.get("fallback")
         if fallback is not None and (status < 0 or counters[2] > START_PATIENCE
                                      or time.perf_counter() > deadline):
@@ -721,6 +728,12 @@ def _search_steps(cc, vehicle, start, goal, *, margin, deadline, cfg, shared=Non
             if time.perf_counter() > deadline:
                 return SearchResult("timeout", expansions=int(counters[2]), nodes=int(counters[0]),
                                     time=time.perf_counter() - t0, refused=refused)
+            # a refusal is work too (the bend's solves): a search whose candidates keep being
+            # refused yields its turn like one that expands, so a portfolio's other grids get theirs
+            budget -= REFUSAL_WORK
+            if budget <= 0:
+                budget = cfg.chunk
+                yield
             continue
         if status < 0:
             return SearchResult("no path", expansions=int(counters[2]), nodes=int(counters[0]),
@@ -728,6 +741,7 @@ def _search_steps(cc, vehicle, start, goal, *, margin, deadline, cfg, shared=Non
         if time.perf_counter() > deadline:
             return SearchResult("timeout", expansions=int(counters[2]), nodes=int(counters[0]),
                                 time=time.perf_counter() - t0, refused=refused)
+        budget = cfg.chunk
         yield
 
 

@@ -267,7 +267,7 @@ def test_a_restart_whose_search_finds_nothing_ends_there(monkeypatch):
     assert r.stats["restarts_unsearched"] == [2] and not calls
 
 
-def test_a_second_grid_finds_the_corridor_the_standard_one_shuts():
+def test_a_second_grid_finds_the_corridor_the_standard_one_shuts(monkeypatch):
     """A generated U corridor (not tuned on: seed 702 of benchmarks/bench_trailer_fresh.py, the
     one of 200 seeds where this happens) where the standard grid's closed cells shut the only way
     round for one trailer: it runs out; the portfolio's finer grid, interleaved with it, answers,
@@ -293,6 +293,20 @@ def test_a_second_grid_finds_the_corridor_the_standard_one_shuts():
     r = train_search_portfolio(cc, v, s0, g0, margin=0.15, cfgs=capped)
     assert r.status == "solved" and r.grid == 1
     assert cc.exact_valid(r.states[:, :-1]).all() and np.abs(r.states[-1, :-1] - g0).max() < 1e-9
+    # uncapped, the standard grid reaches candidate after candidate that the bend refuses; a
+    # refusal counts as work (REFUSAL_WORK), so it yields its turn after a chunk's worth of
+    # refusals and the finer grid answers (when refusals did not count, the standard grid kept the
+    # turn through every refusal: this plan timed out)
+    import nhplan.planning.search as S
+    bends = []
+    real = S.drivable
+    monkeypatch.setattr(S, "drivable", lambda *a, **k: bends.append(1) or real(*a, **k))
+    steps = S._search_steps(cc, v, s0, g0, margin=0.15, deadline=math.inf, cfg=PORTFOLIO[0])
+    next(steps)                                   # the first chunk: it yields
+    assert 2 <= len(bends) <= 1 + PORTFOLIO[0].chunk // S.REFUSAL_WORK + 1
+    steps.close()
+    u = train_search_portfolio(cc, v, s0, g0, margin=0.15)
+    assert u.status == "solved" and u.grid == 1 and np.array_equal(u.states, r.states)
     # a corridor the standard grid answers: the same path
     w, (sx, sy), (gx, gy) = _l_corridor(7.0, 1)
     v2 = _train(2)
