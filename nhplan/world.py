@@ -332,6 +332,37 @@ def _digest(values) -> str:
     return hashlib.sha256(memoryview(np.ascontiguousarray(values)).cast("B")).hexdigest()
 
 
+#: a cache entry: this tag, the key (64 hex digits), the values' SHA-256 (64), then the values as
+#: a ``.npy`` array (read with one ``fromfile``: a zip archive copied them through Python)
+_ENTRY_TAG = b"nhplan-field-3\n"
+
+
+def _write_entry(path, key: str, values) -> None:
+    """Write a cache entry atomically (a reader sees the old entry or the new, never half)."""
+    tmp = f"{path}.{os.getpid()}.tmp"
+    with open(tmp, "wb") as fh:
+        fh.write(_ENTRY_TAG + key.encode() + _digest(values).encode())
+        np.lib.format.write_array(fh, np.ascontiguousarray(values), allow_pickle=False)
+    os.replace(tmp, path)
+
+
+def _read_entry(path, key: str, shape, dtype):
+    """The values of a cache entry when its tag, key, shape, type and checksum all match, else
+    None (a missing, truncated, foreign or tampered entry)."""
+    try:
+        with open(path, "rb") as fh:
+            head = fh.read(len(_ENTRY_TAG) + 128)
+            if head[:len(_ENTRY_TAG)] != _ENTRY_TAG or head[len(_ENTRY_TAG):len(_ENTRY_TAG) + 64] != key.encode():
+                return None
+            values = np.lib.format.read_array(fh, allow_pickle=False)
+    except Exception:   # noqa: BLE001 - unreadable or truncated: a bad entry is rebuilt
+        return None
+    if values.dtype != dtype or values.shape != tuple(shape) or \
+            head[len(_ENTRY_TAG) + 64:].decode("ascii", "replace") != _digest(values):
+        return None
+    return values
+
+
 def cached_field(world, h: float, band: float) -> "ClearanceField":
     """The field from the disk cache when a valid entry is there (its key, shape, type and
     checksum all match; anything else is rebuilt and the entry replaced), else built (and stored
@@ -341,25 +372,15 @@ def cached_field(world, h: float, band: float) -> "ClearanceField":
     if root is None or ny * nx < CACHE_MIN_POINTS:
         return ClearanceField(world, h, band)
     key = field_key(world, h, band)
-    path = os.path.join(root, key + ".npz")
-    try:
-        with np.load(path, allow_pickle=False) as z:
-            values = z["values"]
-            dtype = np.float32 if _lattice_factor(world, h) else np.float64
-            ok = (str(z["key"]) == key and values.dtype == dtype and values.shape == (ny, nx)
-                  and str(z["checksum"]) == _digest(values))
-        if ok:
-            return ClearanceField(world, h, band, values=values)
-    except Exception:   # noqa: BLE001 - unreadable, truncated or foreign: a bad entry is rebuilt
-        pass
+    path = os.path.join(root, key + ".field")
+    dtype = np.float32 if _lattice_factor(world, h) else np.float64
+    values = _read_entry(path, key, (ny, nx), dtype)
+    if values is not None:
+        return ClearanceField(world, h, band, values=values)
     f = ClearanceField(world, h, band)
     try:
         os.makedirs(root, exist_ok=True)
-        tmp = f"{path}.{os.getpid()}.tmp"
-        with open(tmp, "wb") as fh:
-            np.savez(fh, values=f.values, key=np.array(key),
-                     checksum=np.array(_digest(f.values)))
-        os.replace(tmp, path)          # atomic: a reader sees the old entry or the new, never half
+        _write_entry(path, key, f.values)
     except OSError:
         pass                           # a read-only or full disk: the cache is an optimisation
     return f

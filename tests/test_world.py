@@ -355,7 +355,7 @@ def test_field_cache_round_trip_and_refuses_a_bad_entry(tmp_path, monkeypatch):
     monkeypatch.setattr(W, "CACHE_MIN_POINTS", 10)
     w = random_world(2, size=20.0, n_rect=6, n_circ=2)
     f1 = W.cached_field(w, 0.1, 3.0)
-    files = list((tmp_path / "fields").glob("*.npz"))
+    files = list((tmp_path / "fields").glob("*.field"))
     assert len(files) == 1
     built = []
     monkeypatch.setattr(W.ClearanceField, "_build", lambda self, *a: built.append(1) or np.zeros(self.shape))
@@ -384,13 +384,23 @@ def test_tampered_cache_values_are_rebuilt(tmp_path, monkeypatch):
     monkeypatch.setattr(W, "CACHE_MIN_POINTS", 10)
     w = random_world(4, size=20.0, n_rect=6, n_circ=2)
     f1 = W.cached_field(w, 0.1, 3.0)
-    (path,) = (tmp_path / "fields").glob("*.npz")
-    with np.load(path) as z:
-        parts = {k: z[k] for k in z.files}
-    parts["values"] = parts["values"] + 1.0                  # an entry that claims more clearance
-    np.savez(path, **parts)
+    (path,) = (tmp_path / "fields").glob("*.field")
+    data = path.read_bytes()
+    # the same entry with every value 1 m larger (an entry that claims more clearance), its tag,
+    # key and checksum kept
+    head = len(data) - f1.values.nbytes
+    tampered = np.frombuffer(data[head:], dtype=f1.values.dtype) + 1.0
+    path.write_bytes(data[:head] + tampered.astype(f1.values.dtype).tobytes())
+    built = []
+    real = W.ClearanceField._build
+    monkeypatch.setattr(W.ClearanceField, "_build", lambda self, *a: built.append(1) or real(self, *a))
     f2 = W.cached_field(w, 0.1, 3.0)
-    assert np.array_equal(f2.values, f1.values)
+    assert built == [1] and np.array_equal(f2.values, f1.values)
+    # an entry for another key under this key's name (a foreign file) is rebuilt too
+    other = data.replace(W.field_key(w, 0.1, 3.0).encode(), b"0" * 64, 1)
+    path.write_bytes(other)
+    W.cached_field(w, 0.1, 3.0)
+    assert built == [1, 1]
 
 
 @settings(max_examples=40, deadline=None)
