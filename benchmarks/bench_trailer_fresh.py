@@ -11,8 +11,11 @@ every result certified by nhplan's certificate; the peer's states checked exactl
     git worktree add /tmp/before <rev>
     python benchmarks/bench_trailer_fresh.py --baseline /tmp/before            # seeds 600-623
     python benchmarks/bench_trailer_fresh.py --baseline /tmp/before --peer     # + Hybrid A*, 20 s
+    python benchmarks/bench_trailer_fresh.py --baseline /tmp/before --peer --docks --first 900 --count 12
 
-Writes benchmarks/results/trailer_fresh.md.
+With ``--docks``, loading bays instead (:func:`dock`: the truck with one trailer backed into a bay
+3.6-4.6 m wide placed at random in a yard's wall, pallets about). Writes
+benchmarks/results/trailer_fresh.md (trailer_docks.md with ``--docks``).
 """
 
 from __future__ import annotations
@@ -62,7 +65,32 @@ def corridor(seed):
     return name, world, veh, np.array(start), np.array(goal)
 
 
-def worker(method, root, seeds, limit, conn):
+def dock(seed):
+    """``(name, world, vehicle, start, goal)``: a loading bay 3.6-4.6 m wide and 14 m deep at a
+    random place in the north wall of a 70 m x 45 m yard, up to three pallets in the yard, the
+    preset truck with one trailer starting at the yard's west end (east or west), to be backed
+    into the bay (the goal faces out of it). Deterministic."""
+    import numpy as np
+    import shapely
+    import nhplan
+    rng = np.random.default_rng(seed)
+    W, H = 70.0, 45.0
+    bx, bw, depth = float(rng.uniform(20, 50)), float(rng.uniform(3.6, 4.6)), 14.0
+    top = H - depth
+    obst = [shapely.box(0, top, bx - bw / 2, H), shapely.box(bx + bw / 2, top, W, H)]
+    for _ in range(int(rng.integers(0, 4))):
+        x, y = rng.uniform(5, 65), rng.uniform(5, top - 8)
+        if abs(x - bx) < 8 or (x < 25 and y < 14):        # off the bay's mouth and the start
+            continue
+        obst.append(shapely.box(x, y, x + 2, y + 2))
+    world = nhplan.World((0, 0, W, H), obst)
+    start = np.array([12.0, 8.0, 0.0 if rng.random() < 0.5 else math.pi])
+    goal = np.array([bx, top + 3.0, -math.pi / 2])
+    name = f"D{seed} (bay {bw:.1f} m wide at x = {bx:.0f}, {len(obst) - 2} pallets, start {'east' if start[2] == 0 else 'west'})"
+    return name, world, nhplan.Vehicle.preset("truck-trailer"), start, goal
+
+
+def worker(method, root, seeds, limit, kind, conn):
     sys.path.insert(0, root)
     import numpy as np
     import nhplan
@@ -72,7 +100,7 @@ def worker(method, root, seeds, limit, conn):
     warm_up()
     rows = []
     for seed in seeds:
-        name, world, veh, s0, g0 = corridor(seed)
+        name, world, veh, s0, g0 = (dock if kind == "docks" else corridor)(seed)
         if method == "hybrid-A*":
             sys.path.insert(0, HERE)
             from peers.hybrid_astar import hybrid_astar
@@ -104,25 +132,30 @@ def main():
     ap.add_argument("--count", type=int, default=24, help="how many scenes")
     ap.add_argument("--peer", action="store_true", help="also the Hybrid A* peer (benchmarks/peers)")
     ap.add_argument("--limit", type=float, default=20.0, help="the peer's time limit (s)")
+    ap.add_argument("--docks", action="store_true",
+                    help="generated loading bays, backed into, instead of corridors (writes trailer_docks.md)")
     ap.add_argument("--out", default=os.path.join(HERE, "results"))
     args = ap.parse_args()
+    kind = "docks" if args.docks else "corridors"
     seeds = list(range(args.first, args.first + args.count))
     sides = [("nhplan", ROOT)] + ([("nhplan-before", args.baseline)] if args.baseline else []) + \
         ([("hybrid-A*", ROOT)] if args.peer else [])
     rows = []
     for method, root in sides:
-        rows += in_fresh_process(worker, method, root, seeds, args.limit)
+        rows += in_fresh_process(worker, method, root, seeds, args.limit, kind)
     methods = [m for m, _ in sides]
     lines = [f"Machine: {machine()}, {time.strftime('%Y-%m-%d')}; seeds {seeds[0]}-{seeds[-1]}; nhplan `plan()` "
              f"with its defaults (5 s), Hybrid A* {args.limit:g} s.", "",
-             "| scene | " + " | ".join(f"{m} first (s) | {m} length (m)" for m in methods) + " |",
-             "|---|" + "---|---|" * len(methods)]
+             "| scene | " + " | ".join(f"{m} first (s) | {m} length (m)" + (f" | {m} cusps" if args.docks else "")
+                                      for m in methods) + " |",
+             "|---|" + ("---|---|---|" if args.docks else "---|---|") * len(methods)]
     by = {(r["method"], r["seed"]): r for r in rows}
     for seed in seeds:
         cells = []
         for m in methods:
             r = by[(m, seed)]
-            cells += [f"{r['first']:.2f}", f"{r['length']:.1f}"] if r["solved"] else ["not solved", "-"]
+            cells += ([f"{r['first']:.2f}", f"{r['length']:.1f}"] if r["solved"] else ["not solved", "-"]) + \
+                ([f"{r['cusps']:.0f}" if r["solved"] else "-"] if args.docks else [])
         lines.append(f"| {by[(methods[0], seed)]['scene']} | " + " | ".join(cells) + " |")
     lines.append("")
     for m in methods:
@@ -137,7 +170,7 @@ def main():
         lines.append(f"- the same length on both nhplan sides on {same} of the {both} scenes both solved")
     text = "\n".join(lines) + "\n"
     os.makedirs(args.out, exist_ok=True)
-    with open(os.path.join(args.out, "trailer_fresh.md"), "w") as fh:
+    with open(os.path.join(args.out, "trailer_docks.md" if args.docks else "trailer_fresh.md"), "w") as fh:
         fh.write(text)
     print(text)
 
