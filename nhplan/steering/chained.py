@@ -305,10 +305,6 @@ def _picard(rhs, q0, a, b, coef, tol: float = 1e-14, iters: int = 40, depth: int
     return out, q
 
 
-#: :func:`~nhplan.steering.sinusoid.trim`'s default threshold
-TRIM_REL = 1e-17
-
-
 def _picard_pieces(rhs, q0, pieces, nodes: int | None = None, guess=None, tol: float = 1e-14,
                    iters: int = 40):
     """:func:`_picard` over ``pieces`` ``[(a, b, coef)]`` in turn, each from the end of the one
@@ -317,7 +313,7 @@ def _picard_pieces(rhs, q0, pieces, nodes: int | None = None, guess=None, tol: f
     (:func:`nhplan.steering._picard.picard_runs`: the same iteration from the same first iterate,
     so the same result without a Python call per piece); any other piece, and one that does not
     contract, to :func:`_picard`."""
-    from nhplan.steering.sinusoid import _M, _ops
+    from nhplan.steering.sinusoid import _M, _ops, trimmed_lengths
     spec = _kernel_spec(rhs)
     q = np.asarray(q0, dtype=float)
     out = []
@@ -348,12 +344,8 @@ def _picard_pieces(rhs, q0, pieces, nodes: int | None = None, guess=None, tol: f
         if done:
             # every converged piece's coefficients at once, each trimmed as trim() does
             coef = np.matmul(Vinv, Q[:done])
-            mag = np.abs(coef).max(axis=2)
-            big = mag > TRIM_REL * np.maximum(mag.max(axis=1), 1e-300)[:, None]
-            keep = np.where(big.any(axis=1), M - np.argmax(big[:, ::-1], axis=1), 1)
-            for k in range(done):
-                out.append((a[k], b[k], coef[k, :keep[k]]))
-        if done:
+            keep = trimmed_lengths(coef)
+            out += [(a[k], b[k], coef[k, :keep[k]]) for k in range(done)]
             q = Q[done - 1, -1].copy()
         i += done
         if done < len(run):               # does not contract: _picard halves it

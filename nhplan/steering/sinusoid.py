@@ -123,9 +123,15 @@ def _ops(M: int = _M):
 def trim(coef, rel: float = 1e-17):
     """A Chebyshev series ``(M, width)`` without its trailing terms below ``rel`` x its largest
     (they change no value by more than ``M rel`` of it; evaluating the rest is faster)."""
-    mag = np.abs(coef).max(axis=1)
-    big = np.flatnonzero(mag > rel * max(float(mag.max()), 1e-300))
-    return coef[:big[-1] + 1] if len(big) else coef[:1]
+    return coef[:int(trimmed_lengths(coef[None], rel)[0])]
+
+
+def trimmed_lengths(coefs, rel: float = 1e-17) -> np.ndarray:
+    """How many terms :func:`trim` keeps of each series of a stack ``(K, M, width)``, ``(K,)``:
+    the last term whose magnitude exceeds ``rel`` x the series' largest, at least one."""
+    mag = np.abs(coefs).max(axis=2)
+    big = mag > rel * np.maximum(mag.max(axis=1), 1e-300)[:, None]
+    return np.where(big.any(axis=1), coefs.shape[1] - np.argmax(big[:, ::-1], axis=1), 1)
 
 
 @dataclass
