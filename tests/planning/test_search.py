@@ -320,9 +320,9 @@ def test_a_second_grid_finds_the_corridor_the_standard_one_shuts(monkeypatch):
 @pytest.mark.parametrize("n", [2, 3])
 def test_the_analytic_expansion_fits_near_the_goal_in_a_corridor(n):
     """A train 11 m behind its goal in a straight corridor 7 m wide, on the goal's line: the
-    expansion's straight final approach of the train's length fits (one of the train's length,
-    or of twice it or more, would start behind the train: a turn round the corridor, which the
-    walls refuse), and it reaches the goal's pose with the trailers on its heading."""
+    expansion's straight final approach of the train's length fits (one of twice the train's
+    length or more would start behind the train: a turn round the corridor, which the walls
+    refuse), and it reaches the goal's pose with the trailers on its heading."""
     import shapely
     from nhplan.planning.search import LIMIT_SHARE, _expand_to_goal
     v = _train(n, hitch=3.0)
