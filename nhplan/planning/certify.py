@@ -183,13 +183,15 @@ def _joined_linspace(a, b, k):
     """``np.linspace(a[j], b[j], k[j])`` for every j, joined, each after the first without its
     first point (the one before's last): the same floats as the loop, in one pass."""
     k = np.asarray(k, dtype=np.int64)
+    ends = np.cumsum(k)
+    firsts = ends - k
     seg = np.repeat(np.arange(len(k)), k)
-    i = np.arange(len(seg)) - np.repeat(np.cumsum(k) - k, k)
+    i = np.arange(len(seg)) - np.repeat(firsts, k)
     step = (b - a) / (k - 1)
     T = a[seg] + i * step[seg]
-    T[np.cumsum(k) - 1] = b                 # linspace's last point is its end exactly
+    T[ends - 1] = b                         # linspace's last point is its end exactly
     keep = np.ones(len(T), dtype=bool)
-    keep[(np.cumsum(k) - k)[1:]] = False
+    keep[firsts[1:]] = False
     return T[keep]
 
 
