@@ -39,6 +39,8 @@ from nhplan.geometry import wrap_angle
 
 #: the most samples one segment of an integrated solution is cut into
 MAX_SEGMENT_SAMPLES = 4000
+#: ... and the most steering (rad) between two samples where the wheels turn at rest
+STEER_SAMPLE = 0.05
 
 
 @dataclass
@@ -232,7 +234,13 @@ def _integrated(chain, space, start, goal, step) -> _Trace:
     qb = np.array([b for _, b, _ in states])
     coarse = chebyshev_at(states, (qa[:, None] + (qb - qa)[:, None] * np.linspace(0.0, 1.0, 17)).ravel(), space.n)
     motion = np.r_[space.vehicle.motion_bound(coarse), 0.0].reshape(len(states), 17)[:, :16].sum(axis=1)
-    K = np.minimum(MAX_SEGMENT_SAMPLES, np.ceil(1.3 * motion / step)).astype(int) + 2
+    K = np.ceil(1.3 * motion / step)
+    if space.steer_column is not None:
+        # ... and no more than STEER_SAMPLE of steering apart where the wheels turn at rest (the
+        # footprint does not move there, and two samples would show the wheels jump)
+        turn = np.abs(np.diff(coarse[:, space.steer_column].reshape(len(states), 17), axis=1)).sum(axis=1)
+        K = np.maximum(K, np.ceil(turn / STEER_SAMPLE))
+    K = np.minimum(MAX_SEGMENT_SAMPLES, K).astype(int) + 2
     T = _joined_linspace(qa, qb, K)
     P = chebyshev_at(states, T, space.n)
     U = inputs_at(0.5 * (T[1:] + T[:-1]))

@@ -917,6 +917,8 @@ class _Query:
         chain, info = optimize_chain(chain, self.steer, self.space, self.cc, seed=self.seed + k,
                                      step=self.resolution, cusp_cost=self.cusp_cost, rounds=rounds,
                                      patience=patience, deadline=cap, work=work)
+        if self.vehicle.model == "trailers" and time.perf_counter() < cap:
+            chain, info["shooting"] = self._shortened(chain, cap)
         if time.perf_counter() > cap:
             self.stats["time_capped"] = True
         self.times["optimize"] += time.perf_counter() - t0
@@ -924,6 +926,22 @@ class _Query:
         info["time_s"] = time.perf_counter() - t0
         self.stats.setdefault("optimization", []).append(info)
         return chain
+
+    def _shortened(self, chain, deadline):
+        """``chain`` with its driven runs shortened by single shooting
+        (:func:`~nhplan.planning.shooting.shorten_runs`) when the certificate passes the result
+        (it is kept for :meth:`certify`), else ``chain``; and what was done."""
+        from nhplan.planning.shooting import shorten_runs
+        shot, info = shorten_runs(chain, self.steer, self.cc, margin=self.margin, deadline=deadline)
+        if shot is chain:
+            return chain, info
+        c = self.certify(shot)
+        info["certified"] = bool(c.ok)
+        if not c.ok:
+            info["problems"] = list(c.problems)[:3]
+            return chain, info
+        self._certified = (shot, c)
+        return shot, info
 
     def at_lower_bound(self) -> bool:
         """Whether the best certified path costs no more than a proven lower bound on every

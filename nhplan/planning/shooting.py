@@ -1,0 +1,282 @@
+"""Shorter driven runs by direct single shooting: the run's own length, minimised locally.
+
+The train search and the bend give a run the vehicle can drive, not the shortest: their curves
+are Dubins arcs for the car and a straight that lines the trailers up, and the trailers come
+round only as fast as those let them. In an open field that costs a three-trailer train 5-40 %
+over its own shortest path (``benchmarks/bench_train_optimum.py``, where an interior-point
+optimiser nobody here wrote computes that shortest path). This stage shortens each driven run
+between its two ends, which stay as they are (a cusp, the start, the goal), the way that
+optimiser does:
+
+The problem
+    A run of length ``S`` in ``n`` equal steps, the steering angle linear along each and
+    continuous (the driven runs' own form, :class:`~nhplan.planning.driven.DrivenPiece`), its
+    values ``phi_1 .. phi_(n-1)`` at the steps' joints free and its ends ``phi_0``, ``phi_n``
+    those of the run. Minimise ``S`` subject to: the state the run ends in equal to the goal's
+    (``3 + N`` equations: the car's pose and every trailer's heading); ``|phi| <=`` the search's
+    share of the steering limit; every hitch angle within its share of the hitch limit at every
+    RK4 sub-step; the steering rate ``|phi_(j+1) - phi_j| <= RATE S / n``; and every covering
+    disk of every body at least ``margin`` from the obstacles at every sub-step (the clearance
+    field, interpolated bilinearly, so that it has a slope).
+The method
+    SLSQP (scipy) from the run itself, single shooting (the state is integrated from the run's
+    start, not a variable), the Jacobians by forward differences of the compiled RK4 of the
+    driven runs (:func:`~nhplan.planning.driven.follow_steering`) on :data:`OPT_SUB` sub-steps a
+    step. Driving forwards a train is stable (a trailer's heading error decays over its hitch
+    length), so single shooting is well conditioned there; a reversing run is not, and is
+    tried only when short (:data:`REVERSE_MAX`).
+Exactness
+    The optimum on the coarse sub-steps is then bent onto the run's end on the driven runs' own
+    sub-steps (:func:`~nhplan.planning.search.bend_onto`), checked by the fast check, and the
+    plan keeps the shorter path only when the certificate passes it (``keep_if_cheaper``): the
+    interpolated clearance is a guide, never the proof.
+
+The iterations are counted (:data:`MAX_ITER`), so the seed and the inputs alone decide the
+result.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+
+import numpy as np
+
+from nhplan.planning.chain import PathChain
+from nhplan.planning.driven import DrivenPiece, _drive_all, driven_chain
+
+#: a step of about this length (m), between MIN_STEPS and MAX_STEPS of them a run
+STEP_LENGTH = 1.0
+MIN_STEPS, MAX_STEPS = 16, 48
+#: RK4 sub-steps a step while optimising (the bend then uses the driven runs' own)
+OPT_SUB = 4
+#: SLSQP's iterations per run
+MAX_ITER = 40
+#: runs shorter than this (m) are left alone
+MIN_RUN = 6.0
+#: reversing runs longer than this (m) are left alone (backwards a train is unstable)
+REVERSE_MAX = 15.0
+#: a run is replaced only when this share shorter
+MIN_GAIN = 0.005
+#: the share of the steering limit the optimiser may use (the bend onto the end may use the rest)
+STEER_SHARE = 0.97
+#: the share of the hitch limit: the train search's
+HITCH_SHARE = 0.9
+#: SLSQP's tolerance on the length over the run's (its forward differences are good to ~1e-6)
+FTOL = 1e-7
+#: the optimum may miss the run's end by this much (m, rad): the bend onto the end does the rest
+#: (its iterates hover 1e-4 to 1e-2 off it while the length has long settled)
+END_TOL = 1e-2
+#: ... and the run is final once its length moved less than this share over SETTLE_ITER iterations
+SETTLE, SETTLE_ITER = 2e-4, 4
+#: the steering's largest change per metre (rad/m): the reversing tails' and the search's
+RATE = math.radians(45.0)
+#: clearance beyond this (m) is not a constraint (no slope: far from every obstacle)
+CLEARANCE_CAP = 1.0
+#: the optimiser's disks: ``ceil(AXIS_DISKS length / width)`` along each body's axis (the
+#: checker's fine cover has 20-50 a body; these poke out ~0.1 m at the sides)
+AXIS_DISKS = 2.0
+#: clearance rows: every this many sub-steps, and only the disks nearer than NEAR (m) to an
+#: obstacle on the run as it is (the rest have room; the certificate checks everything)
+CLEARANCE_EVERY = 2
+NEAR = 2.5
+#: extra clearance the optimiser keeps from the obstacles, over the plan's margin (m): the
+#: bilinear field is exact only at its grid points
+EXTRA_MARGIN = 0.05
+
+
+def axis_disks(body):
+    """``(dx, dy, r)``: disks on the body's axis covering it (a disc body: itself)."""
+    if body.radius is not None:
+        return np.zeros(1), np.zeros(1), np.array([body.radius])
+    k = max(1, int(math.ceil(AXIS_DISKS * body.length / max(body.width, 1e-9))))
+    half = 0.5 * body.length / k
+    dx = body.x_back + half * (1 + 2 * np.arange(k))
+    return dx, np.zeros(k), np.full(k, math.hypot(half, 0.5 * body.width))
+
+
+def _bilinear(f, x, y):
+    """The clearance field ``f``'s values interpolated bilinearly at points ``(x, y)`` (any shape);
+    points off the grid get the value at the nearest edge minus their distance to it."""
+    v = f.values
+    ny, nx = f.shape
+    gx, gy = (x - f.x0) / f.h, (y - f.y0) / f.h
+    cx, cy = np.clip(gx, 0.0, nx - 1.0), np.clip(gy, 0.0, ny - 1.0)
+    j = np.minimum(np.floor(cx).astype(np.intp), nx - 2)
+    i = np.minimum(np.floor(cy).astype(np.intp), ny - 2)
+    tx, ty = cx - j, cy - i
+    out = (v[i, j] * (1 - tx) * (1 - ty) + v[i, j + 1] * tx * (1 - ty)
+           + v[i + 1, j] * (1 - tx) * ty + v[i + 1, j + 1] * tx * ty)
+    return out - f.h * (np.abs(gx - cx) + np.abs(gy - cy))
+
+
+class _Problem:
+    """The shooting problem of one run (see the module docstring); ``x = (phi_1..phi_(n-1), S)``."""
+
+    def __init__(self, vehicle, checker, q0, q1, gear, n, margin, scale):
+        self.v, self.cc = vehicle, checker
+        self.m = 3 + len(vehicle.trailers)
+        self.x0 = np.asarray(q0, dtype=float)[:self.m].copy()
+        self.target = np.asarray(q1, dtype=float)[:self.m].copy()
+        self.gear, self.n = gear, n
+        self.scale = float(scale)         # x[-1] is the length over this (SLSQP likes O(1) variables)
+        self.hitches = np.array(vehicle.hitches, dtype=float)
+        self.hlim = HITCH_SHARE * vehicle.max_hitch_angle
+        self.margin = margin + EXTRA_MARGIN
+        self.field = checker.field
+        self.disks = [axis_disks(b) for b in vehicle.bodies]
+        self.rows = None                  # the clearance rows kept (near an obstacle at the start)
+        self._key, self._val = None, None
+
+    def states(self, x):
+        """Every sub-step's state (n OPT_SUB + 1, m) of the run ``x``."""
+        n = self.n
+        phi = self.steering(x)
+        steps = np.full(n, self.gear * x[-1] * self.scale / n)
+        return _drive_all(self.x0, steps, phi[:-1], phi[1:], self.v.wheelbase, self.hitches, OPT_SUB)
+
+    def _constraints(self, X):
+        """(end errors (B, m), inequalities (B, k) >= 0) of the runs' states X (B, T, m)."""
+        B = len(X)
+        e = X[:, -1] - self.target
+        e[:, 2:] = np.remainder(e[:, 2:] + np.pi, 2 * np.pi) - np.pi
+        parts = []
+        if self.m > 3:
+            hitch = X[:, :, 2:-1] - X[:, :, 3:]
+            parts.append((self.hlim ** 2 - hitch ** 2).reshape(B, -1))
+        poses = self.v.body_poses(X[:, ::CLEARANCE_EVERY])           # (B, T, bodies, 3)
+        clear = []
+        for b, (dx, dy, r) in enumerate(self.disks):
+            px, py, th = poses[:, :, b, 0:1], poses[:, :, b, 1:2], poses[:, :, b, 2:3]
+            c, s = np.cos(th), np.sin(th)
+            d = _bilinear(self.field, px + c * dx - s * dy, py + s * dx + c * dy) - r - self.margin
+            clear.append(d.reshape(B, -1))
+        clear = np.concatenate(clear, axis=1)
+        if self.rows is None:
+            self.rows = np.flatnonzero(clear[0] < NEAR)
+        parts.append(np.minimum(clear[:, self.rows], CLEARANCE_CAP))
+        return e, np.concatenate(parts, axis=1)
+
+    def steering(self, x):
+        """The steering angles ``(n + 1,)`` at the joints of the run ``x`` (its ends included: the
+        wheels may turn at rest where a run starts and ends, as they do in the search's paths)."""
+        return x[:-1]
+
+    def rate(self, x):
+        """``RATE S / n - |phi_(j+1) - phi_j|`` as two linear inequalities a step (>= 0)."""
+        n = self.n
+        d = np.diff(self.steering(x))
+        lim = RATE * x[-1] * self.scale / n
+        return np.r_[lim - d, lim + d]
+
+    def rate_jacobian(self):
+        n = self.n
+        D = np.zeros((n, n + 1))                # d(diff phi)/d(phi_0..phi_n), the S column after
+        D[np.arange(n), np.arange(n)] = -1.0
+        D[np.arange(n), np.arange(n) + 1] = 1.0
+        L = np.full((n, 1), RATE * self.scale / n)
+        return np.vstack([np.hstack([-D, L]), np.hstack([D, L])])
+
+    def evaluate(self, x):
+        """``(e, g, de/dx, dg/dx)``: forward differences (all the runs' constraints in one
+        vectorised pass), cached for the last ``x``."""
+        key = x.tobytes()
+        if key != self._key:
+            h = np.full(len(x), 1e-6)
+            xs = np.vstack([x, x + np.diag(h)])
+            E, G = self._constraints(np.stack([self.states(xi) for xi in xs]))
+            dE = E[1:] - E[0]
+            dE[:, 2:] = np.remainder(dE[:, 2:] + np.pi, 2 * np.pi) - np.pi
+            self._key = key
+            self._val = (E[0], G[0], (dE / h[:, None]).T, ((G[1:] - G[0]) / h[:, None]).T)
+        return self._val
+
+
+def shorten_run(vehicle, checker, piece: DrivenPiece, *, margin: float):
+    """A shorter run between ``piece``'s two ends (see the module docstring): ``(Driven or None,
+    info)``; None when SLSQP does not converge, gains less than :data:`MIN_GAIN` or the bend
+    onto the end is refused."""
+    from scipy.optimize import minimize
+    from nhplan.planning.search import _path_free, bend_onto
+    S0 = piece.length
+    info = {"length": round(S0, 3)}
+    if S0 < MIN_RUN or (piece.gear < 0 and S0 > REVERSE_MAX):
+        info["skipped"] = "short" if S0 < MIN_RUN else "a long reversing run"
+        return None, info
+    n = int(min(MAX_STEPS, max(MIN_STEPS, round(S0 / STEP_LENGTH))))
+    P = piece._P
+    pr = _Problem(vehicle, checker, piece.q0, piece.q1, piece.gear, n, margin, S0)
+    pr.target[2:] += 2 * np.pi * np.round((P[-1, 2:-1] - pr.target[2:]) / (2 * np.pi))
+    smax = STEER_SHARE * vehicle.max_steer
+    phi = np.interp(np.arange(n + 1) * S0 / n, piece._s, P[:, -1])     # the run's own, at the joints
+    x0 = np.r_[np.clip(phi, -smax, smax), 1.0]
+    J_rate = pr.rate_jacobian()
+    seen = []
+
+    def settled(x):
+        """Stop once the length has moved less than a share SETTLE over SETTLE_ITER iterations on a
+        feasible run (SLSQP's own test waits on its forward-difference noise)."""
+        seen.append(float(x[-1]))
+        if len(seen) > SETTLE_ITER and max(seen[-SETTLE_ITER - 1:]) - min(seen[-SETTLE_ITER - 1:]) < SETTLE:
+            e, g, _, _ = pr.evaluate(x)
+            if np.abs(e).max() < END_TOL and g.min() > -1e-6:
+                raise StopIteration
+    res = minimize(lambda x: x[-1], x0, jac=lambda x: np.r_[np.zeros(n + 1), 1.0], method="SLSQP",
+                   bounds=[(-smax, smax)] * (n + 1) + [(0.3, 3.0)],
+                   constraints=[{"type": "eq", "fun": lambda x: pr.evaluate(x)[0], "jac": lambda x: pr.evaluate(x)[2]},
+                                {"type": "ineq", "fun": lambda x: pr.evaluate(x)[1], "jac": lambda x: pr.evaluate(x)[3]},
+                                {"type": "ineq", "fun": pr.rate, "jac": lambda x: J_rate}],
+                   options={"maxiter": MAX_ITER, "ftol": FTOL}, callback=settled)
+    x = res.x
+    e, g, _, _ = pr.evaluate(x)
+    info.update(iterations=len(seen), optimum=round(float(x[-1]) * S0, 3), steps=n)
+    if not (np.abs(e).max() < END_TOL and g.min() > -1e-6 and (pr.rate(x) > -1e-9).all()):
+        info["refused"] = f"SLSQP: {res.message}"
+        return None, info
+    if x[-1] > 1 - MIN_GAIN:
+        info["refused"] = "no shorter"
+        return None, info
+    phi = pr.steering(x)
+    steps = np.full(n, piece.gear * x[-1] * S0 / n)
+    hlim = vehicle.max_hitch_angle * HITCH_SHARE
+
+    def free(Q):
+        return _path_free(checker, vehicle, Q, margin, hlim)
+    d = bend_onto(pr.x0, steps, phi[:-1], phi[1:], wheelbase=vehicle.wheelbase, hitches=pr.hitches,
+                  goal=pr.target, kmax=math.tan(vehicle.max_steer) / vehicle.wheelbase, free=free, last=x[-1] * S0)
+    if d is None:
+        info["refused"] = "the bend onto the end"
+        return None, info
+    return d, info
+
+
+def shorten_runs(chain: PathChain, steering, checker, *, margin: float, deadline: float = math.inf):
+    """Every driven run of ``chain`` shortened (:func:`shorten_run`), the rest as it is: the new
+    chain (``chain`` itself when nothing changed) and a dict of what was done. The plan certifies
+    the result before it keeps it."""
+    t0 = time.perf_counter()
+    v = checker.vehicle
+    out, runs, changed = [], [], False
+    for p in chain.pieces:
+        if not isinstance(p, DrivenPiece) or time.perf_counter() > deadline:
+            out.append(p)
+            continue
+        d, info = shorten_run(v, checker, p, margin=margin)
+        runs.append(info)
+        if d is None:
+            out.append(p)
+            continue
+        q0 = p.q0.copy()
+        part = driven_chain(v, steering, q0, d.steps, d.steer_a, d.steer_b, goal_steer=float(p.q1[-1]))
+        out.extend(part.pieces)
+        changed = True
+    stats = {"runs": runs, "time_s": round(time.perf_counter() - t0, 4),
+             "cost": [round(chain.length, 3)]}
+    if not changed:
+        return chain, stats
+    new = PathChain(out)
+    stats["cost"].append(round(new.length, 3))
+    return new, stats
+
+
+__all__ = ["shorten_run", "shorten_runs"]
