@@ -209,6 +209,10 @@ def plan(world, vehicle, start, goal, *, planner: str = "auto", time_limit: floa
 #: metres of length a cusp costs by default, for car-steer and for trailers
 DEFAULT_CUSP_COST, CAR_STEER_CUSP_COST, TRAILER_CUSP_COST = 1.0, 3.0, 10.0
 
+#: a restart's trailer path is shortened by single shooting (planning/shooting.py) only when it is
+#: at most this much longer than the best path so far (else its local optimum is seldom better:
+#: on the open field the restarts' 70 m paths shoot to 60 m, the first's 44 m to 42 m)
+SHOOT_WITHIN = 1.25
 #: the clock cap of one optimisation, in multiples of ``optimize_time`` (a safety net: the stages
 #: stop on counted work first)
 OPTIMIZE_CAP = 4.0
@@ -917,7 +921,8 @@ class _Query:
         chain, info = optimize_chain(chain, self.steer, self.space, self.cc, seed=self.seed + k,
                                      step=self.resolution, cusp_cost=self.cusp_cost, rounds=rounds,
                                      patience=patience, deadline=cap, work=work)
-        if self.vehicle.model == "trailers" and time.perf_counter() < cap:
+        if self.vehicle.model == "trailers" and time.perf_counter() < cap and \
+                (self.best is None or chain.length < SHOOT_WITHIN * self.best[0].length):
             chain, info["shooting"] = self._shortened(chain, cap)
         if time.perf_counter() > cap:
             self.stats["time_capped"] = True

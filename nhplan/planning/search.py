@@ -1118,4 +1118,5 @@ def warm_up(search: bool = True) -> float:
         reverse_tail(a, b, h, 3.5, 0.5, 1.2, 8.0, 5.0, 5.0, 1.0, 0.8, STEP, 10, 100.0)
         detour_limit(a, b, h)
         ends_near(np.stack([a, b]), b)
+        import scipy.optimize  # noqa: F401 - the shooting stage's SLSQP (0.3 s of imports)
     return time.perf_counter() - t
