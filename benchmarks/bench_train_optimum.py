@@ -105,7 +105,10 @@ def replay(veh, z0, curv, length, sub=10):
     out = [z.copy()]
     for k in curv:
         for _ in range(sub):
-            a = f(z, k); b = f(z + h / 2 * a, k); c = f(z + h / 2 * b, k); d = f(z + h * c, k)
+            a = f(z, k)
+            b = f(z + h / 2 * a, k)
+            c = f(z + h / 2 * b, k)
+            d = f(z + h * c, k)
             z = z + h / 6 * (a + 2 * b + 2 * c + d)
         out.append(z.copy())
     return np.array(out)
@@ -128,7 +131,10 @@ def shortest_forward(veh, z0, z1, guesses, n=120):
         for j in range(n):
             zj, kj = Z[:, j], K[j]
             f = lambda z: ca.vertcat(*_rates(z, kj, hitches, ca))    # noqa: E731
-            a = f(zj); b = f(zj + h / 2 * a); c = f(zj + h / 2 * b); d = f(zj + h * c)
+            a = f(zj)
+            b = f(zj + h / 2 * a)
+            c = f(zj + h / 2 * b)
+            d = f(zj + h * c)
             opti.subject_to(Z[:, j + 1] == zj + h / 6 * (a + 2 * b + 2 * c + d))
         opti.subject_to(Z[:, 0] == z0)
         opti.subject_to(Z[:, n] == z1)
@@ -146,7 +152,9 @@ def shortest_forward(veh, z0, z1, guesses, n=120):
         zs = replay(veh, z0, curv, length, sub=2)
         w = np.linspace(0, 1, n + 1)[:, None]
         zs = zs * (1 - w) + (z0 * (1 - w) + z1 * w) * w          # drawn towards the goal
-        opti.set_initial(Z, zs.T); opti.set_initial(K, curv); opti.set_initial(S, length)
+        opti.set_initial(Z, zs.T)
+        opti.set_initial(K, curv)
+        opti.set_initial(S, length)
         try:
             sol = opti.solve()
         except RuntimeError:
@@ -199,7 +207,6 @@ def main():
         sys.exit("bench_train_optimum: needs casadi: pip install '.[optimum]'")
     sys.path.insert(0, ROOT)
     import numpy as np
-    import nhplan
     from nhplan.collision import CollisionChecker, warm_up
     from nhplan.planning import plan
     from nhplan.planning.bounds import length_lower_bound

@@ -11,23 +11,25 @@ optimiser does:
 The problem
     A run of length ``S`` in ``n`` equal steps, the steering angle linear along each and
     continuous (the driven runs' own form, :class:`~nhplan.planning.driven.DrivenPiece`), its
-    values ``phi_1 .. phi_(n-1)`` at the steps' joints free and its ends ``phi_0``, ``phi_n``
-    those of the run. Minimise ``S`` subject to: the state the run ends in equal to the goal's
-    (``3 + N`` equations: the car's pose and every trailer's heading); ``|phi| <=`` the search's
-    share of the steering limit; every hitch angle within its share of the hitch limit at every
-    RK4 sub-step; the steering rate ``|phi_(j+1) - phi_j| <= RATE S / n``; and every covering
-    disk of every body at least ``margin`` from the obstacles at every sub-step (the clearance
-    field, interpolated bilinearly, so that it has a slope).
+    values ``phi_0 .. phi_n`` at the joints free (at the ends too: the wheels may turn at rest
+    where a run starts and ends, as in the search's paths). Minimise ``S`` subject to: the state
+    the run ends in equal to the run's end (``3 + N`` equations: the car's pose and every
+    trailer's heading); ``|phi| <=`` :data:`STEER_SHARE` of the steering limit; every hitch angle
+    within :data:`HITCH_SHARE` of its limit at every RK4 sub-step; the steering rate
+    ``|phi_(j+1) - phi_j| <= RATE S / n``; and every body's axis disks (:func:`axis_disks`)
+    ``margin`` + :data:`EXTRA_MARGIN` from the obstacles at every other sub-step (the clearance
+    field interpolated bilinearly, so that it has a slope).
 The method
-    SLSQP (scipy) from the run itself, single shooting (the state is integrated from the run's
+    SLSQP (scipy) from the run itself, the length scaled to 1, single shooting (the state is integrated from the run's
     start, not a variable), the Jacobians by forward differences of the compiled RK4 of the
     driven runs (:func:`~nhplan.planning.driven.follow_steering`) on :data:`OPT_SUB` sub-steps a
     step. Driving forwards a train is stable (a trailer's heading error decays over its hitch
     length), so single shooting is well conditioned there; a reversing run is not, and is
     tried only when short (:data:`REVERSE_MAX`).
 Exactness
-    The optimum on the coarse sub-steps is then bent onto the run's end on the driven runs' own
-    sub-steps (:func:`~nhplan.planning.search.bend_onto`), checked by the fast check, and the
+    The optimum on the coarse sub-steps, within :data:`END_TOL` of the run's end, is then bent
+    onto it exactly on the driven runs' own sub-steps (:func:`~nhplan.planning.search.bend_onto`),
+    checked by the fast check, and the
     plan keeps the shorter path only when the certificate passes it (``keep_if_cheaper``): the
     interpolated clearance is a guide, never the proof.
 
@@ -223,8 +225,10 @@ def shorten_run(vehicle, checker, piece: DrivenPiece, *, margin: float):
                 raise StopIteration
     res = minimize(lambda x: x[-1], x0, jac=lambda x: np.r_[np.zeros(n + 1), 1.0], method="SLSQP",
                    bounds=[(-smax, smax)] * (n + 1) + [(0.3, 3.0)],
-                   constraints=[{"type": "eq", "fun": lambda x: pr.evaluate(x)[0], "jac": lambda x: pr.evaluate(x)[2]},
-                                {"type": "ineq", "fun": lambda x: pr.evaluate(x)[1], "jac": lambda x: pr.evaluate(x)[3]},
+                   constraints=[{"type": "eq", "fun": lambda x: pr.evaluate(x)[0],
+                                 "jac": lambda x: pr.evaluate(x)[2]},
+                                {"type": "ineq", "fun": lambda x: pr.evaluate(x)[1],
+                                 "jac": lambda x: pr.evaluate(x)[3]},
                                 {"type": "ineq", "fun": pr.rate, "jac": lambda x: J_rate}],
                    options={"maxiter": MAX_ITER, "ftol": FTOL}, callback=settled)
     x = res.x
