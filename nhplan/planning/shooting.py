@@ -54,6 +54,11 @@ MIN_STEPS, MAX_STEPS = 16, 48
 OPT_SUB = 4
 #: SLSQP's iterations per run
 MAX_ITER = 40
+#: a forward run this many times the car's own shortest forward curve between its ends is
+#: also optimised from that curve, stretched by DUBINS_STRETCH (a train needs more: 1.0-1.5x
+#: the car's on the generated fields of benchmarks/bench_train_optimum.py)
+ROOM = 1.3
+DUBINS_STRETCH = 1.2
 #: runs shorter than this (m) are left alone
 MIN_RUN = 6.0
 #: reversing runs longer than this (m) are left alone (backwards a train is unstable)
@@ -194,24 +199,27 @@ class _Problem:
         return self._val
 
 
-def shorten_run(vehicle, checker, piece: DrivenPiece, *, margin: float):
-    """A shorter run between ``piece``'s two ends (see the module docstring): ``(Driven or None,
-    info)``; None when SLSQP does not converge, gains less than :data:`MIN_GAIN` or the bend
-    onto the end is refused."""
+def _dubins_start(vehicle, piece, n, scale, smax):
+    """A second start for a forward run much longer than the car's own shortest forward curve
+    between its ends (:data:`ROOM`): that curve (Dubins, at the radius of ``smax``), stretched by
+    :data:`DUBINS_STRETCH` for the trailers, as joint angles and a scaled length; else None."""
+    from nhplan.steering import Dubins
+    a, b = np.asarray(piece.q0[:3], dtype=float), np.asarray(piece.q1[:3], dtype=float)
+    curve = next(iter(Dubins(vehicle.wheelbase / math.tan(smax)).candidates(a, b)), None)
+    if curve is None or piece.length <= ROOM * curve.length:
+        return None
+    Q, _, s = curve.sample(0.05)
+    th = np.unwrap(Q[:, 2])
+    k = np.gradient(th, s) if len(s) > 2 else np.zeros(len(s))
+    length = DUBINS_STRETCH * curve.length
+    phi = np.arctan(np.interp(np.arange(n + 1) / n * curve.length, s, k) * vehicle.wheelbase)
+    return np.r_[np.clip(phi, -smax, smax), length / scale]
+
+
+def _solve(pr, x0, smax):
+    """SLSQP on ``pr`` from ``x0``: ``(x, feasible, message, iterations)``."""
     from scipy.optimize import minimize
-    from nhplan.planning.search import _path_free, bend_onto
-    S0 = piece.length
-    info = {"length": round(S0, 3)}
-    if S0 < MIN_RUN or (piece.gear < 0 and S0 > REVERSE_MAX):
-        info["skipped"] = "short" if S0 < MIN_RUN else "a long reversing run"
-        return None, info
-    n = int(min(MAX_STEPS, max(MIN_STEPS, round(S0 / STEP_LENGTH))))
-    P = piece._P
-    pr = _Problem(vehicle, checker, piece.q0, piece.q1, piece.gear, n, margin, S0)
-    pr.target[2:] += 2 * np.pi * np.round((P[-1, 2:-1] - pr.target[2:]) / (2 * np.pi))
-    smax = STEER_SHARE * vehicle.max_steer
-    phi = np.interp(np.arange(n + 1) * S0 / n, piece._s, P[:, -1])     # the run's own, at the joints
-    x0 = np.r_[np.clip(phi, -smax, smax), 1.0]
+    n = pr.n
     J_rate = pr.rate_jacobian()
     seen = []
 
@@ -233,25 +241,61 @@ def shorten_run(vehicle, checker, piece: DrivenPiece, *, margin: float):
                    options={"maxiter": MAX_ITER, "ftol": FTOL}, callback=settled)
     x = res.x
     e, g, _, _ = pr.evaluate(x)
-    info.update(iterations=len(seen), optimum=round(float(x[-1]) * S0, 3), steps=n)
-    if not (np.abs(e).max() < END_TOL and g.min() > -1e-6 and (pr.rate(x) > -1e-9).all()):
-        info["refused"] = f"SLSQP: {res.message}"
+    ok = bool(np.abs(e).max() < END_TOL and g.min() > -1e-6 and (pr.rate(x) > -1e-9).all())
+    return x, ok, str(res.message), len(seen)
+
+
+def shorten_run(vehicle, checker, piece: DrivenPiece, *, margin: float):
+    """A shorter run between ``piece``'s two ends (see the module docstring): ``(Driven or None,
+    info)``; None when SLSQP does not converge, gains less than :data:`MIN_GAIN` or the bend
+    onto the end is refused. SLSQP starts from the run itself and, for a forward run much longer
+    than the car's shortest forward curve between its ends, from that curve too (a local optimum
+    keeps the run's loops; the curve has none): the shorter optimum is kept."""
+    from nhplan.planning.search import _path_free, bend_onto
+    S0 = piece.length
+    info = {"length": round(S0, 3)}
+    if S0 < MIN_RUN or (piece.gear < 0 and S0 > REVERSE_MAX):
+        info["skipped"] = "short" if S0 < MIN_RUN else "a long reversing run"
         return None, info
-    if x[-1] > 1 - MIN_GAIN:
-        info["refused"] = "no shorter"
-        return None, info
-    phi = pr.steering(x)
-    steps = np.full(n, piece.gear * x[-1] * S0 / n)
+    n = int(min(MAX_STEPS, max(MIN_STEPS, round(S0 / STEP_LENGTH))))
+    P = piece._P
+    smax = STEER_SHARE * vehicle.max_steer
+    phi = np.interp(np.arange(n + 1) * S0 / n, piece._s, P[:, -1])     # the run's own, at the joints
+    starts = [("run", np.r_[np.clip(phi, -smax, smax), 1.0])]
+    if piece.gear > 0:
+        x_d = _dubins_start(vehicle, piece, n, S0, smax)
+        if x_d is not None:
+            starts.append(("dubins", x_d))
+    found = []
+    info.update(steps=n, starts={})
+    for name, x0 in starts:
+        pr = _Problem(vehicle, checker, piece.q0, piece.q1, piece.gear, n, margin, S0)
+        pr.target[2:] += 2 * np.pi * np.round((P[-1, 2:-1] - pr.target[2:]) / (2 * np.pi))
+        x, ok, message, its = _solve(pr, x0, smax)
+        info["starts"][name] = {"iterations": its, "optimum": round(float(x[-1]) * S0, 3) if ok else None}
+        if ok:
+            found.append((float(x[-1]), name, x, pr))
+        else:
+            info["starts"][name]["refused"] = f"SLSQP: {message}"
     hlim = vehicle.max_hitch_angle * HITCH_SHARE
 
     def free(Q):
         return _path_free(checker, vehicle, Q, margin, hlim)
-    d = bend_onto(pr.x0, steps, phi[:-1], phi[1:], wheelbase=vehicle.wheelbase, hitches=pr.hitches,
-                  goal=pr.target, kmax=math.tan(vehicle.max_steer) / vehicle.wheelbase, free=free, last=x[-1] * S0)
-    if d is None:
+    info["refused"] = "SLSQP did not converge" if not found else "no shorter"
+    for length, name, x, pr in sorted(found, key=lambda f: f[0]):
+        if length > 1 - MIN_GAIN:
+            break
+        phi = pr.steering(x)
+        steps = np.full(n, piece.gear * length * S0 / n)
+        d = bend_onto(pr.x0, steps, phi[:-1], phi[1:], wheelbase=vehicle.wheelbase, hitches=pr.hitches,
+                      goal=pr.target, kmax=math.tan(vehicle.max_steer) / vehicle.wheelbase, free=free,
+                      last=length * S0)
+        if d is not None:
+            del info["refused"]
+            info.update(optimum=round(length * S0, 3), start=name)
+            return d, info
         info["refused"] = "the bend onto the end"
-        return None, info
-    return d, info
+    return None, info
 
 
 def shorten_runs(chain: PathChain, steering, checker, *, margin: float, deadline: float = math.inf):

@@ -60,7 +60,7 @@ def test_rate_jacobian_is_the_rates_derivative():
 
 def _field(spec_or_seed):
     """``(world, vehicle, start, goal)``: the suite's open field, or a generated one (the scene of
-    benchmarks/bench_train_optimum.py, nobody tuned on it)."""
+    seed ``spec_or_seed`` in benchmarks/bench_train_optimum.py, the same draws; nobody tuned on it)."""
     if spec_or_seed == "suite":
         spec = nhplan.load_map(OPEN_FIELD)
         veh = spec.default_vehicle()
@@ -68,12 +68,13 @@ def _field(spec_or_seed):
         return spec.world, veh, np.asarray(s0)[:3], np.asarray(g0)[:3]
     rng = np.random.default_rng(spec_or_seed)
     n = int(rng.integers(1, 4))
-    veh = vehicle_from_spec({"model": "trailers", "wheelbase": 2.6, "min_turning_radius": float(rng.uniform(4.0, 5.5)),
+    hitch, radius = float(rng.uniform(2.5, 3.5)), float(rng.uniform(4.0, 5.5))
+    veh = vehicle_from_spec({"model": "trailers", "wheelbase": 2.6, "min_turning_radius": radius,
                              "length": 4.5, "width": 1.8, "rear_overhang": 0.9,
-                             "trailers": [{"hitch": float(rng.uniform(2.5, 3.5)), "length": 3.0, "width": 1.6,
-                                           "rear_overhang": 0.7}] * n})
+                             "trailers": [{"hitch": hitch, "length": 3.0, "width": 1.6, "rear_overhang": 0.7}] * n})
     start = np.array([30.0, 50.0, 0.0])
-    goal = np.array([30 + rng.uniform(12, 35), 50 + rng.uniform(-25, 25), math.radians(rng.uniform(-150, 150))])
+    dx, dy = rng.uniform(12, 35), rng.uniform(-25, 25)
+    goal = np.array([30 + dx, 50 + dy, math.radians(rng.uniform(-150, 150))])
     return nhplan.World((0, 0, 100, 100)), veh, start, goal
 
 
@@ -152,3 +153,17 @@ def test_corridor_plans_stay_certified_with_the_stage(map_name):
     assert shot["runs"]                                      # the stage ran
     assert r.metrics["length"] <= r.stats["length_before"] + 1e-9
     assert CollisionChecker(spec.world, veh).exact_valid(veh.pose_states(r.samples)).all()
+
+
+@pytest.mark.parametrize("seed", [1002, 1009])
+def test_a_loop_is_replaced_from_the_cars_curve(seed):
+    # generated fields where the search's first path loops (57-68 m where the car's forward curve
+    # is 23-25 m): SLSQP from the run keeps the loop, from the car's Dubins curve it has none
+    from nhplan.steering import Dubins
+    world, veh, start, goal = _field(seed)
+    r = plan(world, veh, start, goal, seed=0, restarts=0)
+    assert r.solved and r.stats["length_before"] > 2.0 * Dubins(veh.min_turning_radius).distance(start, goal)
+    runs = r.stats["optimization"][0]["shooting"]["runs"]
+    assert runs[0]["start"] == "dubins"
+    assert r.metrics["length"] <= 1.3 * Dubins(veh.min_turning_radius).distance(start, goal)
+    assert CollisionChecker(world, veh).exact_valid(veh.pose_states(r.samples)).all()
