@@ -32,6 +32,7 @@ Needs casadi (not a dependency of nhplan)::
     pip install '.[optimum]'
     python benchmarks/bench_train_optimum.py                 # the suite's field + seeds 1000-1011
     python benchmarks/bench_train_optimum.py --first 1100 --count 6 --starts 4
+    python benchmarks/bench_train_optimum.py --baseline /tmp/before      # + an earlier version's lengths
 
 Writes benchmarks/results/train_optimum.md.
 """
@@ -44,7 +45,7 @@ import os
 import sys
 import time
 
-from _common import machine, median
+from _common import in_fresh_process, machine, median
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 ROOT = os.path.dirname(HERE)
@@ -193,18 +194,38 @@ def guesses(veh, plan_result, n, starts, rng):
     return out
 
 
+def baseline_lengths(root, seeds, conn):
+    """In a fresh process with the nhplan of ``root``: ``{scene name: (length, first path s)}``."""
+    sys.path.insert(0, root)
+    import nhplan
+    assert os.path.realpath(nhplan.__file__).startswith(os.path.realpath(root)), nhplan.__file__
+    from nhplan.collision import warm_up
+    from nhplan.planning import plan
+    warm_up()
+    out = {}
+    for name, world, veh, start, goal in [suite_field()] + [open_field(s) for s in seeds]:
+        r = plan(world, veh, start, goal, seed=0)
+        out[name] = (r.metrics.get("length", math.nan) if r.solved else math.nan,
+                     r.metrics["time_s"].get("first_path", math.nan) if r.solved else math.nan)
+    conn.send(out)
+    conn.close()
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--first", type=int, default=1000, help="the first generated seed")
     ap.add_argument("--count", type=int, default=12, help="generated fields (0: the suite's only)")
     ap.add_argument("--starts", type=int, default=6, help="random starts of the optimiser per scene")
     ap.add_argument("--steps", type=int, default=120, help="shooting steps (refined at twice this)")
+    ap.add_argument("--baseline", help="a checkout of an earlier nhplan: its lengths beside (git worktree add DIR REV)")
     ap.add_argument("--out", default=os.path.join(HERE, "results", "train_optimum.md"))
     args = ap.parse_args()
     try:
         import casadi  # noqa: F401
     except ImportError:
         sys.exit("bench_train_optimum: needs casadi: pip install '.[optimum]'")
+    seeds = list(range(args.first, args.first + args.count))
+    before = in_fresh_process(baseline_lengths, os.path.abspath(args.baseline), seeds) if args.baseline else {}
     sys.path.insert(0, ROOT)
     import numpy as np
     from nhplan.collision import CollisionChecker, warm_up
@@ -212,7 +233,7 @@ def main():
     from nhplan.planning.bounds import length_lower_bound
     from nhplan.steering import ReedsShepp
     warm_up()
-    scenes = [suite_field()] + [open_field(s) for s in range(args.first, args.first + args.count)]
+    scenes = [suite_field()] + [open_field(s) for s in seeds]
     rows = []
     for name, world, veh, start, goal in scenes:
         z0, z1 = veh.complete_state(start), veh.complete_state(goal)
@@ -245,7 +266,7 @@ def main():
                    cusps=r.metrics.get("cusps", math.nan) if r.solved else math.nan,
                    first=r.metrics["time_s"].get("first_path", math.nan) if r.solved else math.nan,
                    t_plan=t_plan, car=car, bound=bound, opt=opt, agree=agree, starts=len(found), t_opt=t_opt,
-                   note=note)
+                   note=note, before=before.get(name, (math.nan, math.nan))[0])
         rows.append(row)
         print(f"  {name:58s} nhplan {row['length']:6.1f} m ({row['cusps']} cusps, {t_plan:5.2f} s)  car {car:5.1f}  "
               f"bound {bound:5.1f}  optimum {opt:6.2f} m ({agree}/{len(found)} starts, {t_opt:5.1f} s) {note}",
@@ -254,12 +275,13 @@ def main():
              f"the optimum by casadi {casadi.__version__} + IPOPT, {args.steps} then {2 * args.steps} steps, "
              f"{args.starts} random starts + nhplan's path.", "",
              "| scene | nhplan length (m) | cusps | first path (s) | car's Reeds-Shepp (m) | train's optimum (m) | "
-             "starts at the optimum | nhplan / car | optimum / car | nhplan / optimum |",
-             "|---|---|---|---|---|---|---|---|---|---|"]
+             "starts at the optimum | nhplan / car | optimum / car | nhplan / optimum | before / optimum |",
+             "|---|---|---|---|---|---|---|---|---|---|---|"]
     for r in rows:
         lines.append(f"| {r['scene']} | {r['length']:.1f} | {r['cusps']} | {r['first']:.2f} | {r['car']:.1f} | "
                      f"{r['opt']:.2f} | {r['agree']}/{r['starts']} | {r['length'] / r['car']:.2f} | "
-                     f"{r['opt'] / r['car']:.2f} | {r['length'] / r['opt']:.3f} |" + (f" {r['note']}" if r['note'] else ""))
+                     f"{r['opt'] / r['car']:.2f} | {r['length'] / r['opt']:.3f} | {r['before'] / r['opt']:.3f} |"
+                     + (f" {r['note']}" if r['note'] else ""))
     ok = [r for r in rows if r["opt"] == r["opt"] and r["solved"]]
     lines += ["", f"- nhplan solved {sum(r['solved'] for r in rows)}/{len(rows)}; nhplan / optimum: median "
               f"{median([r['length'] / r['opt'] for r in ok]):.3f}, max {max([r['length'] / r['opt'] for r in ok] or [math.nan]):.3f} "
@@ -268,6 +290,10 @@ def main():
               f"max {max([r['opt'] / r['car'] for r in ok] or [math.nan]):.2f}; over 1.3x on "
               f"{sum(r['opt'] / r['car'] > 1.3 for r in ok)} of {len(ok)} (no path of the train meets 1.3x there)",
               f"- nhplan / car over 1.3x on {sum(r['length'] / r['car'] > 1.3 for r in rows if r['solved'])} scenes"]
+    if before:
+        lines.append(f"- before ({args.baseline}) / optimum: median {median([r['before'] / r['opt'] for r in ok]):.3f}, "
+                     f"max {max([r['before'] / r['opt'] for r in ok] or [math.nan]):.3f}; before / car over 1.3x on "
+                     f"{sum(r['before'] / r['car'] > 1.3 for r in rows)} scenes")
     text = "\n".join(lines) + "\n"
     print("\n" + text)
     with open(args.out, "w") as fh:

@@ -52,8 +52,10 @@ STEP_LENGTH = 1.0
 MIN_STEPS, MAX_STEPS = 16, 48
 #: RK4 sub-steps a step while optimising (the bend then uses the driven runs' own)
 OPT_SUB = 4
-#: SLSQP's iterations per run
-MAX_ITER = 40
+#: SLSQP's iterations per run, and the iterations after which a run that has not become
+#: MIN_GAIN shorter is given up (on the suite's corridors SLSQP spent its 40 iterations
+#: on runs it could not shorten: 0.4-0.55 s per attempt)
+MAX_ITER, EARLY_ITER = 40, 16
 #: a forward run this many times the car's own shortest forward curve between its ends is
 #: also optimised from that curve, stretched by DUBINS_STRETCH (a train needs more: 1.0-1.5x
 #: the car's on the generated fields of benchmarks/bench_train_optimum.py)
@@ -86,7 +88,7 @@ AXIS_DISKS = 2.0
 #: clearance rows: every this many sub-steps, and only the disks nearer than NEAR (m) to an
 #: obstacle on the run as it is (the rest have room; the certificate checks everything)
 CLEARANCE_EVERY = 2
-NEAR = 2.5
+NEAR = 1.5
 #: extra clearance the optimiser keeps from the obstacles, over the plan's margin (m): the
 #: bilinear field is exact only at its grid points
 EXTRA_MARGIN = 0.05
@@ -199,16 +201,21 @@ class _Problem:
         return self._val
 
 
-def _dubins_start(vehicle, piece, n, scale, smax):
+def _dubins_start(vehicle, checker, piece, n, scale, smax, margin):
     """A second start for a forward run much longer than the car's own shortest forward curve
     between its ends (:data:`ROOM`): that curve (Dubins, at the radius of ``smax``), stretched by
-    :data:`DUBINS_STRETCH` for the trailers, as joint angles and a scaled length; else None."""
+    :data:`DUBINS_STRETCH` for the trailers, as joint angles and a scaled length, when it is free
+    at ``margin`` with the train straight behind the car; else None."""
     from nhplan.steering import Dubins
     a, b = np.asarray(piece.q0[:3], dtype=float), np.asarray(piece.q1[:3], dtype=float)
     curve = next(iter(Dubins(vehicle.wheelbase / math.tan(smax)).candidates(a, b)), None)
     if curve is None or piece.length <= ROOM * curve.length:
         return None
     Q, _, s = curve.sample(0.05)
+    # a start through an obstacle leads SLSQP nowhere (on the suite's U turns: 40 iterations,
+    # seconds): the curve must be free with the train straight behind the car, the fast check
+    if not checker.valid(vehicle.complete_state(Q[::10]), margin).all():
+        return None
     th = np.unwrap(Q[:, 2])
     k = np.gradient(th, s) if len(s) > 2 else np.zeros(len(s))
     length = DUBINS_STRETCH * curve.length
@@ -221,16 +228,27 @@ def _solve(pr, x0, smax):
     from scipy.optimize import minimize
     n = pr.n
     J_rate = pr.rate_jacobian()
-    seen = []
+    seen, best, why = [], [None], [None]
+
+    def feasible(x):
+        e, g, _, _ = pr.evaluate(x)           # cached: SLSQP evaluates its iterates anyway
+        return bool(np.abs(e).max() < END_TOL and g.min() > -1e-6 and (pr.rate(x) > -1e-9).all())
 
     def settled(x):
-        """Stop once the length has moved less than a share SETTLE over SETTLE_ITER iterations on a
-        feasible run (SLSQP's own test waits on its forward-difference noise)."""
+        """Keep the shortest feasible iterate; stop once the length has moved less than a share
+        SETTLE over SETTLE_ITER iterations on a feasible run (SLSQP's own test waits on its
+        forward-difference noise), or when no feasible iterate is MIN_GAIN shorter after
+        EARLY_ITER iterations (nothing to gain: a corridor's run against its walls)."""
         seen.append(float(x[-1]))
-        if len(seen) > SETTLE_ITER and max(seen[-SETTLE_ITER - 1:]) - min(seen[-SETTLE_ITER - 1:]) < SETTLE:
-            e, g, _, _ = pr.evaluate(x)
-            if np.abs(e).max() < END_TOL and g.min() > -1e-6:
-                raise StopIteration
+        ok = feasible(x)
+        if ok and (best[0] is None or x[-1] < best[0][-1]):
+            best[0] = x.copy()
+        if len(seen) >= EARLY_ITER and (best[0] is None or best[0][-1] > 1 - MIN_GAIN):
+            why[0] = f"no feasible iterate {MIN_GAIN:.1%} shorter in {EARLY_ITER} iterations"
+            raise StopIteration
+        if ok and len(seen) > SETTLE_ITER and max(seen[-SETTLE_ITER - 1:]) - min(seen[-SETTLE_ITER - 1:]) < SETTLE:
+            why[0] = "settled"
+            raise StopIteration
     res = minimize(lambda x: x[-1], x0, jac=lambda x: np.r_[np.zeros(n + 1), 1.0], method="SLSQP",
                    bounds=[(-smax, smax)] * (n + 1) + [(0.3, 3.0)],
                    constraints=[{"type": "eq", "fun": lambda x: pr.evaluate(x)[0],
@@ -240,9 +258,9 @@ def _solve(pr, x0, smax):
                                 {"type": "ineq", "fun": pr.rate, "jac": lambda x: J_rate}],
                    options={"maxiter": MAX_ITER, "ftol": FTOL}, callback=settled)
     x = res.x
-    e, g, _, _ = pr.evaluate(x)
-    ok = bool(np.abs(e).max() < END_TOL and g.min() > -1e-6 and (pr.rate(x) > -1e-9).all())
-    return x, ok, str(res.message), len(seen)
+    if not feasible(x) or (best[0] is not None and best[0][-1] < x[-1]):
+        x = best[0] if best[0] is not None else x
+    return x, feasible(x), why[0] or str(res.message), len(seen)
 
 
 def shorten_run(vehicle, checker, piece: DrivenPiece, *, margin: float):
@@ -263,7 +281,7 @@ def shorten_run(vehicle, checker, piece: DrivenPiece, *, margin: float):
     phi = np.interp(np.arange(n + 1) * S0 / n, piece._s, P[:, -1])     # the run's own, at the joints
     starts = [("run", np.r_[np.clip(phi, -smax, smax), 1.0])]
     if piece.gear > 0:
-        x_d = _dubins_start(vehicle, piece, n, S0, smax)
+        x_d = _dubins_start(vehicle, checker, piece, n, S0, smax, margin)
         if x_d is not None:
             starts.append(("dubins", x_d))
     found = []
@@ -276,12 +294,12 @@ def shorten_run(vehicle, checker, piece: DrivenPiece, *, margin: float):
         if ok:
             found.append((float(x[-1]), name, x, pr))
         else:
-            info["starts"][name]["refused"] = f"SLSQP: {message}"
+            info["starts"][name]["refused"] = message
     hlim = vehicle.max_hitch_angle * HITCH_SHARE
 
     def free(Q):
         return _path_free(checker, vehicle, Q, margin, hlim)
-    info["refused"] = "SLSQP did not converge" if not found else "no shorter"
+    info["refused"] = "no feasible optimum" if not found else "no shorter"
     for length, name, x, pr in sorted(found, key=lambda f: f[0]):
         if length > 1 - MIN_GAIN:
             break
