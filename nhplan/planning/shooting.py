@@ -2,9 +2,9 @@
 
 The train search and the bend give a run the vehicle can drive, not the shortest: their curves
 are Dubins arcs for the car and a straight that lines the trailers up, and the trailers come
-round only as fast as those let them. In an open field that costs a three-trailer train 5-40 %
-over its own shortest path (``benchmarks/bench_train_optimum.py``, where an interior-point
-optimiser nobody here wrote computes that shortest path). This stage shortens each driven run
+round only as fast as those let them. On 13 open fields they were 1.03-2.6x (median 1.29x) the
+train's own shortest path (``benchmarks/bench_train_optimum.py``, where an interior-point
+optimiser nobody here wrote computes that shortest path); the longest of them loop. This stage shortens each driven run
 between its two ends, which stay as they are (a cusp, the start, the goal), the way that
 optimiser does:
 
@@ -20,18 +20,19 @@ The problem
     ``margin`` + :data:`EXTRA_MARGIN` from the obstacles at every other sub-step (the clearance
     field interpolated bilinearly, so that it has a slope).
 The method
-    SLSQP (scipy) from the run itself, the length scaled to 1, single shooting (the state is integrated from the run's
-    start, not a variable), the Jacobians by forward differences of the compiled RK4 of the
+    SLSQP (scipy) from the run itself, the length scaled to 1, single shooting (the state is
+    integrated from the run's start, not a variable), the Jacobians by forward differences of the compiled RK4 of the
     driven runs (:func:`~nhplan.planning.driven.follow_steering`) on :data:`OPT_SUB` sub-steps a
     step. Driving forwards a train is stable (a trailer's heading error decays over its hitch
     length), so single shooting is well conditioned there; a reversing run is not, and is
-    tried only when short (:data:`REVERSE_MAX`).
+    tried only when short (:data:`REVERSE_MAX`). A local optimum keeps the run's loops, so a
+    forward run much longer than the car's own Dubins curve between its ends (:data:`ROOM`) is
+    also optimised from that curve, where it is free (:func:`_dubins_start`).
 Exactness
     The optimum on the coarse sub-steps, within :data:`END_TOL` of the run's end, is then bent
     onto it exactly on the driven runs' own sub-steps (:func:`~nhplan.planning.search.bend_onto`),
-    checked by the fast check, and the
-    plan keeps the shorter path only when the certificate passes it (``keep_if_cheaper``): the
-    interpolated clearance is a guide, never the proof.
+    checked by the fast check, and the plan keeps the shorter path only when the certificate
+    passes it (``_Query._shortened``): the interpolated clearance is a guide, never the proof.
 
 The iterations are counted (:data:`MAX_ITER`), so the seed and the inputs alone decide the
 result.
@@ -46,6 +47,7 @@ import numpy as np
 
 from nhplan.planning.chain import PathChain
 from nhplan.planning.driven import DrivenPiece, _drive_all, driven_chain
+from nhplan.planning.reversing import RATE          # the steering's largest change per metre, as there
 
 #: a step of about this length (m), between MIN_STEPS and MAX_STEPS of them a run
 STEP_LENGTH = 1.0
@@ -57,8 +59,8 @@ OPT_SUB = 4
 #: on runs it could not shorten: 0.4-0.55 s per attempt)
 MAX_ITER, EARLY_ITER = 40, 16
 #: a forward run this many times the car's own shortest forward curve between its ends is
-#: also optimised from that curve, stretched by DUBINS_STRETCH (a train needs more: 1.0-1.5x
-#: the car's on the generated fields of benchmarks/bench_train_optimum.py)
+#: also optimised from that curve, stretched by DUBINS_STRETCH (a train needs more: its optimum
+#: is 1.05-1.9x the car's on the generated fields of benchmarks/bench_train_optimum.py)
 ROOM = 1.3
 DUBINS_STRETCH = 1.2
 #: runs shorter than this (m) are left alone
@@ -78,8 +80,6 @@ FTOL = 1e-7
 END_TOL = 1e-2
 #: ... and the run is final once its length moved less than this share over SETTLE_ITER iterations
 SETTLE, SETTLE_ITER = 2e-4, 4
-#: the steering's largest change per metre (rad/m): the reversing tails' and the search's
-RATE = math.radians(45.0)
 #: clearance beyond this (m) is not a constraint (no slope: far from every obstacle)
 CLEARANCE_CAP = 1.0
 #: the optimiser's disks: ``ceil(AXIS_DISKS length / width)`` along each body's axis (the
