@@ -33,6 +33,7 @@ Needs casadi (not a dependency of nhplan)::
     python benchmarks/bench_train_optimum.py                 # the suite's field + seeds 1000-1011
     python benchmarks/bench_train_optimum.py --first 1100 --count 6 --starts 4
     python benchmarks/bench_train_optimum.py --baseline /tmp/before      # + an earlier version's lengths
+    python benchmarks/bench_train_optimum.py --first 1002 --count 3 --out /tmp/t.md --png docs/gallery/train-optimum.png
 
 Writes benchmarks/results/train_optimum.md.
 """
@@ -211,6 +212,37 @@ def baseline_lengths(root, seeds, conn):
     conn.close()
 
 
+def draw(drawn, path):
+    """Panels of the car's axle (solid) and the last trailer's (dotted): the search's first path,
+    nhplan's (after the shooting stage) and the optimum."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    cols = min(len(drawn), 2)
+    rows = (len(drawn) + cols - 1) // cols
+    fig, axes = plt.subplots(rows, cols, figsize=(6 * cols, 5.2 * rows), squeeze=False)
+    for ax, (name, veh, first, r, zs, opt) in zip(axes.ravel(), drawn):
+        for states, colour, label, style in (
+                (first.samples[:, :veh.n], "0.6", f"the search's first path, {first.metrics['length']:.1f} m", "-"),
+                (r.samples[:, :veh.n], "tab:blue", f"nhplan, {r.metrics['length']:.1f} m", "-"),
+                (zs, "tab:red", f"the train's optimum (IPOPT), {opt:.1f} m", "--")):
+            P = veh.body_poses(states)
+            ax.plot(P[:, 0, 0], P[:, 0, 1], style, color=colour, lw=1.6, label=label)
+            ax.plot(P[:, -1, 0], P[:, -1, 1], ":", color=colour, lw=1.2)
+        P = veh.body_poses(r.samples[[0, -1], :veh.n])
+        for pose in (P[0], P[-1]):
+            ax.plot(pose[:, 0], pose[:, 1], "k.-", lw=0.8)
+        ax.set_title(name, fontsize=9)
+        ax.set_aspect("equal")
+        ax.legend(fontsize=8, loc="best")
+    for ax in axes.ravel()[len(drawn):]:
+        ax.axis("off")
+    fig.suptitle("car's axle (solid) and last trailer's axle (dotted); black: the train at start and goal", fontsize=9)
+    fig.tight_layout()
+    fig.savefig(path, dpi=80)
+    print(f"wrote {path}")
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--first", type=int, default=1000, help="the first generated seed")
@@ -219,6 +251,7 @@ def main():
     ap.add_argument("--steps", type=int, default=120, help="shooting steps (refined at twice this)")
     ap.add_argument("--baseline", help="a checkout of an earlier nhplan: its lengths beside (git worktree add DIR REV)")
     ap.add_argument("--out", default=os.path.join(HERE, "results", "train_optimum.md"))
+    ap.add_argument("--png", help="also draw each scene's paths (the search's first, nhplan's, the optimum) here")
     args = ap.parse_args()
     try:
         import casadi  # noqa: F401
@@ -234,7 +267,7 @@ def main():
     from nhplan.steering import ReedsShepp
     warm_up()
     scenes = [suite_field()] + [open_field(s) for s in seeds]
-    rows = []
+    rows, drawn = [], []
     for name, world, veh, start, goal in scenes:
         z0, z1 = veh.complete_state(start), veh.complete_state(goal)
         q0, q1 = np.r_[z0, 0.0], np.r_[z1, 0.0]
@@ -268,6 +301,9 @@ def main():
                    t_plan=t_plan, car=car, bound=bound, opt=opt, agree=agree, starts=len(found), t_opt=t_opt,
                    note=note, before=before.get(name, (math.nan, math.nan))[0])
         rows.append(row)
+        if args.png and r.solved and opt == opt:
+            first = plan(world, veh, start, goal, seed=0, optimize=False)
+            drawn.append((name, veh, first, r, zs, opt))
         print(f"  {name:58s} nhplan {row['length']:6.1f} m ({row['cusps']} cusps, {t_plan:5.2f} s)  car {car:5.1f}  "
               f"bound {bound:5.1f}  optimum {opt:6.2f} m ({agree}/{len(found)} starts, {t_opt:5.1f} s) {note}",
               flush=True)
@@ -294,6 +330,8 @@ def main():
         lines.append(f"- before ({args.baseline}) / optimum: median {median([r['before'] / r['opt'] for r in ok]):.3f}, "
                      f"max {max([r['before'] / r['opt'] for r in ok] or [math.nan]):.3f}; before / car over 1.3x on "
                      f"{sum(r['before'] / r['car'] > 1.3 for r in rows)} scenes")
+    if drawn:
+        draw(drawn, args.png)
     text = "\n".join(lines) + "\n"
     print("\n" + text)
     with open(args.out, "w") as fh:
