@@ -98,7 +98,7 @@ def axis_disks(body):
     """``(dx, dy, r)``: disks on the body's axis covering it (a disc body: itself)."""
     if body.radius is not None:
         return np.zeros(1), np.zeros(1), np.array([body.radius])
-    k = max(1, int(math.ceil(AXIS_DISKS * body.length / max(body.width, 1e-9))))
+    k = min(64, max(1, int(math.ceil(AXIS_DISKS * body.length / max(body.width, 1e-9)))))   # a sliver: 64
     half = 0.5 * body.length / k
     dx = body.x_back + half * (1 + 2 * np.arange(k))
     return dx, np.zeros(k), np.full(k, math.hypot(half, 0.5 * body.width))
@@ -223,8 +223,9 @@ def _dubins_start(vehicle, checker, piece, n, scale, smax, margin):
     return np.r_[np.clip(phi, -smax, smax), length / scale]
 
 
-def _solve(pr, x0, smax):
-    """SLSQP on ``pr`` from ``x0``: ``(x, feasible, message, iterations)``."""
+def _solve(pr, x0, smax, deadline=math.inf):
+    """SLSQP on ``pr`` from ``x0``: ``(x, feasible, message, iterations)``; stopped at the clock
+    time ``deadline`` (a safety net: the counted iterations end it first)."""
     from scipy.optimize import minimize
     n = pr.n
     J_rate = pr.rate_jacobian()
@@ -249,6 +250,9 @@ def _solve(pr, x0, smax):
         if ok and len(seen) > SETTLE_ITER and max(seen[-SETTLE_ITER - 1:]) - min(seen[-SETTLE_ITER - 1:]) < SETTLE:
             why[0] = "settled"
             raise StopIteration
+        if time.perf_counter() > deadline:
+            why[0] = "the plan's clock"
+            raise StopIteration
     res = minimize(lambda x: x[-1], x0, jac=lambda x: np.r_[np.zeros(n + 1), 1.0], method="SLSQP",
                    bounds=[(-smax, smax)] * (n + 1) + [(0.3, 3.0)],
                    constraints=[{"type": "eq", "fun": lambda x: pr.evaluate(x)[0],
@@ -263,7 +267,7 @@ def _solve(pr, x0, smax):
     return x, feasible(x), why[0] or str(res.message), len(seen)
 
 
-def shorten_run(vehicle, checker, piece: DrivenPiece, *, margin: float):
+def shorten_run(vehicle, checker, piece: DrivenPiece, *, margin: float, deadline: float = math.inf):
     """A shorter run between ``piece``'s two ends (see the module docstring): ``(Driven or None,
     info)``; None when SLSQP does not converge, gains less than :data:`MIN_GAIN` or the bend
     onto the end is refused. SLSQP starts from the run itself and, for a forward run much longer
@@ -289,7 +293,7 @@ def shorten_run(vehicle, checker, piece: DrivenPiece, *, margin: float):
     for name, x0 in starts:
         pr = _Problem(vehicle, checker, piece.q0, piece.q1, piece.gear, n, margin, S0)
         pr.target[2:] += 2 * np.pi * np.round((P[-1, 2:-1] - pr.target[2:]) / (2 * np.pi))
-        x, ok, message, its = _solve(pr, x0, smax)
+        x, ok, message, its = _solve(pr, x0, smax, deadline)
         info["starts"][name] = {"iterations": its, "optimum": round(float(x[-1]) * S0, 3) if ok else None}
         if ok:
             found.append((float(x[-1]), name, x, pr))
@@ -327,7 +331,7 @@ def shorten_runs(chain: PathChain, steering, checker, *, margin: float, deadline
         if not isinstance(p, DrivenPiece) or time.perf_counter() > deadline:
             out.append(p)
             continue
-        d, info = shorten_run(v, checker, p, margin=margin)
+        d, info = shorten_run(v, checker, p, margin=margin, deadline=deadline)
         runs.append(info)
         if d is None:
             out.append(p)

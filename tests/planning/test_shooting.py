@@ -167,3 +167,15 @@ def test_a_loop_is_replaced_from_the_cars_curve(seed):
     assert runs[0]["start"] == "dubins"
     assert r.metrics["length"] <= 1.3 * Dubins(veh.min_turning_radius).distance(start, goal)
     assert CollisionChecker(world, veh).exact_valid(veh.pose_states(r.samples)).all()
+
+
+def test_the_plans_clock_stops_it():
+    # a safety net only (the counted iterations end it first): a deadline already past stops
+    # SLSQP at its first iteration, and whatever comes back is the run or a checked shorter one
+    world, veh, start, goal = _field("suite")
+    r = plan(world, veh, start, goal, seed=0, optimize=False)
+    cc = CollisionChecker(world, veh)
+    p = next(q for q in r.chain.pieces if isinstance(q, DrivenPiece))
+    d, info = shorten_run(veh, cc, p, margin=r.stats["margin"], deadline=0.0)
+    assert all(v["iterations"] == 1 for v in info["starts"].values())
+    assert d is None or float(np.abs(d.steps).sum()) < p.length
