@@ -120,10 +120,11 @@ def _bilinear(f, x, y):
 
 
 class _Problem:
-    """The shooting problem of one run (see the module docstring); ``x = (phi_1..phi_(n-1), S)``."""
+    """The shooting problem of one run (see the module docstring): ``x = (phi_0 .. phi_n, S /
+    scale)``, the steering angles at the joints and the length over ``scale`` (the run's)."""
 
     def __init__(self, vehicle, checker, q0, q1, gear, n, margin, scale):
-        self.v, self.cc = vehicle, checker
+        self.v = vehicle
         self.m = 3 + len(vehicle.trailers)
         self.x0 = np.asarray(q0, dtype=float)[:self.m].copy()
         self.target = np.asarray(q1, dtype=float)[:self.m].copy()
@@ -151,7 +152,7 @@ class _Problem:
         e[:, 2:] = np.remainder(e[:, 2:] + np.pi, 2 * np.pi) - np.pi
         parts = []
         if self.m > 3:
-            hitch = X[:, :, 2:-1] - X[:, :, 3:]
+            hitch = np.remainder(X[:, :, 2:-1] - X[:, :, 3:] + np.pi, 2 * np.pi) - np.pi    # as the limit has it
             parts.append((self.hlim ** 2 - hitch ** 2).reshape(B, -1))
         poses = self.v.body_poses(X[:, ::CLEARANCE_EVERY])           # (B, T, bodies, 3)
         clear = []
