@@ -45,6 +45,7 @@ import time
 
 import numpy as np
 
+from nhplan.geometry import wrap_angle
 from nhplan.planning.chain import PathChain
 from nhplan.planning.driven import DrivenPiece, _drive_all, driven_chain
 from nhplan.planning.reversing import RATE          # the steering's largest change per metre, as there
@@ -149,10 +150,10 @@ class _Problem:
         """(end errors (B, m), inequalities (B, k) >= 0) of the runs' states X (B, T, m)."""
         B = len(X)
         e = X[:, -1] - self.target
-        e[:, 2:] = np.remainder(e[:, 2:] + np.pi, 2 * np.pi) - np.pi
+        e[:, 2:] = wrap_angle(e[:, 2:])
         parts = []
         if self.m > 3:
-            hitch = np.remainder(X[:, :, 2:-1] - X[:, :, 3:] + np.pi, 2 * np.pi) - np.pi    # as the limit has it
+            hitch = wrap_angle(X[:, :, 2:-1] - X[:, :, 3:])          # as the limit has it
             parts.append((self.hlim ** 2 - hitch ** 2).reshape(B, -1))
         poses = self.v.body_poses(X[:, ::CLEARANCE_EVERY])           # (B, T, bodies, 3)
         clear = []
@@ -196,7 +197,7 @@ class _Problem:
             xs = np.vstack([x, x + np.diag(h)])
             E, G = self._constraints(np.stack([self.states(xi) for xi in xs]))
             dE = E[1:] - E[0]
-            dE[:, 2:] = np.remainder(dE[:, 2:] + np.pi, 2 * np.pi) - np.pi
+            dE[:, 2:] = wrap_angle(dE[:, 2:])
             self._key = key
             self._val = (E[0], G[0], (dE / h[:, None]).T, ((G[1:] - G[0]) / h[:, None]).T)
         return self._val
@@ -263,8 +264,8 @@ def _solve(pr, x0, smax, deadline=math.inf):
                                 {"type": "ineq", "fun": pr.rate, "jac": lambda x: J_rate}],
                    options={"maxiter": MAX_ITER, "ftol": FTOL}, callback=settled)
     x = res.x
-    if not feasible(x) or (best[0] is not None and best[0][-1] < x[-1]):
-        x = best[0] if best[0] is not None else x
+    if best[0] is not None and (not feasible(x) or best[0][-1] < x[-1]):
+        x = best[0]
     return x, feasible(x), why[0] or str(res.message), len(seen)
 
 
@@ -293,7 +294,6 @@ def shorten_run(vehicle, checker, piece: DrivenPiece, *, margin: float, deadline
     info.update(steps=n, starts={})
     for name, x0 in starts:
         pr = _Problem(vehicle, checker, piece.q0, piece.q1, piece.gear, n, margin, S0)
-        pr.target[2:] += 2 * np.pi * np.round((P[-1, 2:-1] - pr.target[2:]) / (2 * np.pi))
         x, ok, message, its = _solve(pr, x0, smax, deadline)
         info["starts"][name] = {"iterations": its, "optimum": round(float(x[-1]) * S0, 3) if ok else None}
         if ok:
@@ -337,8 +337,7 @@ def shorten_runs(chain: PathChain, steering, checker, *, margin: float, deadline
         if d is None:
             out.append(p)
             continue
-        q0 = p.q0.copy()
-        part = driven_chain(v, steering, q0, d.steps, d.steer_a, d.steer_b, goal_steer=float(p.q1[-1]))
+        part = driven_chain(v, steering, p.q0, d.steps, d.steer_a, d.steer_b, goal_steer=float(p.q1[-1]))
         out.extend(part.pieces)
         changed = True
     stats = {"runs": runs, "time_s": round(time.perf_counter() - t0, 4),
