@@ -310,10 +310,13 @@ def field_cache_dir() -> str | None:
 def field_key(world, h: float, band: float) -> str:
     """A key for the field of ``world`` at ``h`` and ``band``: a SHA-256 of everything the field
     depends on (the obstacles' exact content, the bounds, the spacing, the band, the field's
-    format and nhplan's version)."""
+    format, the cache entry's layout and nhplan's version)."""
     import hashlib
     from nhplan import __version__
-    d = hashlib.sha256(f"nhplan {__version__} field {FIELD_FORMAT} {world.bounds!r} {h!r} {band!r}".encode())
+    # the entry's tag too: another layout of the entry lives in another file, so two versions of
+    # nhplan sharing a cache do not overwrite each other's entries
+    d = hashlib.sha256(f"nhplan {__version__} field {FIELD_FORMAT} {_ENTRY_TAG!r} {world.bounds!r} {h!r} "
+                       f"{band!r}".encode())
     g = world.grid
     if g is not None:
         d.update(repr((g.occupied.shape, float(g.resolution), tuple(map(float, g.origin)))).encode())
@@ -327,14 +330,18 @@ def field_key(world, h: float, band: float) -> str:
 
 
 def _digest(values) -> str:
-    """The SHA-256 of an array's bytes, read in place (``tobytes`` would copy a city's field)."""
-    import hashlib
-    return hashlib.sha256(memoryview(np.ascontiguousarray(values)).cast("B")).hexdigest()
+    """The CRC-32 of an array's bytes (8 hex digits), read in place (``tobytes`` would copy a
+    city's field). It finds a corrupted or truncated entry, as a SHA-256 would, at twice the
+    speed: neither can stop someone who rewrites the entry and its checksum (the cache is the
+    user's own directory), so the cheaper one serves."""
+    import zlib
+    return f"{zlib.crc32(memoryview(np.ascontiguousarray(values)).cast('B')) & 0xFFFFFFFF:08x}"
 
 
-#: a cache entry: this tag, the key (64 hex digits), the values' SHA-256 (64), then the values as
+#: a cache entry: this tag, the key (64 hex digits), the values' CRC-32 (8), then the values as
 #: a ``.npy`` array (read with one ``fromfile``: a zip archive copied them through Python)
-_ENTRY_TAG = b"nhplan-field-3\n"
+_ENTRY_TAG = b"nhplan-field-4\n"
+_DIGITS = 8
 
 
 def _write_entry(path, key: str, values) -> None:
@@ -351,7 +358,7 @@ def _read_entry(path, key: str, shape, dtype):
     None (a missing, truncated, foreign or tampered entry)."""
     try:
         with open(path, "rb") as fh:
-            head = fh.read(len(_ENTRY_TAG) + 128)
+            head = fh.read(len(_ENTRY_TAG) + 64 + _DIGITS)
             if head[:len(_ENTRY_TAG)] != _ENTRY_TAG or head[len(_ENTRY_TAG):len(_ENTRY_TAG) + 64] != key.encode():
                 return None
             values = np.lib.format.read_array(fh, allow_pickle=False)

@@ -47,6 +47,19 @@ def test_scalar_equals_vectorised(world50, name):
         assert [f(*q) for q in s] == vec.tolist()
 
 
+@pytest.mark.parametrize("name", VEHICLES)
+def test_a_positive_clearance_bound_means_free(world50, name):
+    """The certificate calls a sample free without the exact check where this bound is positive."""
+    v = Vehicle.preset(name)
+    cc = CollisionChecker(world50, v)
+    s = _random_states(v, 20000, np.random.default_rng(11))
+    s = s[cc.within_limits(s)]
+    lb = cc.clearance_lb(s)
+    exact = cc.exact_valid(s)
+    assert not np.any((lb > 0) & ~exact), "a pose with a positive clearance bound collides"
+    assert (lb > 0).sum() > 300 and (~exact).sum() > 300     # both kinds are there
+
+
 @pytest.mark.parametrize("name", ["car", "point", "truck-trailer"])
 def test_clearance_bounds(world50, name):
     v = Vehicle.preset(name)

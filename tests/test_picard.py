@@ -61,11 +61,12 @@ def test_the_compiled_iteration_has_the_numpy_fixed_point(seed, k, T):
 
 @settings(max_examples=25, deadline=None)
 @given(seed=st.integers(0, 10_000), k=st.integers(0, len(CHAINS) - 1), n=st.integers(1, 12),
-       iters=st.sampled_from([12, 40]))
-def test_runs_of_constant_inputs_in_one_call_are_the_pieces_one_by_one(seed, k, n, iters):
+       iters=st.sampled_from([12, 40]), nodes=st.sampled_from([8, 20, 40]))
+def test_runs_of_constant_inputs_in_one_call_are_the_pieces_one_by_one(seed, k, n, iters, nodes):
     """_picard_pieces (a run of constant-input pieces in one compiled call) gives, bit for bit,
     what _picard gives piece after piece, each from the end of the one before; with few
-    iterations some pieces do not contract and are halved the same way."""
+    iterations some pieces do not contract, and with few nodes some series do not decay, and
+    both are halved the same way."""
     from nhplan.steering.chained import _picard_pieces
     chain = CHAINS[k]
     rng = np.random.default_rng(seed)
@@ -75,12 +76,33 @@ def test_runs_of_constant_inputs_in_one_call_are_the_pieces_one_by_one(seed, k, 
               for a, b in zip(ends[:-1], ends[1:])]
     if n > 3:                       # a piece of varying inputs inside the run: it breaks the run
         pieces[2] = (pieces[2][0], pieces[2][1], np.array([[1.0, 0.02], [0.1, 0.01]]))
-    sol, q = _picard_pieces(chain.rhs, q0, pieces, nodes=40, iters=iters)
+    sol, q = _picard_pieces(chain.rhs, q0, pieces, nodes=nodes, iters=iters)
     ref, r = [], q0
     for a, b, coef in pieces:
-        part, r = _picard(chain.rhs, r, a, b, coef, iters=iters, nodes=40)
+        part, r = _picard(chain.rhs, r, a, b, coef, iters=iters, nodes=nodes)
         ref += part
     assert np.array_equal(q, r)
     assert len(sol) == len(ref)
     for (a, b, c), (ra, rb, rc) in zip(sol, ref):
         assert a == ra and b == rb and np.array_equal(c, rc)
+
+
+@pytest.mark.parametrize("chain", CHAINS, ids=lambda c: f"{type(c).__name__}-{c.n}")
+def test_a_series_that_has_not_decayed_is_halved_until_it_has(chain):
+    """Too few nodes for a piece: its converged series keeps large last terms, and the piece is
+    halved until every part's series has decayed; the end is then the one many nodes give."""
+    from nhplan.steering.chained import _picard_pieces, tail_small
+    from nhplan.steering.sinusoid import _ops
+    q0 = _start(chain, np.random.default_rng(4))
+    pieces = [(0.0, 4.0, np.array([[1.0, 0.05]])), (4.0, 8.0, np.array([[1.0, -0.05]]))]
+    s01, Vinv, Qint = _ops(8)
+    few, q = _picard_pieces(chain.rhs, q0, pieces, nodes=8)
+    many, ref = _picard_pieces(chain.rhs, q0, pieces, nodes=40)
+    assert len(many) == 2 and len(few) > 2               # 40 nodes suffice for 4 m; 8 do not
+    assert np.allclose(q, ref, rtol=0, atol=1e-11)
+    # every accepted part has decayed: its values at its 8 nodes give the same series back
+    for a, b, c in few:
+        assert len(c) <= 8
+        full = np.zeros((8, c.shape[1]))
+        full[:len(c)] = c
+        assert tail_small(full[None], C.chebval(2 * s01 - 1, full).T[None])[0]

@@ -12,8 +12,10 @@ One certificate for every vehicle; only where the samples come from differs:
 
 Then, on the dense samples, the same checks:
 
-* every sample is collision-free by the **exact** check (shapely; circles analytic) and inside
-  the vehicle's limits (hitch angles; the steering angle);
+* every sample is collision-free and inside the vehicle's limits (hitch angles; the steering
+  angle): free where the clearance field's lower bound on its clearance is positive (never above
+  the exact clearance: :meth:`~nhplan.collision.CollisionChecker.clearance_lb`), else by the
+  **exact** check (shapely; circles analytic);
 * the rolling constraint of every axle: each chord between samples lies along the mean heading
   (no sideways motion: exact for arcs and straights, within the heading change for integrated
   curves), its direction matches the gear; for the car the curvature ``|dyaw| / ds`` is at most
@@ -136,15 +138,21 @@ def certify(chain, checker, start, goal, *, space=None, radius: float | None = N
                             f"{math.degrees(space.max_steer):.1f} deg")
         hitch = space.vehicle.hitch_angles(V)
         cert.max_hitch = float(np.abs(hitch).max()) if hitch.size else 0.0
-    # every sample, exactly
-    ok = checker.exact_valid(V)
+    # every sample: free where the field's lower bound on its clearance is positive (the bound
+    # never exceeds the exact clearance: the same bound that proves the motion between samples
+    # below), else by the exact check; the limits at every sample
+    lb = checker.clearance_lb(V)
+    ok = checker.within_limits(V)
+    near = np.flatnonzero(ok & ~(lb > 0))
+    if len(near):
+        ok[near] = checker.exact_valid(V[near])
     if not ok.all():
         k = int(np.argmin(ok))
         problems.append(f"sample {k} (s = {tr.s[k]:.2f} m, x = {tr.P[k, 0]:.2f}, y = {tr.P[k, 1]:.2f}) collides "
                         f"or breaks a hitch limit: {checker.describe_collision(V[k])}")
         return cert
     ell = tr.bound(tr.P, tr.T) if len(V) > 1 else None      # how far any footprint point moves
-    clr = _Clearance(checker, V, ell)
+    clr = _Clearance(checker, V, ell, lb=lb)
     if len(V) > 1:
         cert.continuous, cert.refined = _swept_free(tr, ell, space, checker, clr, levels)
         if not cert.continuous:
@@ -200,7 +208,7 @@ def _joined_linspace(a, b, k):
 def _integrated(chain, space, start, goal, step) -> _Trace:
     """The true kinematics integrated from ``start`` with every piece's inputs in turn."""
     from nhplan.steering.chained import _picard_pieces
-    from nhplan.steering.sinusoid import chebyshev_at
+    from nhplan.steering.sinusoid import PiecewiseChebyshev
     rhs = space.chain.rhs
     q = np.asarray(start, dtype=float)
     segs = []                      # (t0, t1, state coefficients, input (a, b, coefficients)), absolute times
@@ -222,17 +230,14 @@ def _integrated(chain, space, start, goal, step) -> _Trace:
     states = [(qa, qb, cc) for qa, qb, cc, _ in segs]
     controls = [u for *_, u in segs]
 
-    def state_at(ts):
-        return chebyshev_at(states, ts, space.n)
-
-    def inputs_at(ts):             # at a joint of two segments, the later one's
-        return chebyshev_at(controls, ts, 2)
+    state_at = PiecewiseChebyshev(states, space.n)
+    inputs_at = PiecewiseChebyshev(controls, 2)    # at a joint of two segments, the later one's
 
     # each segment sampled so that no footprint point moves more than ``step`` between samples
     # (its motion from 17 points of it), all segments evaluated at once
     qa = np.array([a for a, _, _ in states])
     qb = np.array([b for _, b, _ in states])
-    coarse = chebyshev_at(states, (qa[:, None] + (qb - qa)[:, None] * np.linspace(0.0, 1.0, 17)).ravel(), space.n)
+    coarse = state_at((qa[:, None] + (qb - qa)[:, None] * np.linspace(0.0, 1.0, 17)).ravel())
     motion = np.r_[space.vehicle.motion_bound(coarse), 0.0].reshape(len(states), 17)[:, :16].sum(axis=1)
     K = np.ceil(1.3 * motion / step)
     if space.steer_column is not None:
@@ -242,7 +247,7 @@ def _integrated(chain, space, start, goal, step) -> _Trace:
         K = np.maximum(K, np.ceil(turn / STEER_SAMPLE))
     K = np.minimum(MAX_SEGMENT_SAMPLES, K).astype(int) + 2
     T = _joined_linspace(qa, qb, K)
-    P = chebyshev_at(states, T, space.n)
+    P = state_at(T)
     U = inputs_at(0.5 * (T[1:] + T[:-1]))
     gear_i = np.where(U[:, 0] >= 0, 1, -1)
     # standing still (wheels turning in place) keeps the gear it had: no cusp there
@@ -319,11 +324,11 @@ class _Clearance:
     """
 
     #: where the field is clipped, every this-many-th sample is computed exactly first
-    CLIPPED_STRIDE = 8
+    CLIPPED_STRIDE = 32
 
-    def __init__(self, checker, S, ell=None):
+    def __init__(self, checker, S, ell=None, lb=None):
         self.cc, self.S = checker, S
-        self.lb = np.maximum(checker.clearance_lb(S), 0.0)
+        self.lb = np.maximum(checker.clearance_lb(S) if lb is None else lb, 0.0)
         self.exact = np.full(len(S), np.nan)
         f = checker.field
         delta = math.sqrt(2) * f.h + checker.overshoot + 1e-5

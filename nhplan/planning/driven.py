@@ -181,7 +181,7 @@ class DrivenPiece(Gears):
 
     variant = "driven"
     #: the certificate's Picard nodes per input piece (constant inputs over at most PIECE_MAX m)
-    picard_nodes = 40
+    picard_nodes = 20
 
     def __init__(self, vehicle, q0, steps, steer_a, steer_b):
         self.vehicle = vehicle

@@ -283,14 +283,19 @@ def _picard(rhs, q0, a, b, coef, tol: float = 1e-14, iters: int = 40, depth: int
         Qn = np.ascontiguousarray(Qn, dtype=float)
         if picard_fixed_point(np.asarray(q0, dtype=float), np.ascontiguousarray(U, dtype=float), float(h), Qint, Qn,
                               *spec, tol, iters):
-            return [(a, b, trim(Vinv @ Qn))], Qn[-1]
+            c = Vinv @ Qn
+            if depth >= 12 or tail_small(c[None], Qn[None])[0]:
+                return [(a, b, trim(c))], Qn[-1]
     else:
         for _ in range(iters):
             new = q0 + h * (Qint @ rhs(Qn, U))
             change = np.abs(new - Qn).max()
             Qn = new
             if change < tol * max(1.0, np.abs(Qn).max()):
-                return [(a, b, trim(Vinv @ Qn))], Qn[-1]
+                c = Vinv @ Qn
+                if depth >= 12 or tail_small(c[None], Qn[None])[0]:
+                    return [(a, b, trim(c))], Qn[-1]
+                break
     if depth >= 12:
         return [(a, b, trim(Vinv @ Qn))], Qn[-1]
     # does not contract on the whole piece: halve it (the inputs re-expanded on each half)
@@ -342,8 +347,14 @@ def _picard_pieces(rhs, q0, pieces, nodes: int | None = None, guess=None, tol: f
             Q = np.ascontiguousarray(np.array(guess(times), dtype=float).reshape(len(run), M, len(q)))
         done = picard_runs(q, U, 0.5 * (b - a), Qint, Q, *spec, tol, iters, guess is None)
         if done:
-            # every converged piece's coefficients at once, each trimmed as trim() does
+            # every converged piece's coefficients at once, each trimmed as trim() does; a piece
+            # whose series has not decayed goes to _picard (which halves it), as does every later one
             coef = np.matmul(Vinv, Q[:done])
+            short = ~tail_small(coef, Q[:done])
+            if short.any():
+                done = int(np.argmax(short))
+                coef = coef[:done]
+        if done:
             keep = trimmed_lengths(coef)
             out += [(a[k], b[k], coef[k, :keep[k]]) for k in range(done)]
             q = Q[done - 1, -1].copy()
@@ -354,6 +365,19 @@ def _picard_pieces(rhs, q0, pieces, nodes: int | None = None, guess=None, tol: f
             out += sol
             i += 1
     return out, q
+
+
+#: a solution's series is accepted when its last TAIL_TERMS coefficients are at most TAIL_TOL x
+#: max(1, its largest state value): what it leaves out is then below that too (rounding is ~1e-16)
+TAIL_TOL = 1e-13
+TAIL_TERMS = 3
+
+
+def tail_small(coefs, Q) -> np.ndarray:
+    """Whether each Chebyshev series of a stack ``(K, M, n)`` has decayed (see ``TAIL_TOL``): the
+    node count was enough for the piece, ``(K,)``; ``Q`` ``(K, M, n)`` are its values at the nodes."""
+    tail = np.abs(coefs[:, -TAIL_TERMS:, :]).max(axis=(1, 2))
+    return tail <= TAIL_TOL * np.maximum(1.0, np.abs(Q).max(axis=(1, 2)))
 
 
 def _kernel_spec(rhs):

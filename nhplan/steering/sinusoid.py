@@ -56,37 +56,50 @@ def chebyshev_at(pieces, t, width: int) -> np.ndarray:
     """A piecewise Chebyshev series at times ``t`` ``(K,)`` -> ``(K, width)``: ``pieces`` are
     ``(t0, t1, coef (M, width))``, each series on ``[t0, t1]`` mapped to ``[-1, 1]``; at a joint
     the later piece's value (they agree to rounding); zero outside every piece. The one
-    evaluation every piecewise solution and input interpolant here uses.
+    evaluation every piecewise solution and input interpolant here uses
+    (:class:`PiecewiseChebyshev` packs the pieces once for many evaluations)."""
+    return PiecewiseChebyshev(pieces, width)(t)
+
+
+class PiecewiseChebyshev:
+    """:func:`chebyshev_at` of fixed ``pieces``, packed once: a callable ``t (K,) -> (K, width)``.
 
     Pieces in order of time (each starting where or after the last ended) are evaluated together:
     every time finds its piece by bisection, and one Clenshaw recurrence runs over all of them
     with each time's own coefficients (the same recurrence as numpy's ``chebval``)."""
-    from numpy.polynomial import chebyshev as C
-    t = np.atleast_1d(np.asarray(t, dtype=float))
-    out = np.zeros((len(t), width))
-    if not len(pieces) or not len(t):
+
+    def __init__(self, pieces, width: int):
+        self.pieces, self.width = pieces, int(width)
+        self.A = np.array([p[0] for p in pieces], dtype=float)
+        self.B = np.array([p[1] for p in pieces], dtype=float)
+        self.overlapping = len(pieces) > 1 and bool(np.any(self.A[1:] < self.B[:-1]))
+        if len(pieces) and not self.overlapping:
+            cs = [np.asarray(c, dtype=float).reshape(len(c), -1) for _, _, c in pieces]
+            self.lens = np.array([len(c) for c in cs])
+            self.coefs = np.zeros((len(pieces), int(self.lens.max()), width))
+            for k, c in enumerate(cs):
+                self.coefs[k, :len(c)] = c
+
+    def __call__(self, t) -> np.ndarray:
+        from numpy.polynomial import chebyshev as C
+        t = np.atleast_1d(np.asarray(t, dtype=float))
+        out = np.zeros((len(t), self.width))
+        if not len(self.pieces) or not len(t):
+            return out
+        if self.overlapping:
+            for a, b, coef in self.pieces:            # overlapping pieces: the later one wins
+                m = (t >= a) & (t <= b)
+                if m.any():
+                    out[m] = C.chebval(np.clip(2 * (t[m] - a) / (b - a) - 1, -1, 1), coef).T
+            return out
+        idx = np.searchsorted(self.A, t, side="right") - 1
+        ok = idx >= 0
+        ok[ok] = t[ok] <= self.B[idx[ok]]
+        if not ok.any():
+            return out
+        idx[~ok] = -1
+        _clenshaw(self.A, self.B, self.coefs, self.lens, t, idx, out)
         return out
-    A = np.array([p[0] for p in pieces], dtype=float)
-    B = np.array([p[1] for p in pieces], dtype=float)
-    if len(pieces) > 1 and np.any(A[1:] < B[:-1]):
-        for a, b, coef in pieces:                 # overlapping pieces: the later one wins
-            m = (t >= a) & (t <= b)
-            if m.any():
-                out[m] = C.chebval(np.clip(2 * (t[m] - a) / (b - a) - 1, -1, 1), coef).T
-        return out
-    idx = np.searchsorted(A, t, side="right") - 1
-    ok = idx >= 0
-    ok[ok] = t[ok] <= B[idx[ok]]
-    if not ok.any():
-        return out
-    lens = np.array([len(p[2]) for p in pieces])
-    coefs = np.zeros((len(pieces), int(lens.max()), width))
-    for k, (_, _, c) in enumerate(pieces):
-        c = np.asarray(c, dtype=float).reshape(len(c), -1)
-        coefs[k, :len(c)] = c
-    idx[~ok] = -1
-    _clenshaw(A, B, coefs, lens, t, idx, out)
-    return out
 
 
 @njit(cache=True, nogil=True)

@@ -39,6 +39,21 @@ def test_collision_is_caught(cc):
     assert not c.ok and any("collides" in p and "circle 0" in p for p in c.problems)
 
 
+def test_the_exact_check_runs_only_where_the_clearance_bound_is_not_positive(cc, monkeypatch):
+    rs = ReedsShepp(4.0)
+    ch = PathChain([rs.path([3, 8.2, 0], [27, 8.2, 0])])    # its axle 0.3 m below the circle ...
+    seen = []
+    real = CollisionChecker.exact_valid
+    monkeypatch.setattr(CollisionChecker, "exact_valid", lambda self, S: seen.append(len(S)) or real(self, S))
+    c = certify(ch, cc, [3, 8.2, 0], [27, 8.2, 0], radius=4.0)
+    lb = cc.clearance_lb(c.samples)
+    assert not c.ok and any("collides" in p for p in c.problems)   # ... so its body hits it
+    assert seen == [int((lb <= 0).sum())] and 0 < seen[0] < len(c.samples) / 2
+    seen.clear()
+    far = PathChain([rs.path([3, 3, 0], [22, 3, 0])])
+    assert certify(far, cc, [3, 3, 0], [22, 3, 0], radius=4.0).ok and seen == []
+
+
 def test_wrong_goal_is_caught(cc):
     rs = ReedsShepp(4.0)
     ch = PathChain([rs.path([3, 3, 0], [10, 3, 0])])
