@@ -14,8 +14,12 @@ every result certified by nhplan's certificate; the peer's states checked exactl
     python benchmarks/bench_trailer_fresh.py --baseline /tmp/before --peer --docks --first 900 --count 12
 
 With ``--docks``, loading bays instead (:func:`dock`: the truck with one trailer backed into a bay
-3.6-4.6 m wide placed at random in a yard's wall, pallets about). Writes
-benchmarks/results/trailer_fresh.md (trailer_docks.md with ``--docks``).
+3.6-4.6 m wide placed at random in a yard's wall, pallets about); with ``--yards``, yards with
+boxes scattered about (:func:`yard`: trains of 1-3 trailers crossing to a goal facing east, north
+or west; new in session 26). Writes benchmarks/results/trailer_fresh.md (trailer_docks.md with
+``--docks``, trailer_yards.md with ``--yards``).
+
+    python benchmarks/bench_trailer_fresh.py --baseline /tmp/before --peer --yards --first 1100
 """
 
 from __future__ import annotations
@@ -90,6 +94,40 @@ def dock(seed):
     return name, world, nhplan.Vehicle.preset("truck-trailer"), start, goal
 
 
+def yard(seed):
+    """``(name, world, vehicle, start, goal)``: an 80 m x 50 m yard with 6-11 boxes 2-6 m a side
+    scattered at random (none within 14 m of either end), a train as :func:`corridor` draws it
+    starting at (16, 10) facing east, its goal at (68, 40) facing east, north or west (the train
+    straight at both ends, driving forwards). Some have no answer: a three-trailer train turned
+    to face west 12 m from the east wall has no room to come in straight (no side solves those).
+    Deterministic."""
+    import numpy as np
+    import shapely
+    import nhplan
+    from nhplan.vehicles import vehicle_from_spec
+    rng = np.random.default_rng(seed)
+    n = int(rng.integers(1, 4))
+    hitch = float(rng.uniform(2.5, 3.5))
+    veh = vehicle_from_spec({"model": "trailers", "wheelbase": 2.6, "min_turning_radius": float(rng.uniform(4.0, 5.5)),
+                             "length": 4.5, "width": 1.8, "rear_overhang": 0.9,
+                             "trailers": [{"hitch": hitch, "length": 3.0, "width": 1.6, "rear_overhang": 0.7}] * n})
+    start = np.array([16.0, 10.0, 0.0])
+    goal = np.array([68.0, 40.0, float(rng.choice([0.0, math.pi / 2, math.pi]))])
+    k = int(rng.integers(6, 12))
+    boxes = []
+    while len(boxes) < k:
+        x, y = rng.uniform(5, 75), rng.uniform(5, 45)
+        b = shapely.box(x, y, x + rng.uniform(2, 6), y + rng.uniform(2, 6))
+        if b.distance(shapely.Point(start[:2])) >= 14 and b.distance(shapely.Point(goal[:2])) >= 14:
+            boxes.append(b)
+    world = nhplan.World((0, 0, 80, 50), boxes)
+    name = f"Y{seed} ({n} trailer{'s' if n > 1 else ''} of {hitch:.1f} m, goal {math.degrees(goal[2]):.0f} deg, {k} boxes)"
+    return name, world, veh, start, goal
+
+
+GENERATORS = {"corridors": corridor, "docks": dock, "yards": yard}
+
+
 def worker(method, root, seeds, limit, kind, conn):
     sys.path.insert(0, root)
     import numpy as np
@@ -100,7 +138,7 @@ def worker(method, root, seeds, limit, kind, conn):
     warm_up()
     rows = []
     for seed in seeds:
-        name, world, veh, s0, g0 = (dock if kind == "docks" else corridor)(seed)
+        name, world, veh, s0, g0 = GENERATORS[kind](seed)
         if method == "hybrid-A*":
             sys.path.insert(0, HERE)
             from peers.hybrid_astar import hybrid_astar
@@ -134,9 +172,11 @@ def main():
     ap.add_argument("--limit", type=float, default=20.0, help="the peer's time limit (s)")
     ap.add_argument("--docks", action="store_true",
                     help="generated loading bays, backed into, instead of corridors (writes trailer_docks.md)")
+    ap.add_argument("--yards", action="store_true",
+                    help="generated yards with scattered boxes instead of corridors (writes trailer_yards.md)")
     ap.add_argument("--out", default=os.path.join(HERE, "results"))
     args = ap.parse_args()
-    kind = "docks" if args.docks else "corridors"
+    kind = "docks" if args.docks else ("yards" if args.yards else "corridors")
     seeds = list(range(args.first, args.first + args.count))
     sides = [("nhplan", ROOT)] + ([("nhplan-before", args.baseline)] if args.baseline else []) + \
         ([("hybrid-A*", ROOT)] if args.peer else [])
@@ -146,16 +186,16 @@ def main():
     methods = [m for m, _ in sides]
     lines = [f"Machine: {machine()}, {time.strftime('%Y-%m-%d')}; seeds {seeds[0]}-{seeds[-1]}; nhplan `plan()` "
              f"with its defaults (5 s), Hybrid A* {args.limit:g} s.", "",
-             "| scene | " + " | ".join(f"{m} first (s) | {m} length (m)" + (f" | {m} cusps" if args.docks else "")
+             "| scene | " + " | ".join(f"{m} first (s) | {m} length (m)" + (f" | {m} cusps" if kind != "corridors" else "")
                                       for m in methods) + " |",
-             "|---|" + ("---|---|---|" if args.docks else "---|---|") * len(methods)]
+             "|---|" + ("---|---|---|" if kind != "corridors" else "---|---|") * len(methods)]
     by = {(r["method"], r["seed"]): r for r in rows}
     for seed in seeds:
         cells = []
         for m in methods:
             r = by[(m, seed)]
             cells += ([f"{r['first']:.2f}", f"{r['length']:.1f}"] if r["solved"] else ["not solved", "-"]) + \
-                ([f"{r['cusps']:.0f}" if r["solved"] else "-"] if args.docks else [])
+                ([f"{r['cusps']:.0f}" if r["solved"] else "-"] if kind != "corridors" else [])
         lines.append(f"| {by[(methods[0], seed)]['scene']} | " + " | ".join(cells) + " |")
     lines.append("")
     for m in methods:
@@ -168,9 +208,15 @@ def main():
                    and by[("nhplan", s)]["length"] == by[("nhplan-before", s)]["length"] for s in seeds)
         both = sum(by[("nhplan", s)]["solved"] and by[("nhplan-before", s)]["solved"] for s in seeds)
         lines.append(f"- the same length on both nhplan sides on {same} of the {both} scenes both solved")
+    common = [s for s in seeds if all(by[(m, s)]["solved"] for m in methods)]
+    if len(methods) > 1 and common:
+        lines.append(f"- on the {len(common)} scenes every side solved: " + "; ".join(
+            f"{m} length {sum(by[(m, s)]['length'] for s in common):.0f} m in all, "
+            f"{sum(by[(m, s)]['cusps'] for s in common):.0f} cusps" for m in methods))
     text = "\n".join(lines) + "\n"
     os.makedirs(args.out, exist_ok=True)
-    with open(os.path.join(args.out, "trailer_docks.md" if args.docks else "trailer_fresh.md"), "w") as fh:
+    with open(os.path.join(args.out, {"docks": "trailer_docks.md", "yards": "trailer_yards.md"}.get(kind, "trailer_fresh.md")),
+              "w") as fh:
         fh.write(text)
     print(text)
 

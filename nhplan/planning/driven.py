@@ -137,6 +137,137 @@ def _follow_steering_tangent(s0, steps, pa, pb, Da, Db, wheelbase, hitches, sub)
     return s, S
 
 
+@njit(cache=True)
+def _stage(s, v, curv, hitches, out, cs, sn):
+    """The train's rates (:func:`~nhplan.steering._kernels.train_rates`) at ``s`` into ``out``,
+    and the cosines and sines their Jacobian needs: of the yaw (``cs[0]``, ``sn[0]``) and of each
+    hitch angle (``cs[1 + i]``, ``sn[1 + i]``)."""
+    c, si = math.cos(s[2]), math.sin(s[2])
+    cs[0], sn[0] = c, si
+    out[0] = v * c
+    out[1] = v * si
+    out[2] = v * curv
+    for i in range(len(hitches)):
+        rel = s[2 + i] - s[3 + i]
+        cr, sr = math.cos(rel), math.sin(rel)
+        cs[1 + i], sn[1 + i] = cr, sr
+        out[3 + i] = sr * v / hitches[i]
+        v = cr * v
+
+
+@njit(cache=True)
+def _stage_adjoint(L, lam_w, T, v, cs, sn, hitches, dv):
+    """``L = lam_w`` (already in ``L``) and ``T = L @ A``, A the rates' Jacobian in the state at
+    a stage (from its cosines and sines, :func:`_stage`), without forming A: no rate depends on
+    x or y, x' and y' on the yaw only, a trailer's rate on the yaws up to its own."""
+    m = L.shape[0]
+    N = len(hitches)
+    for i in range(m):
+        T[i, 0] = 0.0
+        T[i, 1] = 0.0
+        T[i, 2] = -v * sn[0] * L[i, 0] + v * cs[0] * L[i, 1]
+        for j in range(3, m):
+            T[i, j] = 0.0
+    # row 3 + i of A: (sr_i dv_i + cr_i v_i (e_(2+i) - e_(3+i))) / h_i, dv_(i+1) = cr_i dv_i - sr_i v_i (...)
+    for j in range(m):
+        dv[j] = 0.0
+    vi = v
+    for t in range(N):
+        cr, sr, h = cs[1 + t], sn[1 + t], hitches[t]
+        for i in range(m):
+            w = L[i, 3 + t] / h
+            if w != 0.0:
+                for j in range(2, 3 + t):
+                    T[i, j] += w * sr * dv[j]
+                T[i, 2 + t] += w * cr * vi
+                T[i, 3 + t] -= w * cr * vi
+        for j in range(2, 3 + t):
+            dv[j] = cr * dv[j]
+        dv[2 + t] -= sr * vi
+        dv[3 + t] = sr * vi
+        vi = cr * vi
+
+
+@njit(cache=True)
+def _follow_steering_adjoint(s0, steps, pa, pb, Da, Db, wheelbase, hitches, sub):
+    """:func:`_follow_steering_tangent`'s result by reverse mode: the RK4 map differentiated
+    stage by stage backwards from the last state (the discrete adjoint), which carries an
+    (m, m) matrix instead of (m, nb), then the steering's derivatives at every step's ends
+    projected on the modes. The same derivative, to rounding; cheaper where nb > m (the bend's
+    hats: one mode per metre of a long run). The forward pass keeps each stage's cosines and
+    sines, so the backward one evaluates no trigonometric function."""
+    K, m, N = len(steps), len(s0), len(hitches)
+    n = K * sub
+    CS, SN = np.empty((n, 4, N + 1)), np.empty((n, 4, N + 1))
+    s = s0.copy()
+    k1, k2, k3, k4, t = np.empty(m), np.empty(m), np.empty(m), np.empty(m), np.empty(m)
+    for k in range(K):
+        v = (1.0 if steps[k] >= 0 else -1.0) * abs(steps[k]) / sub
+        d = (pb[k] - pa[k]) / sub
+        for j in range(sub):
+            q = k * sub + j
+            ca = math.tan(pa[k] + j * d) / wheelbase
+            cm = math.tan(pa[k] + (j + 0.5) * d) / wheelbase
+            cb = math.tan(pa[k] + (j + 1) * d) / wheelbase
+            _stage(s, v, ca, hitches, k1, CS[q, 0], SN[q, 0])
+            for i in range(m):
+                t[i] = s[i] + 0.5 * k1[i]
+            _stage(t, v, cm, hitches, k2, CS[q, 1], SN[q, 1])
+            for i in range(m):
+                t[i] = s[i] + 0.5 * k2[i]
+            _stage(t, v, cm, hitches, k3, CS[q, 2], SN[q, 2])
+            for i in range(m):
+                t[i] = s[i] + k3[i]
+            _stage(t, v, cb, hitches, k4, CS[q, 3], SN[q, 3])
+            for i in range(m):
+                s[i] += (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]) / 6.0
+    lam = np.eye(m)                        # d(last state) / d(the state after the sub-step)
+    Ga, Gb = np.zeros((K, m)), np.zeros((K, m))
+    dv = np.empty(m)
+    L1, L2, L3, L4 = np.empty((m, m)), np.empty((m, m)), np.empty((m, m)), np.empty((m, m))
+    T1, T2, T3, T4 = np.empty((m, m)), np.empty((m, m)), np.empty((m, m)), np.empty((m, m))
+    for k in range(K - 1, -1, -1):
+        v = (1.0 if steps[k] >= 0 else -1.0) * abs(steps[k]) / sub
+        d = (pb[k] - pa[k]) / sub
+        for j in range(sub - 1, -1, -1):
+            q = k * sub + j
+            fa, fm, fb = j / sub, (j + 0.5) / sub, (j + 1.0) / sub
+            ta, tm, tb = math.tan(pa[k] + j * d), math.tan(pa[k] + (j + 0.5) * d), math.tan(pa[k] + (j + 1) * d)
+            # s+ = s + (k1 + 2 k2 + 2 k3 + k4) / 6, k_i = f(t_i): the stages' adjoints, the last first
+            for i in range(m):
+                for c in range(m):
+                    L4[i, c] = lam[i, c] / 6.0
+            _stage_adjoint(L4, lam, T4, v, CS[q, 3], SN[q, 3], hitches, dv)
+            for i in range(m):
+                for c in range(m):
+                    L3[i, c] = lam[i, c] / 3.0 + T4[i, c]
+            _stage_adjoint(L3, lam, T3, v, CS[q, 2], SN[q, 2], hitches, dv)
+            for i in range(m):
+                for c in range(m):
+                    L2[i, c] = lam[i, c] / 3.0 + 0.5 * T3[i, c]
+            _stage_adjoint(L2, lam, T2, v, CS[q, 1], SN[q, 1], hitches, dv)
+            for i in range(m):
+                for c in range(m):
+                    L1[i, c] = lam[i, c] / 6.0 + 0.5 * T2[i, c]
+            _stage_adjoint(L1, lam, T1, v, CS[q, 0], SN[q, 0], hitches, dv)
+            # a stage's rates depend on the curvature through d(yaw)/ds = v curv only
+            wa, wm, wb = v * (1.0 + ta * ta) / wheelbase, v * (1.0 + tm * tm) / wheelbase, \
+                v * (1.0 + tb * tb) / wheelbase
+            for i in range(m):
+                ga, gm, gb = L1[i, 2] * wa, (L2[i, 2] + L3[i, 2]) * wm, L4[i, 2] * wb
+                Ga[k, i] += ga * (1.0 - fa) + gm * (1.0 - fm) + gb * (1.0 - fb)
+                Gb[k, i] += ga * fa + gm * fm + gb * fb
+                for c in range(m):
+                    lam[i, c] += T1[i, c] + T2[i, c] + T3[i, c] + T4[i, c]
+    return s, np.ascontiguousarray(Ga.T) @ Da + np.ascontiguousarray(Gb.T) @ Db
+
+
+#: the bend's Jacobian by reverse mode (:func:`_follow_steering_adjoint`) from this many modes
+#: per state coordinate: forward sensitivity carries nb directions through every stage, the
+#: adjoint m
+ADJOINT_MODES = 2
+
+
 def follow_steering_tangent(s0, steps, pa, pb, Da, Db, wheelbase, hitches, sub: int | None = None):
     """The last state ``(3 + N,)`` of :func:`follow_steering` and its derivative ``(3 + N, nb)``
     with respect to ``c``, where the steering runs from ``pa + Da @ c`` to ``pb + Db @ c`` on
@@ -152,7 +283,8 @@ def follow_steering_tangent(s0, steps, pa, pb, Da, Db, wheelbase, hitches, sub: 
     """
     sub = substeps(steps) if sub is None else int(sub)
     c = np.ascontiguousarray
-    return _follow_steering_tangent(np.array(s0, dtype=float), c(steps, dtype=float), c(pa, dtype=float),
+    kernel = _follow_steering_adjoint if np.shape(Da)[1] > ADJOINT_MODES * len(s0) else _follow_steering_tangent
+    return kernel(np.array(s0, dtype=float), c(steps, dtype=float), c(pa, dtype=float),
                                     c(pb, dtype=float), c(Da, dtype=float), c(Db, dtype=float), float(wheelbase),
                                     c(hitches, dtype=float), int(sub))
 

@@ -56,7 +56,8 @@ from numba.typed import Dict
 from nhplan.collision import _kernel_all_free
 from nhplan.planning import reversing as _rev
 from nhplan.planning.reversing import RATE, STEP as REV_STEP, detour_limit, ends_near, reverse_tail
-from nhplan.steering._kernels import dubins_solve, dubins_then_straight, near_state, rs_length, sample_segments
+from nhplan.steering._kernels import DUBINS_TYPES, dubins_solve, dubins_then_straight, near_state, rs_length
+from nhplan.steering._kernels import sample_segments
 from nhplan.steering._kernels import wrap_angle as _wrap
 from nhplan.steering._kernels import train_rates as _rates
 
@@ -81,6 +82,8 @@ REFUSAL_WORK = 500
 
 #: expansions the search may spend looking for a path shorter than the start's analytic expansion
 START_PATIENCE = 20_000
+#: ... and than a candidate whose analytic expansion circles round (:func:`_expand_to_goal`)
+LOOP_PATIENCE = 2_000
 
 #: the search keeps hitch and steering angles within this share of their limits (the steering
 #: needs the open set; the subdivision keeps the holonomic path within LIMIT_FRACTION = 0.8)
@@ -393,7 +396,11 @@ def _expand_to_goal(s, goal, hitches, r_h, ds, approach, tol_ang, hitch_lim, S, 
     longer one (a Dubins curve to a point behind it turns round; on the 8 m L with three
     trailers the search expanded 1,296 nodes to the goal where it now expands 30). The shorter
     of the forward and the backward tail that passes :func:`_tail`: (ok, states, gear,
-    curvature)."""
+    curvature). A forward tail whose curve loops (turns more than half a turn beyond the heading
+    it has to change) leaves the shorter approaches their turn, and the shortest that passes is
+    kept: from a node beside the goal's line the longest approach's point is behind the train,
+    and the curve to it circles round (a 2-trailer train in a yard came in by a 60 m loop where
+    the next approach drove straight on)."""
     m = len(s)
     best_len = np.inf
     res = (False, np.empty((0, m)), np.empty(0), np.empty(0))
@@ -401,6 +408,7 @@ def _expand_to_goal(s, goal, hitches, r_h, ds, approach, tol_ang, hitch_lim, S, 
     seg = np.zeros(3)
     N = m - 3
     n_fw = 1 + len(FORWARD_APPROACHES)
+    loops = False
     for t in range(n_fw + 1):
         # forwards the trailers line up behind the car as it drives straight (the longer the
         # approach, the closer: a train of N trailers aligns its last like (s/d)^(N-1) e^(-s/d)),
@@ -409,7 +417,7 @@ def _expand_to_goal(s, goal, hitches, r_h, ds, approach, tol_ang, hitch_lim, S, 
         # is backwards
         gr = -1.0 if t == n_fw else 1.0
         D = approach * ((1.0 + N) if t == 0 else (1.0 if t == n_fw else FORWARD_APPROACHES[t - 1]))
-        if 0 < t < n_fw and res[0]:
+        if 0 < t < n_fw and res[0] and not loops:
             continue
         px, py = goal[0] - gr * D * c, goal[1] - gr * D * sn
         flip = 0.0 if gr > 0 else math.pi      # backwards: a forward curve of the reversed car
@@ -422,7 +430,14 @@ def _expand_to_goal(s, goal, hitches, r_h, ds, approach, tol_ang, hitch_lim, S, 
         if ok:
             best_len = L * r_h + D
             res = (ok, out, gear, curv)
-    return res
+            loops = False
+            if gr > 0:
+                turn = 0.0
+                for k in range(3):
+                    if DUBINS_TYPES[typ, k] != 2:
+                        turn += seg[k]
+                loops = turn > abs(_wrap(goal[2] - s[2])) + math.pi
+    return res[0], res[1], res[2], res[3], res[0] and loops
 
 
 @njit(cache=True)
@@ -479,8 +494,8 @@ def _search_chunk(st, goal, hitches, curvs, n_sub, ds, back_cost, switch_cost, c
             return 1, idx                  # near the goal, arriving straight (as the goal's wheels are)
         near = _grid_at(Gc, gx0, gy0, gres, s[0], s[1]) < expand_radius
         if near and counters[2] % expand_every == 0:
-            ok, _, _, _ = _expand_to_goal(s, goal, hitches, r_h, ds, approach, tol_ang, hitch_lim, S, nx, ny,
-                                          x0, y0, inv, bd, starts, dx, dy, rr, margin)
+            ok, _, _, _, _ = _expand_to_goal(s, goal, hitches, r_h, ds, approach, tol_ang, hitch_lim, S, nx, ny,
+                                             x0, y0, inv, bd, starts, dx, dy, rr, margin)
             if ok:
                 return 2, idx
         # a goal backed into: from a node reached driving forwards (a cusp here, the wheels turned
@@ -708,8 +723,8 @@ def _search_steps(cc, vehicle, start, goal, *, margin, deadline, cfg, shared=Non
                                       free=lambda S: free(np.c_[S, np.zeros(len(S))]))
     if cfg.start_expansion and "fallback" not in shared:
         shared["fallback"] = None
-        states, G, C = _path_to(0, 2, X, parent, gear, cidx, curvs, hitches, n_sub, ds, s0, gl, r_h,
-                                approach, tol_ang, hitch_lim, fargs)
+        states, G, C, _ = _path_to(0, 2, X, parent, gear, cidx, curvs, hitches, n_sub, ds, s0, gl, r_h,
+                                   approach, tol_ang, hitch_lim, fargs)
         if len(states) > 1:                   # the expansion passed
             shared["fallback"] = drivable(states, G, C, **smoothing, free=free)
         if reversing_goal:
@@ -730,26 +745,40 @@ def _search_steps(cc, vehicle, start, goal, *, margin, deadline, cfg, shared=Non
                             expansions=int(counters[2]), nodes=int(counters[0]),
                             time=time.perf_counter() - t0, expanded_to_goal=status2, refused=refused)
     budget = cfg.chunk          # the work left in this chunk: expansions, and REFUSAL_WORK a refusal
+    patience = START_PATIENCE
     while True:
         done_before = counters[2]
         status, node = _search_chunk(X[0], *args, X, parent, gear, cidx, g, hk, hv, counters, best, closed,
                                      max(1, budget))
         budget -= counters[2] - done_before
         fallback = shared.get("fallback")
-        if fallback is not None and (status < 0 or counters[2] > START_PATIENCE
+        if fallback is not None and (status < 0 or counters[2] > patience
                                      or time.perf_counter() > deadline):
             return result(None, True)
         if status > 0:
             # a candidate: its path, drivable with a continuous steering angle and bent onto the
             # goal exactly, and free; else the search goes on (the node is closed already)
-            states, G, C = _path_to(node, status, X, parent, gear, cidx, curvs, hitches, n_sub, ds, s0, gl, r_h,
-                                    approach, tol_ang, hitch_lim, fargs)
+            states, G, C, loops = _path_to(node, status, X, parent, gear, cidx, curvs, hitches, n_sub, ds, s0, gl,
+                                           r_h, approach, tol_ang, hitch_lim, fargs)
             if fallback is not None and status != 3 and \
                     np.hypot(*np.diff(states[:, :2], axis=0).T).sum() > _length(fallback) + 1e-9:
                 # the bend keeps a path's steps (its length): one longer than the start's
-                # expansion would not replace it, so it need not be bent
+                # expansion would not replace it, so it need not be bent (nor one that circles:
+                # the search goes on, as below)
+                if loops:
+                    continue
                 return result(None, True)
             smooth = drivable(states, G, C, **smoothing, free=free, extend=extend if status == 3 else None)
+            if smooth is not None and loops and counters[2] < patience:
+                # an analytic expansion that circles round (the goal's line is behind the node): kept
+                # aside like the start's expansion while the search looks LOOP_PATIENCE expansions
+                # longer for a shorter way in, skipping longer loops; the first candidate that does
+                # not circle and is no shorter ends it (on 24 generated yards the first paths of 9
+                # came out shorter, 142 -> 68 m on one, none longer)
+                if fallback is None or _length(smooth) < _length(fallback):
+                    shared["fallback"] = fallback = smooth
+                patience = min(patience, counters[2] + LOOP_PATIENCE)
+                continue
             if smooth is not None:
                 return result(smooth, status >= 2)
             refused += 1
@@ -799,14 +828,16 @@ def _path_to(node, status, X, parent, gear, cidx, curvs, hitches, n_sub, ds, s0,
     states = np.concatenate(parts)
     G = np.concatenate(gears) if gears else np.zeros(0, dtype=np.int64)
     C = np.concatenate(cv) if cv else np.zeros(0)
+    loops = False
     if status == 2:
-        ok, T, tg, tc = _expand_to_goal(states[-1], gl, hitches, r_h, ds, approach, tol_ang, hitch_lim, *fargs)
+        ok, T, tg, tc, loops = _expand_to_goal(states[-1], gl, hitches, r_h, ds, approach, tol_ang, hitch_lim,
+                                               *fargs)
         states = np.concatenate([states, T[1:]])
         G = np.concatenate([G, tg[:-1]])
         C = np.concatenate([C, tc[:-1]])
     if len(G) == 0:
         G, C = np.ones(1, dtype=np.int64), np.zeros(1)
-    return states, np.append(G, G[-1]).astype(np.int64), np.append(C, C[-1])
+    return states, np.append(G, G[-1]).astype(np.int64), np.append(C, C[-1]), bool(loops)
 
 
 def _length(d) -> float:
@@ -838,6 +869,11 @@ def _run_curvatures(ar, vals, ramp):
 
 #: the last this many metres of the path are bent onto the goal by the shooting correction
 SHOOT_LENGTH = 40.0
+#: ... and at most this long, however long the last run: a train's last degrees need a few train
+#: lengths of driving, and a bend over the whole of a 150 m run (a yard's) is more nonlinear (its
+#: Levenberg-Marquardt ran out of iterations on most) and dearer (its hats, one a metre, and the
+#: integration grow with it: 0.1-0.6 s a candidate where 40 m took 3 ms)
+BEND_LONGEST = 2 * SHOOT_LENGTH
 #: the bend is linear between knots this far apart (m)
 BEND_KNOT = 1.0
 #: the bend's Levenberg-Marquardt stops within this of the goal on the coarse integration (the
@@ -848,7 +884,7 @@ COARSE_STEP = 0.25
 
 
 def shoot_onto(x0, steps, steer_a, steer_b, wheelbase, hitches, goal, length=SHOOT_LENGTH, iterations=20,
-               tol=1e-11, max_steer=None, weighted=True, modes="sine"):
+               tol=1e-11, max_steer=None, weighted=True, modes="sine", accept=None):
     """Steering angles ``steer_a + d``, ``steer_b + d`` (K,) at the steps' starts and ends whose
     vehicle, driven from x0 by ``steps`` with the steering linear along each
     (:func:`~nhplan.planning.driven.follow_steering`), ends on ``goal`` ``(3 + N,)`` exactly (to
@@ -863,8 +899,11 @@ def shoot_onto(x0, steps, steer_a, steer_b, wheelbase, hitches, goal, length=SHO
     more modes than residuals, so each step is one of least norm (the last trailer's heading is
     set by the last metres, the position by all of them: where the sines crawl, as on a
     three-trailer train's last 3 degrees, the hats converge).
-    Returns ``(steer_a, steer_b, states (K + 1, 3 + N))``, or None when it does not converge or
-    would pass ``max_steer``."""
+    ``accept``: a test ``accept(steer_a, steer_b, states)`` of the bend converged on the coarse
+    integration, before the fine one's Newton steps (which move the states by RK4's error only):
+    a bend it refuses is given up without them (the caller tests the final bend again).
+    Returns ``(steer_a, steer_b, states (K + 1, 3 + N))``, or None when it does not converge,
+    would pass ``max_steer`` or ``accept`` refuses it."""
     from nhplan.planning.driven import follow_steering, follow_steering_tangent, substeps
     m = len(x0)
     steps = np.asarray(steps, dtype=float)
@@ -927,11 +966,16 @@ def shoot_onto(x0, steps, steer_a, steer_b, wheelbase, hitches, goal, length=SHO
         if np.abs(r).max() < COARSE_TOL:
             break
         J = jacobian(c)
-        A, grad = J.T @ J, J.T @ r
+        # (J'J + lam I) dc = -J'r, solved as dc = -J' (J J' + lam I)^-1 r where the modes outnumber
+        # the residuals (the same step: an m x m system instead of nb x nb, 150 hats on a long run)
+        JJ = J @ J.T if nb > m else None
         if lam is None:
-            lam = 1e-9 * max(float(np.diag(A).max()), 1e-12)
+            lam = 1e-9 * max(float((J * J).sum(axis=0).max()), 1e-12)     # diag(J'J)'s largest
         for _ in range(10):
-            dc = np.linalg.solve(A + lam * np.eye(nb), -grad)
+            if JJ is not None:
+                dc = -J.T @ np.linalg.solve(JJ + lam * np.eye(m), r)
+            else:
+                dc = np.linalg.solve(J.T @ J + lam * np.eye(nb), -(J.T @ r))
             r2, X2 = residual(c + dc)
             if np.all(np.isfinite(r2)) and np.abs(r2).max() < np.abs(r).max():
                 c, r, X = c + dc, r2, X2
@@ -941,6 +985,11 @@ def shoot_onto(x0, steps, steer_a, steer_b, wheelbase, hitches, goal, length=SHO
         else:
             break
     if np.abs(r).max() < COARSE_TOL:
+        if accept is not None:
+            pa, pb = steer_a + Ba @ c, steer_b + Bb @ c
+            if (max_steer is not None and max(np.abs(pa).max(), np.abs(pb).max()) >= max_steer) or \
+                    not accept(pa, pb, X):
+                return None
         if J is None:
             J = jacobian(c)
         r, X = residual(c, sub)
@@ -1044,11 +1093,11 @@ def bend_onto(x0, steps, pa, pb, *, wheelbase, hitches, goal, kmax=None, free=No
     from nhplan.planning.driven import follow_steering
     X = follow_steering(x0, steps_all, pa, pb, wheelbase, hitches)
     target[2:] += 2 * np.pi * np.round((X[-1, 2] - target[2]) / (2 * np.pi))
-    # the bend spans the last run at least (a train aligns its trailers only while it drives),
-    # else shorter stretches: the first whose path ``free`` accepts is kept
+    # the bend spans the last run at least (a train aligns its trailers only while it drives), up
+    # to BEND_LONGEST m, else shorter stretches: the first whose path ``free`` accepts is kept
     # global modes first (few: quick where they converge), then the local ones over the longest
     # stretch (they converge where the global ones crawl: a long train's last degrees)
-    longest = max(SHOOT_LENGTH, last)
+    longest = min(max(SHOOT_LENGTH, last), BEND_LONGEST)
     tries = [(length, weighted, "sine") for length in sorted({longest, SHOOT_LENGTH, 0.5 * SHOOT_LENGTH}, reverse=True)
              for weighted in ((True, False) if max_steer is not None else (True,))]
     tries += [(longest, True, "hat")] + ([(longest, False, "hat")] if max_steer is not None else [])
@@ -1059,6 +1108,11 @@ def bend_onto(x0, steps, pa, pb, *, wheelbase, hitches, goal, kmax=None, free=No
     arc = np.r_[0.0, np.cumsum(np.abs(steps_all))]
     P0 = None if free is None else _driven(pa, pb, X.copy(), steps_all, wheelbase, target).P
     blocked = {}
+    # a converged bend the fast check refuses on the coarse integration is given up before the
+    # fine one's Newton steps (a quarter of the bend's time on the generated corridors, where
+    # most converged bends of long trains meet a wall): the fine states differ by RK4's error
+    coarse_free = None if free is None else \
+        (lambda qa, qb, Xc: bool(free(_driven(qa, qb, Xc.copy(), steps_all, wheelbase, target).P)))
 
     def fails_before(length):
         if P0 is None:
@@ -1071,7 +1125,7 @@ def bend_onto(x0, steps, pa, pb, *, wheelbase, hitches, goal, kmax=None, free=No
         if fails_before(length):
             continue
         shot = shoot_onto(x0, steps_all, pa, pb, wheelbase, hitches, target, max_steer=max_steer, length=length,
-                          weighted=weighted, modes=modes)
+                          weighted=weighted, modes=modes, accept=coarse_free)
         if shot is None:
             continue
         d = _driven(*shot, steps_all, wheelbase, target)

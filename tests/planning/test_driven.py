@@ -229,3 +229,28 @@ def test_the_steering_sensitivity_is_the_derivative_of_the_driven_map(trailers, 
         minus = follow_steering(s0, steps, pa - Da @ dc, pb - Db @ dc, 2.7, h, sub)[-1]
         J[:, q] = (plus - minus) / (2 * e)
     assert np.allclose(S, J, rtol=1e-6, atol=1e-7)
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.integers(0, 3), st.integers(1, 3), st.integers(1, 60), st.integers(0, 2**31 - 1))
+def test_the_adjoint_sensitivity_is_the_forward_one(trailers, sub, nb, seed):
+    # the reverse-mode Jacobian (used for many modes) against the forward sensitivity, whose own
+    # oracle is the central differences above: the same RK4 map, differentiated the other way round
+    from nhplan.planning.driven import ADJOINT_MODES, _follow_steering_adjoint, _follow_steering_tangent
+    rng = np.random.default_rng(seed)
+    K = int(rng.integers(1, 50))
+    steps = rng.uniform(0.05, 0.6, K) * rng.choice([-1.0, 1.0], K)
+    pa = rng.uniform(-0.5, 0.5, K)
+    pb = np.r_[pa[1:], rng.uniform(-0.5, 0.5)]
+    Da, Db = rng.normal(0, 0.1, (K, nb)), rng.normal(0, 0.1, (K, nb))
+    h = rng.uniform(1.0, 5.0, trailers)
+    s0 = np.r_[rng.uniform(-5, 5, 2), rng.uniform(-3, 3), np.zeros(trailers)]
+    s0[3:] = s0[2] + rng.uniform(-0.4, 0.4, trailers)
+    x1, S1 = _follow_steering_tangent(s0, steps, pa, pb, Da, Db, 2.7, h, sub)
+    x2, S2 = _follow_steering_adjoint(s0, steps, pa, pb, Da, Db, 2.7, h, sub)
+    assert np.array_equal(x1, x2)
+    assert np.allclose(S1, S2, rtol=1e-12, atol=1e-12 * max(1.0, float(np.abs(S1).max())))
+    # the public function picks one by the number of modes, with the same answer
+    x3, S3 = follow_steering_tangent(s0, steps, pa, pb, Da, Db, 2.7, h, sub)
+    assert np.array_equal(x3, x1) and np.allclose(S3, S1, rtol=1e-12, atol=1e-12 * max(1.0, float(np.abs(S1).max())))
+    assert np.array_equal(S3, S2 if nb > ADJOINT_MODES * len(s0) else S1)

@@ -120,6 +120,107 @@ def test_shoot_onto_straightens_a_three_trailer_train_after_a_long_turn():
     assert np.abs(qb[:-1] - qa[1:]).max() < 1e-12
 
 
+def test_a_bend_is_the_same_whether_its_steps_are_solved_in_mode_or_residual_space():
+    # the Levenberg-Marquardt step (J'J + lam I)^-1 J'r equals J'(JJ' + lam I)^-1 r (the
+    # push-through identity): shoot_onto solves the small one; the long-hand step, solved here
+    # in the modes' space for 150 hats, is the same to rounding
+    rng = np.random.default_rng(3)
+    for m, nb in [(6, 150), (4, 12), (3, 40)]:
+        J, r = rng.normal(size=(m, nb)), rng.normal(size=m)
+        lam = 1e-3 * (J * J).sum(axis=0).max()
+        big = np.linalg.solve(J.T @ J + lam * np.eye(nb), -(J.T @ r))
+        small = -J.T @ np.linalg.solve(J @ J.T + lam * np.eye(m), r)
+        assert np.allclose(big, small, rtol=1e-8, atol=1e-10)
+
+
+def test_a_bend_the_fast_check_refuses_on_the_coarse_model_is_given_up_early():
+    # the coarse bend's states are handed to ``accept`` before the fine Newton steps: refused
+    # there, shoot_onto answers None (no fine integration); accepted, the fine bend is the same as
+    # without the test, and it is what the test saw to RK4's error
+    v = _train(2)
+    h = np.array(v.hitches)
+    steps = np.full(200, 0.2)
+    phi = np.r_[np.zeros(60), np.linspace(0, 0.3, 10), np.full(60, 0.3), np.linspace(0.3, 0, 10), np.zeros(61)]
+    pa, pb = phi[:-1], phi[1:]
+    x0 = np.zeros(5)
+    goal = follow_steering(x0, steps, pa, pb, v.wheelbase, h)[-1] + np.array([0.15, -0.1, 0.01, 0.02, -0.02])
+    seen = []
+
+    def accept(qa, qb, X):
+        seen.append(X.copy())
+        return ok
+    ok = False
+    assert shoot_onto(x0, steps, pa, pb, v.wheelbase, h, goal, max_steer=v.max_steer, accept=accept) is None
+    assert len(seen) == 1
+    ok = True
+    qa, qb, Y = shoot_onto(x0, steps, pa, pb, v.wheelbase, h, goal, max_steer=v.max_steer, accept=accept)
+    ra, rb, Z = shoot_onto(x0, steps, pa, pb, v.wheelbase, h, goal, max_steer=v.max_steer)
+    assert np.array_equal(qa, ra) and np.array_equal(Y, Z)
+    assert np.abs(seen[-1] - Y).max() < 1e-4 and np.abs(Y[-1] - goal).max() < 1e-9
+
+
+@pytest.mark.parametrize("n", [1, 2, 3])
+def test_an_analytic_expansion_says_when_it_circles_round(n):
+    """``_expand_to_goal``'s last value: whether its forward tail turns more than half a turn
+    beyond the heading it changes, measured here on the tail's own headings. A train on the
+    goal's line 30 m behind it drives straight in; one beside the goal, level with it, can only
+    reach the goal's line by circling round (a loop)."""
+    from nhplan.planning.search import LIMIT_SHARE, _expand_to_goal
+    v = _train(n, hitch=3.0)
+    cc = CollisionChecker(nhplan.World((0, 0, 120, 80)), v)
+    m = 3 + n
+    hitches = np.array(v.hitches)
+    kmax = math.tan(LIMIT_SHARE * v.max_steer) / v.wheelbase
+    starts, dx, dy, rr, bd = cc._pack()
+    f = cc.field
+    fargs = (f.safe_flat, f.shape[1], f.shape[0], f.x0, f.y0, 1.0 / f.h, bd, starts, dx, dy, rr, 0.15)
+    goal = v.complete_state([80.0, 40.0, 0.0])[:m]
+    seen = set()
+    for start in ([50.0, 40.0, 0.0], [78.0, 48.0, 0.0], [70.0, 30.0, 0.5]):
+        s = v.complete_state(start)[:m]
+        ok, states, gear, curv, loops = _expand_to_goal(s, goal, hitches, 1 / kmax, 0.25, float(hitches.sum()),
+                                                        math.radians(6.0), LIMIT_SHARE * v.max_hitch_angle, *fargs)
+        assert ok
+        turned = np.abs(np.diff(np.unwrap(states[:, 2]))).sum()
+        need = abs(math.remainder(goal[2] - s[2], 2 * math.pi))
+        assert loops == bool(gear[-1] > 0 and turned > need + math.pi + 1e-6), (start, turned, need)
+        seen.add(loops)
+    assert seen == {True, False}
+
+
+def _yard(seed):
+    """A yard with boxes scattered about (benchmarks/bench_trailer_fresh.py's ``yard``, not bundled)."""
+    import shapely
+    rng = np.random.default_rng(seed)
+    n, hitch = int(rng.integers(1, 4)), float(rng.uniform(2.5, 3.5))
+    v = _train(n, hitch=hitch, radius=float(rng.uniform(4.0, 5.5)))
+    start, goal = np.array([16.0, 10.0, 0.0]), np.array([68.0, 40.0, float(rng.choice([0.0, math.pi / 2, math.pi]))])
+    k, boxes = int(rng.integers(6, 12)), []
+    while len(boxes) < k:
+        x, y = rng.uniform(5, 75), rng.uniform(5, 45)
+        b = shapely.box(x, y, x + rng.uniform(2, 6), y + rng.uniform(2, 6))
+        if b.distance(shapely.Point(start[:2])) >= 14 and b.distance(shapely.Point(goal[:2])) >= 14:
+            boxes.append(b)
+    return nhplan.World((0, 0, 80, 50), boxes), v, start, goal
+
+
+def test_a_circling_candidate_is_kept_aside_while_the_search_looks_for_a_shorter_way_in(monkeypatch):
+    # a yard nobody tuned on (two trailers, goal facing east): the search's first candidate comes
+    # in by a loop; kept aside, the search finds a way in without one within its patience, and the
+    # first path is far shorter than with every candidate taken as it comes
+    import nhplan.planning.search as S
+    from nhplan.steering import ReedsShepp
+    world, v, start, goal = _yard(1103)
+    r = plan(world, v, start, goal, seed=0, optimize=False)
+    real = S._path_to
+    monkeypatch.setattr(S, "_path_to", lambda *a, **k: real(*a, **k)[:3] + (False,))
+    eager = plan(world, v, start, goal, seed=0, optimize=False)
+    assert r.solved and eager.solved
+    car = ReedsShepp(v.min_turning_radius).distance(start, goal)
+    assert r.metrics["length"] <= 1.3 * car < 0.8 * eager.metrics["length"]
+    assert CollisionChecker(world, v).exact_valid(v.pose_states(r.samples)).all()
+
+
 def test_an_open_field_is_crossed_in_one_sweep_not_a_loop():
     # a field nobody tuned on (70 m x 50 m, walls at the edges only), three trailers turning
     # through 90 degrees: the start's analytic expansion is one sweeping turn; before it was kept,
@@ -392,9 +493,9 @@ def test_the_analytic_expansion_fits_near_the_goal_in_a_corridor(n):
     fargs = (f.safe_flat, f.shape[1], f.shape[0], f.x0, f.y0, 1.0 / f.h, bd, starts, dx, dy, rr, 0.15)
     approach = float(hitches.sum())
     assert approach < 11.0 < 2 * approach           # the longer approaches start behind the train
-    ok, states, gear, curv = _expand_to_goal(s, goal, hitches, 1 / kmax, 0.25, approach, math.radians(6.0),
-                                             LIMIT_SHARE * v.max_hitch_angle, *fargs)
-    assert ok and (gear > 0).all()
+    ok, states, gear, curv, loops = _expand_to_goal(s, goal, hitches, 1 / kmax, 0.25, approach, math.radians(6.0),
+                                                    LIMIT_SHARE * v.max_hitch_angle, *fargs)
+    assert ok and (gear > 0).all() and not loops
     assert np.abs(states[-1, :3] - goal[:3]).max() < 1e-9
     assert np.abs(states[-1, 3:] - goal[3:]).max() < math.radians(6.0)
     assert cc.exact_valid(states).all()

@@ -155,11 +155,13 @@ def test_corridor_plans_stay_certified_with_the_stage(map_name):
     assert CollisionChecker(spec.world, veh).exact_valid(veh.pose_states(r.samples)).all()
 
 
-@pytest.mark.parametrize("seed", [1002, 1009])
-def test_a_loop_is_replaced_from_the_cars_curve(seed):
-    # generated fields where the search's first path loops (57-68 m where the car's forward curve
-    # is 23-25 m): SLSQP from the run keeps the loop, from the car's Dubins curve it has none
+def test_a_loop_is_replaced_from_the_cars_curve():
+    # a generated field where the search's first path loops (60 m where the car's forward curve
+    # is 23 m): SLSQP from the run keeps the loop, from the car's Dubins curve it has none. (Its
+    # twin, F1009, looped too, 68 m against 25 m, until an analytic expansion whose longest
+    # approach circles round tried the shorter ones: its first path is 27 m now, below.)
     from nhplan.steering import Dubins
+    seed = 1002
     world, veh, start, goal = _field(seed)
     r = plan(world, veh, start, goal, seed=0, restarts=0)
     assert r.solved and r.stats["length_before"] > 2.0 * Dubins(veh.min_turning_radius).distance(start, goal)
@@ -167,6 +169,15 @@ def test_a_loop_is_replaced_from_the_cars_curve(seed):
     assert runs[0]["start"] == "dubins"
     assert r.metrics["length"] <= 1.3 * Dubins(veh.min_turning_radius).distance(start, goal)
     assert CollisionChecker(world, veh).exact_valid(veh.pose_states(r.samples)).all()
+
+
+def test_an_analytic_expansion_that_circles_tries_the_shorter_approaches():
+    # F1009: the search's first candidate came in by a loop (68 m where the car's forward curve is
+    # 25 m): the longest straight approach's start was behind the train; a shorter one drives in
+    from nhplan.steering import Dubins
+    world, veh, start, goal = _field(1009)
+    r = plan(world, veh, start, goal, seed=0, optimize=False)
+    assert r.solved and r.metrics["length"] <= 1.2 * Dubins(veh.min_turning_radius).distance(start, goal)
 
 
 def test_the_plans_clock_stops_it():
