@@ -205,9 +205,9 @@ def main():
                      f"max {max(first or [math.nan]):.2f} s")
     if args.baseline:
         same = sum(by[("nhplan", s)]["solved"] and by[("nhplan-before", s)]["solved"]
-                   and by[("nhplan", s)]["length"] == by[("nhplan-before", s)]["length"] for s in seeds)
+                   and abs(by[("nhplan", s)]["length"] - by[("nhplan-before", s)]["length"]) < 1e-3 for s in seeds)
         both = sum(by[("nhplan", s)]["solved"] and by[("nhplan-before", s)]["solved"] for s in seeds)
-        lines.append(f"- the same length on both nhplan sides on {same} of the {both} scenes both solved")
+        lines.append(f"- the same length (to 1 mm) on both nhplan sides on {same} of the {both} scenes both solved")
     common = [s for s in seeds if all(by[(m, s)]["solved"] for m in methods)]
     if len(methods) > 1 and common:
         lines.append(f"- on the {len(common)} scenes every side solved: " + "; ".join(

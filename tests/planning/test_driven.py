@@ -205,19 +205,26 @@ from hypothesis import given, settings, strategies as st  # noqa: E402
 from nhplan.planning.driven import follow_steering_tangent  # noqa: E402
 
 
-@settings(max_examples=30, deadline=None)
-@given(st.integers(0, 3), st.integers(1, 3), st.integers(0, 2**31 - 1))
-def test_the_steering_sensitivity_is_the_derivative_of_the_driven_map(trailers, sub, seed):
-    # oracle: central differences of follow_steering itself, in each of nb random directions
-    rng = np.random.default_rng(seed)
-    K, nb = int(rng.integers(1, 40)), int(rng.integers(1, 10))
-    steps = rng.uniform(0.05, 0.6, K) * rng.choice([-1.0, 1.0])
+def _random_motion(rng, trailers, K, nb, gears=1):
+    """A random train state, K steps (in one gear, or each its own with ``gears`` K), a
+    continuous steering profile and nb random mode directions: (s0, steps, pa, pb, Da, Db, h)."""
+    steps = rng.uniform(0.05, 0.6, K) * rng.choice([-1.0, 1.0], gears)
     pa = rng.uniform(-0.5, 0.5, K)
     pb = np.r_[pa[1:], rng.uniform(-0.5, 0.5)]
     Da, Db = rng.normal(0, 0.1, (K, nb)), rng.normal(0, 0.1, (K, nb))
     h = rng.uniform(1.0, 5.0, trailers)
     s0 = np.r_[rng.uniform(-5, 5, 2), rng.uniform(-3, 3), np.zeros(trailers)]
     s0[3:] = s0[2] + rng.uniform(-0.4, 0.4, trailers)
+    return s0, steps, pa, pb, Da, Db, h
+
+
+@settings(max_examples=30, deadline=None)
+@given(st.integers(0, 3), st.integers(1, 3), st.integers(0, 2**31 - 1))
+def test_the_steering_sensitivity_is_the_derivative_of_the_driven_map(trailers, sub, seed):
+    # oracle: central differences of follow_steering itself, in each of nb random directions
+    rng = np.random.default_rng(seed)
+    K, nb = int(rng.integers(1, 40)), int(rng.integers(1, 10))
+    s0, steps, pa, pb, Da, Db, h = _random_motion(rng, trailers, K, nb)
     x, S = follow_steering_tangent(s0, steps, pa, pb, Da, Db, 2.7, h, sub)
     assert np.array_equal(x, follow_steering(s0, steps, pa, pb, 2.7, h, sub)[-1])
     e = 1e-6
@@ -239,13 +246,7 @@ def test_the_adjoint_sensitivity_is_the_forward_one(trailers, sub, nb, seed):
     from nhplan.planning.driven import ADJOINT_MODES, _follow_steering_adjoint, _follow_steering_tangent
     rng = np.random.default_rng(seed)
     K = int(rng.integers(1, 50))
-    steps = rng.uniform(0.05, 0.6, K) * rng.choice([-1.0, 1.0], K)
-    pa = rng.uniform(-0.5, 0.5, K)
-    pb = np.r_[pa[1:], rng.uniform(-0.5, 0.5)]
-    Da, Db = rng.normal(0, 0.1, (K, nb)), rng.normal(0, 0.1, (K, nb))
-    h = rng.uniform(1.0, 5.0, trailers)
-    s0 = np.r_[rng.uniform(-5, 5, 2), rng.uniform(-3, 3), np.zeros(trailers)]
-    s0[3:] = s0[2] + rng.uniform(-0.4, 0.4, trailers)
+    s0, steps, pa, pb, Da, Db, h = _random_motion(rng, trailers, K, nb, gears=K)
     x1, S1 = _follow_steering_tangent(s0, steps, pa, pb, Da, Db, 2.7, h, sub)
     x2, S2 = _follow_steering_adjoint(s0, steps, pa, pb, Da, Db, 2.7, h, sub)
     assert np.array_equal(x1, x2)

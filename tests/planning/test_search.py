@@ -77,15 +77,21 @@ def test_follow_steering_is_the_vehicles_kinematics(n):
     assert np.abs(X - Y).max() < 1e-7
 
 
-def test_shoot_onto_reaches_a_nearby_goal_exactly_and_refuses_past_the_limit():
+def _nearby_bend():
+    """A two-trailer train's 40 m motion (a turn in and out) and a goal 0.15 m and a degree off
+    its end: (vehicle, hitches, steps, steering at the steps' starts and ends, start, goal)."""
     v = _train(2)
     h = np.array(v.hitches)
     steps = np.full(200, 0.2)
     phi = np.r_[np.zeros(60), np.linspace(0, 0.3, 10), np.full(60, 0.3), np.linspace(0.3, 0, 10), np.zeros(61)]
     pa, pb = phi[:-1], phi[1:]
     x0 = np.zeros(5)
-    X = follow_steering(x0, steps, pa, pb, v.wheelbase, h)
-    goal = X[-1] + np.array([0.15, -0.1, 0.01, 0.02, -0.02])
+    goal = follow_steering(x0, steps, pa, pb, v.wheelbase, h)[-1] + np.array([0.15, -0.1, 0.01, 0.02, -0.02])
+    return v, h, steps, pa, pb, x0, goal
+
+
+def test_shoot_onto_reaches_a_nearby_goal_exactly_and_refuses_past_the_limit():
+    v, h, steps, pa, pb, x0, goal = _nearby_bend()
     out = shoot_onto(x0, steps, pa, pb, v.wheelbase, h, goal, max_steer=v.max_steer)
     assert out is not None
     qa, qb, Y = out
@@ -137,13 +143,7 @@ def test_a_bend_the_fast_check_refuses_on_the_coarse_model_is_given_up_early():
     # the coarse bend's states are handed to ``accept`` before the fine Newton steps: refused
     # there, shoot_onto answers None (no fine integration); accepted, the fine bend is the same as
     # without the test, and it is what the test saw to RK4's error
-    v = _train(2)
-    h = np.array(v.hitches)
-    steps = np.full(200, 0.2)
-    phi = np.r_[np.zeros(60), np.linspace(0, 0.3, 10), np.full(60, 0.3), np.linspace(0.3, 0, 10), np.zeros(61)]
-    pa, pb = phi[:-1], phi[1:]
-    x0 = np.zeros(5)
-    goal = follow_steering(x0, steps, pa, pb, v.wheelbase, h)[-1] + np.array([0.15, -0.1, 0.01, 0.02, -0.02])
+    v, h, steps, pa, pb, x0, goal = _nearby_bend()
     seen = []
 
     def accept(qa, qb, X):
