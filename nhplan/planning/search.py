@@ -763,9 +763,9 @@ def _search_steps(cc, vehicle, start, goal, *, margin, deadline, cfg, shared=Non
             if fallback is not None and status != 3 and \
                     np.hypot(*np.diff(states[:, :2], axis=0).T).sum() > _length(fallback) + 1e-9:
                 # the bend keeps a path's steps (its length): one longer than the start's
-                # expansion would not replace it, so it need not be bent (nor one that circles:
-                # the search goes on, as below)
-                if loops:
+                # expansion would not replace it, so it need not be bent; while what is kept aside
+                # is itself a circling candidate (below), a longer one that circles is passed over
+                if loops and shared.get("circling"):
                     continue
                 return result(None, True)
             smooth = drivable(states, G, C, **smoothing, free=free, extend=extend if status == 3 else None)
@@ -777,6 +777,7 @@ def _search_steps(cc, vehicle, start, goal, *, margin, deadline, cfg, shared=Non
                 # came out shorter, 142 -> 68 m on one, none longer)
                 if fallback is None or _length(smooth) < _length(fallback):
                     shared["fallback"] = fallback = smooth
+                    shared["circling"] = True
                 patience = min(patience, counters[2] + LOOP_PATIENCE)
                 continue
             if smooth is not None:
