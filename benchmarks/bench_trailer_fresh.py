@@ -121,7 +121,8 @@ def yard(seed):
         if b.distance(shapely.Point(start[:2])) >= 14 and b.distance(shapely.Point(goal[:2])) >= 14:
             boxes.append(b)
     world = nhplan.World((0, 0, 80, 50), boxes)
-    name = f"Y{seed} ({n} trailer{'s' if n > 1 else ''} of {hitch:.1f} m, goal {math.degrees(goal[2]):.0f} deg, {k} boxes)"
+    name = (f"Y{seed} ({n} trailer{'s' if n > 1 else ''} of {hitch:.1f} m, goal {math.degrees(goal[2]):.0f} deg, "
+            f"{k} boxes)")
     return name, world, veh, start, goal
 
 
@@ -186,8 +187,8 @@ def main():
     methods = [m for m, _ in sides]
     lines = [f"Machine: {machine()}, {time.strftime('%Y-%m-%d')}; seeds {seeds[0]}-{seeds[-1]}; nhplan `plan()` "
              f"with its defaults (5 s), Hybrid A* {args.limit:g} s.", "",
-             "| scene | " + " | ".join(f"{m} first (s) | {m} length (m)" + (f" | {m} cusps" if kind != "corridors" else "")
-                                      for m in methods) + " |",
+             "| scene | " + " | ".join(f"{m} first (s) | {m} length (m)"
+                                      + (f" | {m} cusps" if kind != "corridors" else "") for m in methods) + " |",
              "|---|" + ("---|---|---|" if kind != "corridors" else "---|---|") * len(methods)]
     by = {(r["method"], r["seed"]): r for r in rows}
     for seed in seeds:
@@ -215,8 +216,8 @@ def main():
             f"{sum(by[(m, s)]['cusps'] for s in common):.0f} cusps" for m in methods))
     text = "\n".join(lines) + "\n"
     os.makedirs(args.out, exist_ok=True)
-    with open(os.path.join(args.out, {"docks": "trailer_docks.md", "yards": "trailer_yards.md"}.get(kind, "trailer_fresh.md")),
-              "w") as fh:
+    out = {"docks": "trailer_docks.md", "yards": "trailer_yards.md"}.get(kind, "trailer_fresh.md")
+    with open(os.path.join(args.out, out), "w") as fh:
         fh.write(text)
     print(text)
 
