@@ -773,8 +773,8 @@ def _search_steps(cc, vehicle, start, goal, *, margin, deadline, cfg, shared=Non
                 # an analytic expansion that circles round (the goal's line is behind the node): kept
                 # aside like the start's expansion while the search looks LOOP_PATIENCE expansions
                 # longer for a shorter way in, skipping longer loops; the first candidate that does
-                # not circle and is no shorter ends it (on 24 generated yards the first paths of 9
-                # came out shorter, 142 -> 68 m on one, none longer)
+                # not circle ends it, the shorter of the two the answer (on 24 generated yards the
+                # first paths of 9 came out shorter, 142 -> 68 m on one, none longer)
                 if fallback is None or _length(smooth) < _length(fallback):
                     shared["fallback"] = fallback = smooth
                     shared["circling"] = True
