@@ -47,13 +47,18 @@ def test_scalar_equals_vectorised(world50, name):
         assert [f(*q) for q in s] == vec.tolist()
 
 
+def _states_within_limits(world, name, n, seed):
+    """A preset vehicle, its checker in ``world`` and n random states of it, those within its limits."""
+    v = Vehicle.preset(name)
+    cc = CollisionChecker(world, v)
+    s = _random_states(v, n, np.random.default_rng(seed))
+    return v, cc, s[cc.within_limits(s)]
+
+
 @pytest.mark.parametrize("name", VEHICLES)
 def test_a_positive_clearance_bound_means_free(world50, name):
     """The certificate calls a sample free without the exact check where this bound is positive."""
-    v = Vehicle.preset(name)
-    cc = CollisionChecker(world50, v)
-    s = _random_states(v, 20000, np.random.default_rng(11))
-    s = s[cc.within_limits(s)]
+    v, cc, s = _states_within_limits(world50, name, 20000, 11)
     lb = cc.clearance_lb(s)
     exact = cc.exact_valid(s)
     assert not np.any((lb > 0) & ~exact), "a pose with a positive clearance bound collides"
@@ -62,10 +67,7 @@ def test_a_positive_clearance_bound_means_free(world50, name):
 
 @pytest.mark.parametrize("name", ["car", "point", "truck-trailer"])
 def test_clearance_bounds(world50, name):
-    v = Vehicle.preset(name)
-    cc = CollisionChecker(world50, v)
-    s = _random_states(v, 3000, np.random.default_rng(9))
-    s = s[cc.within_limits(s)]
+    v, cc, s = _states_within_limits(world50, name, 3000, 9)
     exact = cc.clearance(s)
     lb = cc.clearance_lb(s)
     assert np.all(lb <= exact + 1e-9)
