@@ -323,6 +323,29 @@ def test_a_bend_is_not_tried_where_the_motion_fails_before_its_stretch(monkeypat
     assert d is not None and shots == [40.0] and np.abs(d.P[-1, :-1] - goal).max() < 1e-9
 
 
+def test_a_bend_spans_the_last_run_but_never_more_than_bend_longest(monkeypatch):
+    # a 150 m run, one gear, its goal a little aside: the first bend spans the run's last
+    # BEND_LONGEST m, not all of it (a yard's 150 m bends took 0.1-0.6 s a try and rarely
+    # converged); a 60 m run's first bend spans all 60 m
+    import nhplan.planning.search as S
+    v = _train(2)
+    h = np.array(v.hitches)
+    shots = []
+    real = S.shoot_onto
+    monkeypatch.setattr(S, "shoot_onto", lambda *a, **k: shots.append(k["length"]) or real(*a, **k))
+    for run, first in [(150.0, S.BEND_LONGEST), (60.0, 60.0)]:
+        K = int(run / 0.25)
+        steps, pa = np.full(K, 0.25), np.zeros(K)
+        x0 = np.zeros(5)
+        bump = np.r_[np.zeros(K - 80), 0.02 * np.sin(np.linspace(0, 2 * np.pi, 81))]
+        goal = follow_steering(x0, steps, bump[:-1], bump[1:], v.wheelbase, h)[-1]
+        shots.clear()
+        d = S.bend_onto(x0, steps, pa, pa, wheelbase=v.wheelbase, hitches=h, goal=goal,
+                        kmax=1.0 / v.min_turning_radius, free=lambda P: True, last=run)
+        assert d is not None and np.abs(d.P[-1, :-1] - goal).max() < 1e-9
+        assert shots[0] == pytest.approx(first) and max(shots) <= S.BEND_LONGEST
+
+
 def test_driven_runs_are_subdivided_at_their_vertices_without_cusps():
     spec = nhplan.load_map(MAPS / "trailers" / "l7-two-trailers.yaml")
     v = spec.default_vehicle()
