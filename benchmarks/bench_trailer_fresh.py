@@ -36,19 +36,25 @@ HERE = os.path.dirname(os.path.abspath(__file__))
 ROOT = os.path.dirname(HERE)
 
 
+def _train(n, hitch, radius):
+    """The car (wheelbase 2.6 m, turning radius ``radius`` at the rear axle) towing ``n`` trailers
+    of ``hitch`` m: the trains of :func:`corridor` and :func:`yard`."""
+    from nhplan.vehicles import vehicle_from_spec
+    return vehicle_from_spec({"model": "trailers", "wheelbase": 2.6, "min_turning_radius": radius,
+                              "length": 4.5, "width": 1.8, "rear_overhang": 0.9,
+                              "trailers": [{"hitch": hitch, "length": 3.0, "width": 1.6, "rear_overhang": 0.7}] * n})
+
+
 def corridor(seed):
     """``(name, world, vehicle, start, goal)`` of seed ``seed``: deterministic."""
     import numpy as np
     import shapely
     import nhplan
-    from nhplan.vehicles import vehicle_from_spec
     rng = np.random.default_rng(seed)
     n = int(rng.integers(1, 4))
     width = float(rng.uniform(6.5, 9.0))
     hitch = float(rng.uniform(2.5, 3.5))
-    veh = vehicle_from_spec({"model": "trailers", "wheelbase": 2.6, "min_turning_radius": float(rng.uniform(4.0, 5.5)),
-                             "length": 4.5, "width": 1.8, "rear_overhang": 0.9,
-                             "trailers": [{"hitch": hitch, "length": 3.0, "width": 1.6, "rear_overhang": 0.7}] * n})
+    veh = _train(n, hitch, float(rng.uniform(4.0, 5.5)))
     if seed % 3:
         cx, cy = 22 + rng.uniform(-2, 2), 3 + width
         walls = [[(0, 0), (60, 0), (60, 3), (0, 3)], [(0, cy), (cx, cy), (cx, 60), (0, 60)],
@@ -104,13 +110,10 @@ def yard(seed):
     import numpy as np
     import shapely
     import nhplan
-    from nhplan.vehicles import vehicle_from_spec
     rng = np.random.default_rng(seed)
     n = int(rng.integers(1, 4))
     hitch = float(rng.uniform(2.5, 3.5))
-    veh = vehicle_from_spec({"model": "trailers", "wheelbase": 2.6, "min_turning_radius": float(rng.uniform(4.0, 5.5)),
-                             "length": 4.5, "width": 1.8, "rear_overhang": 0.9,
-                             "trailers": [{"hitch": hitch, "length": 3.0, "width": 1.6, "rear_overhang": 0.7}] * n})
+    veh = _train(n, hitch, float(rng.uniform(4.0, 5.5)))
     start = np.array([16.0, 10.0, 0.0])
     goal = np.array([68.0, 40.0, float(rng.choice([0.0, math.pi / 2, math.pi]))])
     k = int(rng.integers(6, 12))

@@ -156,10 +156,10 @@ def _stage(s, v, curv, hitches, out, cs, sn):
 
 
 @njit(cache=True)
-def _stage_adjoint(L, lam_w, T, v, cs, sn, hitches, dv):
-    """``L = lam_w`` (already in ``L``) and ``T = L @ A``, A the rates' Jacobian in the state at
-    a stage (from its cosines and sines, :func:`_stage`), without forming A: no rate depends on
-    x or y, x' and y' on the yaw only, a trailer's rate on the yaws up to its own."""
+def _stage_adjoint(L, T, v, cs, sn, hitches, dv):
+    """``T = L @ A``, A the rates' Jacobian in the state at a stage (from its cosines and sines,
+    :func:`_stage`), without forming A: no rate depends on x or y, x' and y' on the yaw only, a
+    trailer's rate on the yaws up to its own. ``dv`` (m,) scratch."""
     m = L.shape[0]
     N = len(hitches)
     for i in range(m):
@@ -237,19 +237,19 @@ def _follow_steering_adjoint(s0, steps, pa, pb, Da, Db, wheelbase, hitches, sub)
             for i in range(m):
                 for c in range(m):
                     L4[i, c] = lam[i, c] / 6.0
-            _stage_adjoint(L4, lam, T4, v, CS[q, 3], SN[q, 3], hitches, dv)
+            _stage_adjoint(L4, T4, v, CS[q, 3], SN[q, 3], hitches, dv)
             for i in range(m):
                 for c in range(m):
                     L3[i, c] = lam[i, c] / 3.0 + T4[i, c]
-            _stage_adjoint(L3, lam, T3, v, CS[q, 2], SN[q, 2], hitches, dv)
+            _stage_adjoint(L3, T3, v, CS[q, 2], SN[q, 2], hitches, dv)
             for i in range(m):
                 for c in range(m):
                     L2[i, c] = lam[i, c] / 3.0 + 0.5 * T3[i, c]
-            _stage_adjoint(L2, lam, T2, v, CS[q, 1], SN[q, 1], hitches, dv)
+            _stage_adjoint(L2, T2, v, CS[q, 1], SN[q, 1], hitches, dv)
             for i in range(m):
                 for c in range(m):
                     L1[i, c] = lam[i, c] / 6.0 + 0.5 * T2[i, c]
-            _stage_adjoint(L1, lam, T1, v, CS[q, 0], SN[q, 0], hitches, dv)
+            _stage_adjoint(L1, T1, v, CS[q, 0], SN[q, 0], hitches, dv)
             # a stage's rates depend on the curvature through d(yaw)/ds = v curv only
             wa, wm, wb = v * (1.0 + ta * ta) / wheelbase, v * (1.0 + tm * tm) / wheelbase, \
                 v * (1.0 + tb * tb) / wheelbase

@@ -399,8 +399,9 @@ def _expand_to_goal(s, goal, hitches, r_h, ds, approach, tol_ang, hitch_lim, S, 
     curvature). A forward tail whose curve loops (turns more than half a turn beyond the heading
     it has to change) leaves the shorter approaches their turn, and the shortest that passes is
     kept: from a node beside the goal's line the longest approach's point is behind the train,
-    and the curve to it circles round (a 2-trailer train in a yard came in by a 60 m loop where
-    the next approach drove straight on)."""
+    and the curve to it circles round (a generated field's first path came in by a loop, 68 m
+    where the car's Dubins curve is 25 m; a shorter approach drives in: 27 m). The last value
+    says whether the tail kept circles (:func:`_search_steps` keeps such a candidate aside)."""
     m = len(s)
     best_len = np.inf
     res = (False, np.empty((0, m)), np.empty(0), np.empty(0))
@@ -985,11 +986,12 @@ def shoot_onto(x0, steps, steer_a, steer_b, wheelbase, hitches, goal, length=SHO
             lam *= 8.0
         else:
             break
+    def past_limit(pa, pb):
+        return max_steer is not None and max(np.abs(pa).max(), np.abs(pb).max()) >= max_steer
     if np.abs(r).max() < COARSE_TOL:
         if accept is not None:
             pa, pb = steer_a + Ba @ c, steer_b + Bb @ c
-            if (max_steer is not None and max(np.abs(pa).max(), np.abs(pb).max()) >= max_steer) or \
-                    not accept(pa, pb, X):
+            if past_limit(pa, pb) or not accept(pa, pb, X):
                 return None
         if J is None:
             J = jacobian(c)
@@ -1000,7 +1002,7 @@ def shoot_onto(x0, steps, steer_a, steer_b, wheelbase, hitches, goal, length=SHO
             c = c - np.linalg.lstsq(J, r, rcond=None)[0]
             r, X = residual(c, sub)
     pa, pb = steer_a + Ba @ c, steer_b + Bb @ c
-    if np.abs(r).max() >= tol or (max_steer is not None and max(np.abs(pa).max(), np.abs(pb).max()) >= max_steer):
+    if np.abs(r).max() >= tol or past_limit(pa, pb):
         return None
     return pa, pb, X
 
