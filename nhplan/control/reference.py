@@ -151,7 +151,11 @@ class Reference:
             if derived:
                 # the last sample's wheel angle: the one that ends the segment's last interval
                 Xs[-1, -1] = Xs[-2, -1]
-            segments.append(Segment(s[a:b + 1] - s[a], Xs, int(gear[a])))
+            ss = s[a:b + 1] - s[a]
+            # samples at one arc length (the wheels turned at rest, at a cusp or an end): the last
+            # of them, the angle the vehicle rolls on with (the tracker turns the wheels standing)
+            keep = np.r_[ss[1:] > ss[:-1], True]
+            segments.append(Segment(ss[keep], Xs[keep], int(gear[a])))
         if not segments:
             raise NhplanError("the plan has no motion to track (start = goal)", entry="plan")
         return cls(vehicle, segments, X[0].copy(), X[-1].copy())

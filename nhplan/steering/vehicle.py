@@ -6,8 +6,8 @@ vehicle's chained form, in the layout of the planner's configurations
 (:meth:`~ChainedSteering.candidates`): polynomial inputs (``v1`` constant, so no cusp inside the
 piece), then the one-step sinusoids of thesis §6.2 at a few frequencies, whose amplitude shrinks
 with the distance (locally controllable: subdivision ends), and turning the wheels in place
-where only the steering angle changes. :class:`ChainedPiece` is one of them, with the local
-path interface of :class:`~nhplan.steering.base.LocalPath` (``length``, ``cusps``, ``lengths``,
+where only the steering angle changes (:class:`InPlacePiece`, in closed form).
+:class:`ChainedPiece` is one of the sinusoids, with the local path interface of :class:`~nhplan.steering.base.LocalPath` (``length``, ``cusps``, ``lengths``,
 ``first_gear``/``last_gear``, ``sample``, ``segments``, ``word``, ``empty``).
 """
 
@@ -28,7 +28,7 @@ class ChainedPiece(Gears):
     """One steered local path: a :class:`~nhplan.steering.chained.SinusoidPath` of the vehicle's
     chained form. ``sample(step)`` -> states ``(K, m)``, gear ``(K,)``, arc length ``(K,)``.
 
-    ``variant``: ``"polynomial"`` (no cusp inside), ``"onestep"`` or ``"in-place"``."""
+    ``variant``: ``"polynomial"`` (no cusp inside) or ``"onestep"``."""
 
     def __init__(self, vehicle, chain, path, variant: str):
         self.vehicle, self.chain, self.path, self.variant = vehicle, chain, path, variant
@@ -70,17 +70,15 @@ class ChainedPiece(Gears):
 
     @property
     def lengths(self) -> np.ndarray:
-        """Signed lengths of the runs of constant gear (negative: reversing); none for a piece
-        that turns the wheels in place (it has no gear)."""
+        """Signed lengths of the runs of constant gear (negative: reversing)."""
         if "runs" not in self._cache:
             out = []
-            if self.variant != "in-place":
-                _, gear, s = self.sample()
-                for g, d in zip(gear[:-1], np.diff(s)):
-                    if out and np.sign(out[-1]) == g:
-                        out[-1] += g * d
-                    else:
-                        out.append(g * d if d > 0 else g * 1e-12)
+            _, gear, s = self.sample()
+            for g, d in zip(gear[:-1], np.diff(s)):
+                if out and np.sign(out[-1]) == g:
+                    out[-1] += g * d
+                else:
+                    out.append(g * d if d > 0 else g * 1e-12)
             self._cache["runs"] = np.array(out)
         return self._cache["runs"]
 
@@ -90,10 +88,6 @@ class ChainedPiece(Gears):
 
     @property
     def length(self) -> float:
-        # turning the wheels in place moves no axle: 0 exactly, without sampling the piece (the
-        # samples through the chained form cost 3.5 ms a piece, and a driven path has two)
-        if self.variant == "in-place":
-            return 0.0
         return float(self.sample()[2][-1])
 
     @property
@@ -105,8 +99,7 @@ class ChainedPiece(Gears):
 
     def segments(self) -> dict:
         cp = self.path.chained
-        return {"steer": {"onestep": "sinusoid-onestep", "in-place": "in-place"}.get(self.variant,
-                                                                                     "sinusoid-polynomial"),
+        return {"steer": "sinusoid-onestep" if self.variant == "onestep" else "sinusoid-polynomial",
                 "frame": [float(v) for v in self.path.frame], "length": self.length, "cusps": self.cusps,
                 "stages": [{"T": st.T, "omega": st.omega, "a0": st.a0, "a1": st.a1, "b0": st.b0,
                             "b": [float(v) for v in st.b]} for st in cp.stages]}
@@ -157,11 +150,71 @@ class ChainedSteering:
             yield p
 
     def _in_place(self, a, b):
-        from nhplan.steering.chained import SinusoidPath
-        from nhplan.steering.sinusoid import ChainedPath, Stage
-        ch = self.chain
-        frame, local = self.variants[0][1].local_frame(a)
-        z0, z1 = ch.to_chained(local(a)), ch.to_chained(local(b))
-        z1[np.arange(len(z1)) != 1] = z0[np.arange(len(z0)) != 1]     # only z2 moves
-        cp = ChainedPath(z0, z1, [Stage(1.0, b0=z1[1] - z0[1])], "in-place")
-        return ChainedPiece(self.vehicle, ch, SinusoidPath(a, b, cp, ch, frame, "in-place"), "in-place")
+        return InPlacePiece(self.vehicle, a, b, self.steer_column)
+
+
+class InPlacePiece(Gears):
+    """The wheels turned at rest from ``q0``'s steering angle to ``q1``'s (the two differ in no
+    other coordinate): speed 0, the steering rate constant over unit time, so only the steering
+    column moves, linearly, and the inputs are one constant piece. Exact in closed form: the
+    chained form's in-place path (``z2`` alone moving) is the same motion in another timing, at
+    ~1.5 ms a piece through the chained maps where this costs microseconds.
+
+    Examples
+    --------
+    >>> import nhplan
+    >>> v = nhplan.Vehicle.preset("car-steer")
+    >>> p = InPlacePiece(v, [1.0, 2.0, 0.3, 0.0], [1.0, 2.0, 0.3, 0.4], v.steer_column)
+    >>> p.length, p.cusps, p.first_gear, p.input_pieces()[0][2].tolist()
+    (0.0, 0, 0, [[0.0, 0.4]])
+    """
+
+    variant = "in-place"
+    word = "in-place"
+    #: the certificate's Picard nodes (a constant input: a line in the steering column)
+    picard_nodes = 20
+    lengths = np.zeros(0)
+    length = 0.0
+    duration = 1.0
+
+    def __init__(self, vehicle, q0, q1, steer_column: int):
+        self.vehicle, self.steer_column = vehicle, int(steer_column)
+        self.q0 = np.asarray(q0, dtype=float).copy()
+        self.q1 = np.asarray(q1, dtype=float).copy()
+        if np.abs(np.delete(self.q1 - self.q0, self.steer_column)).max(initial=0.0) > 1e-12:
+            raise NhplanError("an in-place piece turns the wheels only", entry="steering")
+        self.path = self                      # the certificate asks a piece's path for its inputs
+        self._cache = {}
+
+    @property
+    def empty(self) -> bool:
+        return bool(np.array_equal(self.q0, self.q1))
+
+    @property
+    def rate(self) -> float:
+        return float(self.q1[self.steer_column] - self.q0[self.steer_column]) / self.duration
+
+    def states_at(self, t) -> np.ndarray:
+        t = np.clip(np.asarray(t, dtype=float), 0.0, self.duration) / self.duration
+        return self.q0[None, :] + t[:, None] * (self.q1 - self.q0)[None, :]
+
+    def speed_at(self, t) -> np.ndarray:
+        return np.zeros(np.shape(t))
+
+    def extent(self) -> float:
+        return 0.0                            # no footprint point moves
+
+    def sample(self, step: float = 0.05):
+        """Both ends (the footprint does not move; the certificate samples the steering)."""
+        return np.stack([self.q0, self.q1]), np.ones(2, dtype=int), np.zeros(2)
+
+    def input_pieces(self):
+        """``[(0, duration, [[0, rate]])]``: speed 0, the steering rate constant."""
+        return [(0.0, self.duration, np.array([[0.0, self.rate]]))]
+
+    def end(self) -> np.ndarray:
+        return self.q1.copy()
+
+    def segments(self) -> dict:
+        return {"steer": "in-place", "length": 0.0, "cusps": 0,
+                "steer_start": float(self.q0[self.steer_column]), "steer_end": float(self.q1[self.steer_column])}

@@ -48,6 +48,28 @@ def test_the_cars_wheel_angle_is_recovered_from_its_path(gear):
     assert seg.gear == gear
 
 
+def test_wheels_turned_at_rest_leave_each_segment_increasing_on_the_angle_it_rolls_on():
+    """A car-steer path whose wheels turn standing still (samples at one arc length, as a driven
+    path's in-place pieces give them, at its start and at its cusp): every segment's arc length
+    increases strictly (the tracker interpolates in it), and at a repeated arc length the segment
+    keeps the last sample, the angle the car then rolls on."""
+    veh = Vehicle.preset("car-steer")
+    names = veh.configuration_names
+    S = np.array([[0, 0, 0, 0.0], [0, 0, 0, 0.2], [0, 0, 0, 0.3],     # the wheels turn at rest
+                  [1, 0, 0, 0.3], [2, 0, 0, 0.3],
+                  [2, 0, 0, -0.1],                                   # at the cusp
+                  [1, 0, 0, -0.1], [0.5, 0, 0, -0.1]])
+    s = np.array([0, 0, 0, 1, 2, 2, 3, 3.5])
+    gear = np.array([1, 1, 1, 1, 1, -1, -1, -1])
+    ref = Reference.from_samples(veh, S, gear, s, names)
+    assert [g.gear for g in ref.segments] == [1, -1]
+    for g in ref.segments:
+        assert np.all(np.diff(g.s) > 0)
+    assert ref.segments[0].X[0, -1] == 0.3 and ref.segments[0].length == 2.0
+    assert ref.segments[1].X[0, -1] == -0.1 and ref.segments[1].length == 1.5
+    assert np.isfinite(ref.segments[0].at(np.linspace(0, 2, 9))).all()
+
+
 def test_json_round_trip_gives_the_same_reference(park_plan):
     spec, r = park_plan
     doc = json.loads(json.dumps(r.to_json()))

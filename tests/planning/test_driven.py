@@ -109,6 +109,47 @@ def test_the_certificate_integrates_a_driven_chain_to_its_end(name):
     assert np.abs(goal[:-1] - _fields(v, q0, steps, pa, pb)[:-1]).max() < 1e-8
 
 
+@pytest.mark.parametrize("name", VEHICLES)
+def test_an_in_place_piece_turns_only_the_wheels_and_its_inputs_say_so(name):
+    """Where only the steering angle jumps the chain turns the wheels at rest: the piece's own
+    states, its inputs integrated by the certificate's Picard iteration and scipy on the vehicle's
+    vector fields all keep every coordinate but the steering angle, which goes linearly from one
+    end to the other; no gear, no length, no cusp. A piece asked to move anything else is refused."""
+    from nhplan.steering.chained import _picard_pieces
+    from nhplan.steering.vehicle import InPlacePiece
+    from nhplan.errors import NhplanError
+    v = _vehicle(name)
+    st = steering_for(v)
+    sc, m = v.steer_column, len(v.configuration_names)
+    rng = np.random.default_rng(3)
+    for _ in range(5):
+        a = np.r_[rng.uniform(-10, 10, 2), rng.uniform(-math.pi, math.pi), rng.uniform(-0.3, 0.3, m - 3)]
+        a[sc] = rng.uniform(-0.9, 0.9) * v.max_steer
+        b = a.copy()
+        b[sc] = rng.uniform(-0.9, 0.9) * v.max_steer
+        (p,) = list(st.candidates(a, b))
+        assert isinstance(p, InPlacePiece) and p.word == "in-place"
+        assert p.length == 0.0 and p.cusps == 0 and p.first_gear == 0 and p.lengths.size == 0
+        t = np.linspace(0.0, p.duration, 7)
+        P = p.states_at(t)
+        assert np.array_equal(np.delete(P, sc, axis=1), np.tile(np.delete(a, sc), (7, 1)))
+        assert np.allclose(P[:, sc], a[sc] + (b[sc] - a[sc]) * t / p.duration, atol=1e-15)
+        assert np.all(p.speed_at(t) == 0.0)
+        rhs = configuration_space(v, (-50, -50, 50, 50)).chain.rhs
+        _, end = _picard_pieces(rhs, a, p.path.input_pieces(), nodes=p.picard_nodes)
+        assert np.abs(end - b).max() < 1e-13
+        (u,) = [c for *_, c in p.input_pieces()]
+        assert u[0, 0] == 0.0                          # no speed: the fields' other input does nothing
+        if v.model == "car-steer":                     # the steering rate is car-steer's second input
+            x = solve_ivp(lambda _t, s: v.vector_fields(s) @ u[0], (0.0, p.duration), a[:v.n],
+                          rtol=1e-12, atol=1e-13).y[:, -1]
+            assert np.abs(x - b[:v.n]).max() < 1e-10
+    moved = b.copy()
+    moved[0] += 0.01
+    with pytest.raises(NhplanError):
+        InPlacePiece(v, a, moved, sc)
+
+
 def test_the_certificate_refuses_a_driven_run_through_an_obstacle():
     v = _vehicle("car-steer")
     q0, steps, pa, pb = _run(v, np.random.default_rng(3), 1, 30)
