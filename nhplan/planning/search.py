@@ -883,6 +883,12 @@ BEND_KNOT = 1.0
 COARSE_TOL = 1e-8
 #: ... its RK4 sub-steps at most this long (m)
 COARSE_STEP = 0.25
+#: ... and it gives up when STALL_STEPS accepted steps in a row have not brought the goal miss
+#: below STALL_RATIO of what it was before them (a bend that crawls: on 72 generated yards,
+#: corridors and docks every converged bend did better than 0.75 over any 4 steps, and the
+#: crawling ones that ran out of iterations took a fifth of all the steps)
+STALL_STEPS = 4
+STALL_RATIO = 0.8
 
 
 def shoot_onto(x0, steps, steer_a, steer_b, wheelbase, hitches, goal, length=SHOOT_LENGTH, iterations=20,
@@ -964,8 +970,10 @@ def shoot_onto(x0, steps, steer_a, steer_b, wheelbase, hitches, goal, length=SHO
     r, X = residual(c)
     lam = None
     J = None
+    misses = [float(np.abs(r).max())]        # after each accepted step
     for _ in range(iterations):              # Levenberg-Marquardt
-        if np.abs(r).max() < COARSE_TOL:
+        if misses[-1] < COARSE_TOL or (len(misses) > STALL_STEPS and
+                                       misses[-1] > STALL_RATIO * misses[-1 - STALL_STEPS]):
             break
         J = jacobian(c)
         # (J'J + lam I) dc = -J'r, solved as dc = -J' (J J' + lam I)^-1 r where the modes outnumber
@@ -979,8 +987,9 @@ def shoot_onto(x0, steps, steer_a, steer_b, wheelbase, hitches, goal, length=SHO
             else:
                 dc = np.linalg.solve(J.T @ J + lam * np.eye(nb), -(J.T @ r))
             r2, X2 = residual(c + dc)
-            if np.all(np.isfinite(r2)) and np.abs(r2).max() < np.abs(r).max():
+            if np.all(np.isfinite(r2)) and np.abs(r2).max() < misses[-1]:
                 c, r, X = c + dc, r2, X2
+                misses.append(float(np.abs(r).max()))
                 lam /= 3.0
                 break
             lam *= 8.0
@@ -1101,8 +1110,10 @@ def bend_onto(x0, steps, pa, pb, *, wheelbase, hitches, goal, kmax=None, free=No
     # global modes first (few: quick where they converge), then the local ones over the longest
     # stretch (they converge where the global ones crawl: a long train's last degrees)
     longest = min(max(SHOOT_LENGTH, last), BEND_LONGEST)
+    # (the same modes unweighted over the shortest stretch never bent a candidate the weighted
+    # ones had not, on 72 generated yards, corridors and docks: not tried)
     tries = [(length, weighted, "sine") for length in sorted({longest, SHOOT_LENGTH, 0.5 * SHOOT_LENGTH}, reverse=True)
-             for weighted in ((True, False) if max_steer is not None else (True,))]
+             for weighted in ((True, False) if max_steer is not None and length >= SHOOT_LENGTH else (True,))]
     tries += [(longest, True, "hat")] + ([(longest, False, "hat")] if max_steer is not None else [])
     # a bend changes the steering over its stretch only (the last ``length`` m): the states before
     # it are the motion's own, so where those already fail ``free``, every bend over that stretch

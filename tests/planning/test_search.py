@@ -126,6 +126,45 @@ def test_shoot_onto_straightens_a_three_trailer_train_after_a_long_turn():
     assert np.abs(qb[:-1] - qa[1:]).max() < 1e-12
 
 
+def test_a_bend_that_crawls_is_given_up_and_one_that_converges_is_not(monkeypatch):
+    # the three-trailer case above, its goal three times as far off: the same modes unweighted
+    # crawl there (each accepted step gains little) and never converge; the stall rule gives
+    # them up in well under half the integrations. At the case's own goal the converging bends
+    # (sines and hats) are the same with and without the rule
+    import nhplan.planning.driven as driven
+    import nhplan.planning.search as search
+    v = _train(3, hitch=2.5)
+    h = np.array(v.hitches)
+    steps = np.full(176, 0.25)
+    phi = np.r_[np.zeros(40), np.linspace(0, 0.45, 8), np.full(60, 0.45), np.linspace(0.45, 0, 8), np.zeros(61)]
+    pa, pb = phi[:-1], phi[1:]
+    x0 = np.array([15.0, 10.0, 0.0, 0.0, 0.0, 0.0])
+    end = follow_steering(x0, steps, pa, pb, v.wheelbase, h)[-1]
+    miss = np.array([0.15, 0.12, -0.006, -0.007, -0.017, -0.054])
+    calls = []
+    real = driven.follow_steering
+
+    def counted(*a, **k):
+        calls.append(1)
+        return real(*a, **k)
+    monkeypatch.setattr(driven, "follow_steering", counted)
+
+    def run(goal, modes, weighted, ratio):
+        monkeypatch.setattr(search, "STALL_RATIO", ratio)
+        calls.clear()
+        out = shoot_onto(x0, steps, pa, pb, v.wheelbase, h, goal, max_steer=v.max_steer, length=44.0, modes=modes,
+                         weighted=weighted)
+        return out, len(calls)
+    crawl, with_rule = run(end + 3 * miss, "sine", False, search.STALL_RATIO)
+    crawl_all, without = run(end + 3 * miss, "sine", False, math.inf)
+    assert crawl is None and crawl_all is None
+    assert with_rule < 0.5 * without
+    for modes in ("sine", "hat"):
+        bend, _ = run(end + miss, modes, True, search.STALL_RATIO)
+        bend_all, _ = run(end + miss, modes, True, math.inf)
+        assert bend is not None and all(np.array_equal(a, b) for a, b in zip(bend, bend_all))
+
+
 def test_a_bend_is_the_same_whether_its_steps_are_solved_in_mode_or_residual_space():
     # the Levenberg-Marquardt step (J'J + lam I)^-1 J'r equals J'(JJ' + lam I)^-1 r (the
     # push-through identity): shoot_onto solves the small one; the long-hand step, solved here
