@@ -29,6 +29,7 @@ from numba import njit
 from nhplan.steering._kernels import train_rates as _rates
 from nhplan.steering._kernels import train_rates_tangent
 from nhplan.steering.base import Gears
+from nhplan.vehicles import trailer_yaw_rates
 
 #: the RK4 sub-step of :func:`follow_steering` (m)
 SUB_STEP = 0.025
@@ -335,6 +336,7 @@ class DrivenPiece(Gears):
         self.duration = float(np.abs(self.steps).sum())
         self.path = self                     # the certificate asks a piece's path for its inputs
         self._upieces = None
+        self._rates = None
 
     @property
     def lengths(self) -> np.ndarray:
@@ -365,9 +367,32 @@ class DrivenPiece(Gears):
 
     def states_near(self, t) -> np.ndarray:
         """The piece's own states at times ``t`` (arc length), interpolated between its RK4
-        sub-steps: the certificate's first iterate (its integration does not depend on it)."""
+        sub-steps by cubic Hermite (the rates from the train's equations at each sub-step; the
+        steering angle, linear along each step, linearly): the certificate's first iterate. Its
+        integration does not depend on it (the fixed point is unique), only its iterations do:
+        the linear interpolant's 1e-5 took a quarter more of them on a corridor's path."""
         t = np.asarray(t, dtype=float)
-        return np.stack([np.interp(t, self._s, self._P[:, j]) for j in range(self._P.shape[1])], axis=1)
+        P, S = self._P, self._s
+        if len(S) < 2:
+            return np.broadcast_to(P[0], (len(t), P.shape[1])).copy()
+        if self._rates is None:
+            R = np.zeros_like(P)
+            g = float(self.gear)
+            R[:, 0], R[:, 1] = g * np.cos(P[:, 2]), g * np.sin(P[:, 2])
+            R[:, 2] = g * np.tan(P[:, -1]) / self.vehicle.wheelbase
+            yaws = [P[:, 2 + i] for i in range(len(self.hitches) + 1)]
+            for i, rate in enumerate(trailer_yaw_rates(yaws, list(self.hitches))):
+                R[:, 3 + i] = g * rate
+            self._rates = R
+        R = self._rates
+        k = np.clip(np.searchsorted(S, t, side="right") - 1, 0, len(S) - 2)
+        h = (S[k + 1] - S[k])[:, None]
+        u = (t[:, None] - S[k][:, None]) / h
+        u2, u3 = u * u, u * u * u
+        out = (2 * u3 - 3 * u2 + 1) * P[k] + (u3 - 2 * u2 + u) * h * R[k] + (3 * u2 - 2 * u3) * P[k + 1] + \
+            (u3 - u2) * h * R[k + 1]
+        out[:, -1] = np.interp(t, S, P[:, -1])
+        return out
 
     def input_pieces(self):
         """The inputs (speed, steering rate) as ``(t_start, t_end, coef (1, 2))`` constant pieces,

@@ -82,6 +82,29 @@ def test_a_driven_piece_ends_where_the_vector_fields_take_it(name, gear):
 
 
 @pytest.mark.parametrize("name", VEHICLES)
+@pytest.mark.parametrize("gear", [1, -1])
+def test_a_driven_pieces_states_between_its_sub_steps_are_its_motion(name, gear):
+    """The certificate's first iterate (``states_near``, cubic Hermite between the RK4 sub-steps
+    with the train's own rates there) is the motion itself to ~1e-9, checked at every sub-step's
+    midpoint against the same run driven with twice the sub-steps (a linear interpolant is
+    1e-5 off there, so the rates must be right); the ends and the sub-steps exactly."""
+    from nhplan.planning.driven import _drive_all
+    v = _vehicle(name)
+    q0, steps, pa, pb = _run(v, np.random.default_rng(11 + gear), gear)
+    p = DrivenPiece(v, q0, steps, pa, pb)
+    m = len(q0) - 1
+    fine = _drive_all(q0[:m], steps, pa, pb, v.wheelbase, p.hitches, 2 * p.sub)
+    mid = 0.5 * (p._s[1:] + p._s[:-1])
+    got = p.states_near(mid)
+    assert np.abs(got[:, :m] - fine[1::2]).max() < 1e-9
+    linear = np.stack([np.interp(mid, p._s, p._P[:, j]) for j in range(m)], axis=1)
+    assert np.abs(linear - fine[1::2]).max() > 1e-7          # what the Hermite rates buy
+    frac = (np.arange(p.sub) + 0.5) / p.sub                 # the steering: linear along each step
+    assert np.allclose(got[:, -1], (pa[:, None] + (pb - pa)[:, None] * frac[None, :]).ravel(), atol=1e-12)
+    assert np.allclose(p.states_near(p._s), p._P, rtol=0, atol=1e-12)
+
+
+@pytest.mark.parametrize("name", VEHICLES)
 def test_the_certificate_integrates_a_driven_chain_to_its_end(name):
     """Two runs with a cusp and a jump of the steering there: the chain turns the wheels at rest
     (an in-place piece), and the certificate's own integration of the pieces' inputs ends where
