@@ -104,19 +104,25 @@ def test_shoot_onto_reaches_a_nearby_goal_exactly_and_refuses_past_the_limit():
     assert shoot_onto(x0, steps, pa, pb, v.wheelbase, h, goal, max_steer=0.2) is None
 
 
-def test_shoot_onto_straightens_a_three_trailer_train_after_a_long_turn():
-    # a 44 m motion, a left turn into a 15 m straight, ending 3 degrees off on the last trailer
-    # and 0.15 m off in position: what the analytic expansion leaves in an open field (the
-    # global sine modes stalled on it at 7e-3 after 100 iterations; drivable tries the hats
-    # when the sines fail)
+def _long_turn():
+    """A three-trailer train's 44 m motion, a left turn into a 15 m straight; its end, and a miss
+    3 degrees off on the last trailer and 0.15 m off in position: what the analytic expansion
+    leaves in an open field."""
     v = _train(3, hitch=2.5)
     h = np.array(v.hitches)
     steps = np.full(176, 0.25)
     phi = np.r_[np.zeros(40), np.linspace(0, 0.45, 8), np.full(60, 0.45), np.linspace(0.45, 0, 8), np.zeros(61)]
     pa, pb = phi[:-1], phi[1:]
     x0 = np.array([15.0, 10.0, 0.0, 0.0, 0.0, 0.0])
-    X = follow_steering(x0, steps, pa, pb, v.wheelbase, h)
-    goal = X[-1] + np.array([0.15, 0.12, -0.006, -0.007, -0.017, -0.054])
+    end = follow_steering(x0, steps, pa, pb, v.wheelbase, h)[-1]
+    return v, h, steps, pa, pb, x0, end, np.array([0.15, 0.12, -0.006, -0.007, -0.017, -0.054])
+
+
+def test_shoot_onto_straightens_a_three_trailer_train_after_a_long_turn():
+    # (the global sine modes stalled on this one in an early version; drivable tries the hats
+    # when the sines fail)
+    v, h, steps, pa, pb, x0, end, miss = _long_turn()
+    goal = end + miss
     out = shoot_onto(x0, steps, pa, pb, v.wheelbase, h, goal, max_steer=v.max_steer, length=44.0, modes="hat")
     assert out is not None
     qa, qb, Y = out
@@ -133,14 +139,7 @@ def test_a_bend_that_crawls_is_given_up_and_one_that_converges_is_not(monkeypatc
     # (sines and hats) are the same with and without the rule
     import nhplan.planning.driven as driven
     import nhplan.planning.search as search
-    v = _train(3, hitch=2.5)
-    h = np.array(v.hitches)
-    steps = np.full(176, 0.25)
-    phi = np.r_[np.zeros(40), np.linspace(0, 0.45, 8), np.full(60, 0.45), np.linspace(0.45, 0, 8), np.zeros(61)]
-    pa, pb = phi[:-1], phi[1:]
-    x0 = np.array([15.0, 10.0, 0.0, 0.0, 0.0, 0.0])
-    end = follow_steering(x0, steps, pa, pb, v.wheelbase, h)[-1]
-    miss = np.array([0.15, 0.12, -0.006, -0.007, -0.017, -0.054])
+    v, h, steps, pa, pb, x0, end, miss = _long_turn()
     calls = []
     real = driven.follow_steering
 
