@@ -198,15 +198,15 @@ def main():
         cells = []
         for m in methods:
             r = by[(m, seed)]
-            cells += ([f"{r['first']:.2f}", f"{r['length']:.1f}"] if r["solved"] else ["not solved", "-"]) + \
+            cells += ([f"{r['first']:.3f}", f"{r['length']:.1f}"] if r["solved"] else ["not solved", "-"]) + \
                 ([f"{r['cusps']:.0f}" if r["solved"] else "-"] if kind != "corridors" else [])
         lines.append(f"| {by[(methods[0], seed)]['scene']} | " + " | ".join(cells) + " |")
     lines.append("")
     for m in methods:
         ok = [r for r in rows if r["method"] == m and r["solved"]]
         first = [r["first"] for r in ok]
-        lines.append(f"- **{m}**: {len(ok)}/{len(seeds)} solved; first path median {median(first):.2f} s, "
-                     f"max {max(first or [math.nan]):.2f} s")
+        lines.append(f"- **{m}**: {len(ok)}/{len(seeds)} solved; first path median {median(first):.3f} s, "
+                     f"max {max(first or [math.nan]):.3f} s")
     if args.baseline:
         same = sum(by[("nhplan", s)]["solved"] and by[("nhplan-before", s)]["solved"]
                    and abs(by[("nhplan", s)]["length"] - by[("nhplan-before", s)]["length"]) < 1e-3 for s in seeds)
