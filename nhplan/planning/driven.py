@@ -370,7 +370,8 @@ class DrivenPiece(Gears):
         sub-steps by cubic Hermite (the rates from the train's equations at each sub-step; the
         steering angle, linear along each step, linearly): the certificate's first iterate. Its
         integration does not depend on it (the fixed point is unique), only its iterations do:
-        the linear interpolant's 1e-5 took a quarter more of them on a corridor's path."""
+        on the suite's L with two trailers the certificate's Picard iteration took 1.30 ms from
+        the linear interpolant (1e-5 off), 0.96 ms from this one (1e-9)."""
         t = np.asarray(t, dtype=float)
         P, S = self._P, self._s
         if len(S) < 2:

@@ -885,8 +885,8 @@ COARSE_TOL = 1e-8
 COARSE_STEP = 0.25
 #: ... and it gives up when STALL_STEPS accepted steps in a row have not brought the goal miss
 #: below STALL_RATIO of what it was before them (a bend that crawls: on 72 generated yards,
-#: corridors and docks every converged bend did better than 0.75 over any 4 steps, and the
-#: crawling ones that ran out of iterations took a fifth of all the steps)
+#: corridors and docks every converged bend did better than 0.75 over any 4 steps, and the rule
+#: saves a fifth of all the accepted steps there, on bends that never converge)
 STALL_STEPS = 4
 STALL_RATIO = 0.8
 

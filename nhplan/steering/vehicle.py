@@ -7,7 +7,8 @@ vehicle's chained form, in the layout of the planner's configurations
 piece), then the one-step sinusoids of thesis §6.2 at a few frequencies, whose amplitude shrinks
 with the distance (locally controllable: subdivision ends), and turning the wheels in place
 where only the steering angle changes (:class:`InPlacePiece`, in closed form).
-:class:`ChainedPiece` is one of the sinusoids, with the local path interface of :class:`~nhplan.steering.base.LocalPath` (``length``, ``cusps``, ``lengths``,
+:class:`ChainedPiece` is one of the sinusoids; both have the local path interface of
+:class:`~nhplan.steering.base.LocalPath` (``length``, ``cusps``, ``lengths``,
 ``first_gear``/``last_gear``, ``sample``, ``segments``, ``word``, ``empty``).
 """
 
