@@ -185,7 +185,6 @@ class InPlacePiece(Gears):
         if np.abs(np.delete(self.q1 - self.q0, self.steer_column)).max(initial=0.0) > 1e-12:
             raise NhplanError("an in-place piece turns the wheels only", entry="steering")
         self.path = self                      # the certificate asks a piece's path for its inputs
-        self._cache = {}
 
     @property
     def empty(self) -> bool:

@@ -100,7 +100,7 @@ def test_in_place_piece_turns_only_the_wheels():
     b = a.copy()
     b[3] = 0.5
     (p,) = list(st.candidates(a, b))
-    assert p.variant == "in-place" and p.length == 0.0 and not p._cache     # known, not sampled
+    assert p.variant == "in-place" and p.length == 0.0 and type(p).length == 0.0    # known, not sampled
     P, _, s = p.sample(0.05)
     assert s[-1] == pytest.approx(0.0, abs=1e-12)                   # what its samples say too
     assert np.allclose(P[:, :3], a[:3]) and P[-1, 3] == pytest.approx(0.5)
