@@ -274,7 +274,9 @@ class _PathFollower:
         heading = self._travel_heading(end[2])
         past = (xy[0] - end[0]) * math.cos(heading) + (xy[1] - end[1]) * math.sin(heading)
         at_end = self.i >= len(self.ref) - 1 and past >= -0.005
-        overshot = past > 0.0 and self.i > 0.5 * len(self.ref)      # passed the end line late in the segment
+        # passed the end line near the segment's end (within the last approach along it): a path
+        # that crosses that line elsewhere, as a U-turn does halfway, has not overshot
+        overshot = past > 0.0 and self.cum[-1] - self.cum[self.i] <= self.approach
         return at_end or overshot
 
     def _steer(self, curvature):

@@ -84,3 +84,24 @@ def test_single_car_controllers_refuse_trailers(name, controller):
 def test_unknown_controller():
     with pytest.raises(NhplanError, match="controllers: open-loop, lqr"):
         make_controller("mpc", Vehicle.preset("car"))
+
+
+@pytest.mark.parametrize("controller", ["pure-pursuit", "stanley", "lqr"])
+def test_a_u_turn_that_passes_its_end_line_halfway_is_followed_to_its_end(controller):
+    """A forward U-turn: 30 m west, half a turn at full lock, 2 m east. Halfway along, the car
+    is 5 m beyond the line through the goal (across the goal's heading) while driving the other
+    way; that is no overshoot of the end (the warehouse's pick, planned forwards, ended 12 m
+    short for Stanley this way), and every controller follows the path to its end."""
+    car = Vehicle.preset("car")
+    lock = 0.95 * car.max_steer
+    turn = math.pi * car.wheelbase / math.tan(lock)
+
+    def steer(s):
+        return lock if 30.0 <= s < 30.0 + turn else 0.0
+    ref, S = driven_reference(car, 1, length=30.0 + turn + 2.0, steer=steer, start=[40.0, 0.0, math.pi, 0.0])
+    end = S[-1]
+    half = S[len(S) // 2]
+    assert abs(math.remainder(end[2], 2 * math.pi)) < 0.05 and half[0] - end[0] > 4.0   # the case as meant
+    r = track(ref, controller)
+    assert r.status == "reached"
+    assert r.position_error < 0.1
