@@ -17,7 +17,8 @@ With ``--docks``, loading bays instead (:func:`dock`: the truck with one trailer
 3.6-4.6 m wide placed at random in a yard's wall, pallets about); with ``--yards``, yards with
 boxes scattered about (:func:`yard`: trains of 1-3 trailers crossing to a goal facing east, north
 or west; new in session 26). Writes benchmarks/results/trailer_fresh.md (trailer_docks.md with
-``--docks``, trailer_yards.md with ``--yards``).
+``--docks``, trailer_yards.md with ``--yards``; another first seed than the family's first set,
+600, 900 or 1100, is in the name: trailer_fresh_700.md, trailer_docks_950.md).
 
     python benchmarks/bench_trailer_fresh.py --baseline /tmp/before --peer --yards --first 1100
 """
@@ -130,6 +131,8 @@ def yard(seed):
 
 
 GENERATORS = {"corridors": corridor, "docks": dock, "yards": yard}
+#: the first seed of each family's first set (its results file has the family's plain name)
+FIRST_SEEDS = {"corridors": 600, "docks": 900, "yards": 1100}
 
 
 def worker(method, root, seeds, limit, kind, conn):
@@ -219,7 +222,10 @@ def main():
             f"{sum(by[(m, s)]['cusps'] for s in common):.0f} cusps" for m in methods))
     text = "\n".join(lines) + "\n"
     os.makedirs(args.out, exist_ok=True)
-    out = {"docks": "trailer_docks.md", "yards": "trailer_yards.md"}.get(kind, "trailer_fresh.md")
+    # each family's first set keeps the plain name; another first seed is in the name
+    # (trailer_fresh_700.md, trailer_docks_950.md), so that one run does not overwrite another's
+    out = {"docks": "trailer_docks", "yards": "trailer_yards"}.get(kind, "trailer_fresh")
+    out += (".md" if args.first == FIRST_SEEDS[kind] else f"_{args.first}.md")
     with open(os.path.join(args.out, out), "w") as fh:
         fh.write(text)
     print(text)
