@@ -29,7 +29,6 @@ from numba import njit
 from nhplan.steering._kernels import train_rates as _rates
 from nhplan.steering._kernels import train_rates_tangent
 from nhplan.steering.base import Gears
-from nhplan.vehicles import trailer_yaw_rates
 
 #: the RK4 sub-step of :func:`follow_steering` (m)
 SUB_STEP = 0.025
@@ -367,8 +366,9 @@ class DrivenPiece(Gears):
 
     def states_near(self, t) -> np.ndarray:
         """The piece's own states at times ``t`` (arc length), interpolated between its RK4
-        sub-steps by cubic Hermite (the rates from the train's equations at each sub-step; the
-        steering angle, linear along each step, linearly): the certificate's first iterate. Its
+        sub-steps by cubic Hermite (the rates at each sub-step from the kinematics the certificate
+        integrates, the chained form's ``rhs``; the steering angle, linear along each step,
+        linearly): the certificate's first iterate. Its
         integration does not depend on it (the fixed point is unique), only its iterations do:
         on the suite's L with two trailers the certificate's Picard iteration took 1.30 ms from
         the linear interpolant (1e-5 off), 0.96 ms from this one (1e-9)."""
@@ -376,15 +376,10 @@ class DrivenPiece(Gears):
         P, S = self._P, self._s
         if len(S) < 2:
             return np.broadcast_to(P[0], (len(t), P.shape[1])).copy()
-        if self._rates is None:
-            R = np.zeros_like(P)
-            g = float(self.gear)
-            R[:, 0], R[:, 1] = g * np.cos(P[:, 2]), g * np.sin(P[:, 2])
-            R[:, 2] = g * np.tan(P[:, -1]) / self.vehicle.wheelbase
-            yaws = [P[:, 2 + i] for i in range(len(self.hitches) + 1)]
-            for i, rate in enumerate(trailer_yaw_rates(yaws, list(self.hitches))):
-                R[:, 3 + i] = g * rate
-            self._rates = R
+        if self._rates is None:                  # d/ds at unit speed in the run's gear
+            U = np.zeros((len(P), 2))
+            U[:, 0] = self.gear
+            self._rates = self.vehicle.chained_form().rhs(P, U)
         R = self._rates
         k = np.clip(np.searchsorted(S, t, side="right") - 1, 0, len(S) - 2)
         h = (S[k + 1] - S[k])[:, None]

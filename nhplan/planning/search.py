@@ -987,9 +987,10 @@ def shoot_onto(x0, steps, steer_a, steer_b, wheelbase, hitches, goal, length=SHO
             else:
                 dc = np.linalg.solve(J.T @ J + lam * np.eye(nb), -(J.T @ r))
             r2, X2 = residual(c + dc)
-            if np.all(np.isfinite(r2)) and np.abs(r2).max() < misses[-1]:
+            miss = float(np.abs(r2).max()) if np.all(np.isfinite(r2)) else math.inf
+            if miss < misses[-1]:
                 c, r, X = c + dc, r2, X2
-                misses.append(float(np.abs(r).max()))
+                misses.append(miss)
                 lam /= 3.0
                 break
             lam *= 8.0
