@@ -753,6 +753,8 @@ class _Query:
                 "time_s": round(sr.time, 4), "cusps": sr.cusps, "analytic_expansion": sr.expanded_to_goal}
         if not k:
             info["grid"] = sr.grid
+        if sr.lineup:
+            info["lineup_m"] = round(sr.lineup, 3)     # the path backs straight in from a line-up
         self.stats.setdefault("search", []).append(info)
         if sr.status == "timeout":
             self.stats["time_capped"] = True

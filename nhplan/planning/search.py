@@ -125,6 +125,24 @@ class SearchConfig:
 PORTFOLIO = (SearchConfig(), SearchConfig(xy_res=0.8, start_expansion=False))
 PORTFOLIO_SHARES = (3, 1)
 
+#: a goal a train of two trailers or more backs into (:func:`~nhplan.planning.reversing.arrives_reversing`):
+#: the portfolio also searches for the train lined up straight in front of it, these multiples of
+#: the hitches' length ahead on the goal's heading, from where it backs straight in
+#: (:func:`lineup`), with these shares of the chunks. The reversing tails that lead one trailer in
+#: by a driver's steering law end near the goal from 52 of 64 straight states 10-30 m ahead and
+#: up to 1 m and 0.1 rad off its line; for two or three trailers from none (every hitch angle
+#: unstable, the cascade folds): only a train exactly in line backs in, so the search has to find
+#: that line itself. On the five generated yards with a three-trailer train to face west 12 m
+#: from the east wall, which no side had solved (benchmarks/bench_trailer_fresh.py --yards), a
+#: search to the line-up 2 x the hitches ahead alone answers in 0.3-1.6 s, one 3 x ahead on two
+#: of them (0.34 s on one); with shares of 2 and 1 against the grids' 3 and 1 the first paths
+#: took 9.1 s in all, with 3 and 3 6.6 s, with 6 and 6 5.9 s (the grids' searches, which find
+#: nothing there, keep their shares for goals a train can come round to forwards)
+LINEUPS = (2.0, 3.0)
+LINEUP_SHARES = (3, 3)
+#: a line-up's reversal that ends this near the goal is not bent (:func:`back_in`)
+BACK_IN_TOL = 1e-10
+
 
 @dataclass
 class SearchResult:
@@ -163,6 +181,8 @@ class SearchResult:
     driven: "Driven | None" = None
     #: which configuration of :func:`train_search_portfolio` answered (0: the standard grid)
     grid: int = 0
+    #: the straight reversal (m) the path ends with from a line-up (:func:`lineup`), else 0
+    lineup: float = 0.0
 
     @property
     def cusps(self) -> int:
@@ -603,7 +623,7 @@ def train_search(cc, vehicle, start, goal, *, margin: float = 0.0, deadline: flo
 
 
 def train_search_portfolio(cc, vehicle, start, goal, *, margin: float = 0.0, deadline: float = math.inf,
-                           cfgs=None, shares=None) -> SearchResult:
+                           cfgs=None, shares=None, lineups=None) -> SearchResult:
     """:func:`train_search` with several configurations at once (by default the standard grid and
     a finer one, :data:`PORTFOLIO`), interleaved chunk by chunk (``shares[i]`` chunks of
     ``cfgs[i]`` in turn): the first to find a path answers; one that runs out leaves the others
@@ -611,13 +631,33 @@ def train_search_portfolio(cc, vehicle, start, goal, *, margin: float = 0.0, dea
     of another size leaves open (on 24 generated corridors the standard grid alone failed 3 in
     5 s, the portfolio 1; docs/design.md, "Trailers"), and the standard grid answers the
     others as fast as before while the finer one has a quarter of the chunks. Counted, so the
-    seed decides. The result's ``grid`` is the index of the configuration that answered."""
+    seed decides. The result's ``grid`` is the index of the configuration that answered.
+
+    A goal that a train of two trailers or more backs into adds a search (the standard grid) for
+    each line-up of ``lineups`` (multiples of the hitches' length; default :data:`LINEUPS`, with
+    :data:`LINEUP_SHARES` of the chunks) whose straight reversal is free (:func:`lineup`); its
+    path, with the reversal appended, is bent onto the goal (:func:`back_in`). Such a result
+    has ``grid`` ``len(cfgs) + j`` for the ``j``-th line-up and ``lineup`` the reversal's length."""
     cfgs = list(PORTFOLIO) if cfgs is None else list(cfgs)
     shares = list(PORTFOLIO_SHARES) if shares is None else list(shares)
     t0 = time.perf_counter()
     shared = {}                 # the start's analytic expansion, made once and shared
     runs = [_search_steps(cc, vehicle, start, goal, margin=margin, deadline=deadline, cfg=c, shared=shared)
             for c in cfgs]
+    backs = [0.0] * len(runs)   # the straight reversal after each run's path (0: none)
+    N = len(vehicle.hitches)
+    m = 3 + N
+    gl = np.asarray(goal, dtype=float)[:m]
+    if N >= 2 and _rev.arrives_reversing(start, gl):
+        hitch_lim = LIMIT_SHARE * vehicle.max_hitch_angle
+        for f, share in zip(LINEUPS if lineups is None else lineups, LINEUP_SHARES):
+            d = f * float(np.sum(vehicle.hitches))
+            sub = lineup(cc, vehicle, gl, d, margin=margin, hitch_lim=hitch_lim)
+            if sub is not None:
+                runs.append(_search_steps(cc, vehicle, start, sub, margin=margin, deadline=deadline, cfg=PORTFOLIO[0],
+                                          shared={}))
+                shares.append(share)
+                backs.append(d)
     live = list(range(len(runs)))
     last = None
     expansions = nodes = refused = 0
@@ -630,15 +670,91 @@ def train_search_portfolio(cc, vehicle, start, goal, *, margin: float = 0.0, dea
                     r = done.value
                     expansions, nodes, refused = expansions + r.expansions, nodes + r.nodes, refused + r.refused
                     live.remove(i)
+                    if r.status == "solved" and backs[i]:
+                        r = back_in(cc, vehicle, start, gl, r, backs[i], margin=margin)
+                        refused += r.status != "solved"
                     if r.status == "solved":
                         for j in live:
                             runs[j].close()
                         r.grid, r.time = i, time.perf_counter() - t0
+                        r.expansions, r.nodes, r.refused = expansions, nodes, refused
                         return r
                     last = r if last is None or r.status == "timeout" else last
                     break
     return SearchResult(last.status if last is not None else "no path", expansions=expansions, nodes=nodes,
                         time=time.perf_counter() - t0, refused=refused)
+
+
+def _lined_up(goal, d, ds):
+    """The train's states from ``d`` m ahead of ``goal`` (m,) on its heading back onto it, in line
+    and straight, at most ``ds`` apart: (K + 1, m)."""
+    n = max(1, int(math.ceil(d / ds - 1e-9)))
+    back = np.linspace(d, 0.0, n + 1)
+    S = np.repeat(np.asarray(goal, dtype=float)[None, :], n + 1, axis=0)
+    S[:, 0] += back * math.cos(goal[2])
+    S[:, 1] += back * math.sin(goal[2])
+    return S
+
+
+def lineup(cc, vehicle, goal, d, *, margin=0.0, hitch_lim=math.inf):
+    """The line-up ``d`` m ahead of ``goal`` (m,): the train in line and straight on the goal's
+    heading, from where it backs straight onto the goal, the wheels straight (a train in line
+    reversing straight stays in line: every hitch angle's rate is zero there). The line-up state
+    (m,), or None when the train sliding back along that line does not pass the fast check at
+    ``margin`` (every :data:`~nhplan.planning.reversing.STEP` m) or its trailers are not in line
+    at the goal (then no straight reversal reaches it)."""
+    g = np.asarray(goal, dtype=float)
+    if np.any(np.abs(_wrap_all(g[3:] - g[2])) > 1e-9):
+        return None
+    S = _lined_up(g, d, REV_STEP)
+    P = np.c_[S, np.zeros(len(S))]
+    if not _path_free(cc, vehicle, P, margin, hitch_lim):
+        return None
+    return S[0].copy()
+
+
+def _wrap_all(a):
+    return np.remainder(np.asarray(a) + np.pi, 2 * np.pi) - np.pi
+
+
+def back_in(cc, vehicle, start, goal, result: SearchResult, d, *, margin=0.0) -> SearchResult:
+    """A line-up's search result (``result``, a path onto :func:`lineup`'s state ``d`` m ahead of
+    ``goal``) with the straight reversal onto the goal appended (steps of
+    :data:`~nhplan.planning.reversing.STEP`, the wheels straight), free by the fast check. The
+    line-up was reached to :func:`shoot_onto`'s 1e-11 and a train in line reversing straight stays
+    in line, so the reversal ends on the goal to about as much (on the generated yards 1e-13); only
+    if it does not (by more than :data:`BACK_IN_TOL`) is the whole bent onto the goal
+    (:func:`bend_onto`; a bend that need not move converges slowly here: its coarse model differs
+    from the fine one by RK4's error, which the reversal amplifies). A ``"solved"``
+    :class:`SearchResult` with ``lineup`` = ``d``, or ``"no path"`` (the reversal or the bend
+    refused)."""
+    from nhplan.planning.driven import follow_steering
+    D = result.driven
+    n = max(1, int(math.ceil(d / REV_STEP - 1e-9)))
+    steps = np.r_[D.steps, np.full(n, -d / n)]
+    pa, pb = np.r_[D.steer_a, np.zeros(n)], np.r_[D.steer_b, np.zeros(n)]
+    hitches = np.array(vehicle.hitches, dtype=float)
+    hitch_lim = LIMIT_SHARE * vehicle.max_hitch_angle
+    x0 = np.asarray(start, dtype=float)[:len(goal)]
+    target = np.asarray(goal, dtype=float).copy()
+
+    def free(P):
+        return _path_free(cc, vehicle, P, margin, hitch_lim)
+    X = follow_steering(x0, steps, pa, pb, vehicle.wheelbase, hitches)
+    target[2:] += 2 * np.pi * np.round((X[-1, 2] - target[2]) / (2 * np.pi))
+    bent = None
+    if np.abs(X[-1] - target).max() < BACK_IN_TOL:
+        bent = _driven(pa, pb, X, steps, vehicle.wheelbase, target)
+        bent = bent if free(bent.P) else None
+    else:
+        bent = bend_onto(x0, steps, pa, pb, wheelbase=vehicle.wheelbase, hitches=hitches, goal=goal,
+                         kmax=math.tan(vehicle.max_steer) / vehicle.wheelbase, free=free, last=d)
+    if bent is None:
+        return SearchResult("no path", expansions=result.expansions, nodes=result.nodes, time=result.time,
+                            refused=result.refused + 1)
+    return SearchResult("solved", bent.P, bent.G, bent.C, driven=bent, expansions=result.expansions,
+                        nodes=result.nodes, time=result.time, expanded_to_goal=result.expanded_to_goal,
+                        refused=result.refused, lineup=float(d))
 
 
 def _search_steps(cc, vehicle, start, goal, *, margin, deadline, cfg, shared=None):
@@ -687,7 +803,10 @@ def _search_steps(cc, vehicle, start, goal, *, margin, deadline, cfg, shared=Non
     reversing_goal = N > 0 and _rev.arrives_reversing(s0, gl)
     # (the search's filter tries the first SEARCH_TRIES: at every node it is tried from, the other
     # two cost time on the suite's docks and yards and found nothing there the first three miss)
-    rev_tries = np.array(_rev.TRIES[:_rev.SEARCH_TRIES], dtype=float) if reversing_goal else np.empty((0, 4))
+    # (one trailer only: a train of two or more backs in from in line only, which the portfolio's
+    # line-ups find, :data:`LINEUPS`; the start, already in line, still tries every tail below)
+    rev_tries = np.array(_rev.TRIES[:_rev.SEARCH_TRIES], dtype=float) if reversing_goal and N == 1 \
+        else np.empty((0, 4))
     starts, dx, dy, rr, bd = cc._pack()
     f = cc.field
     fargs = (f.safe_flat, f.shape[1], f.shape[0], f.x0, f.y0, 1.0 / f.h, bd, starts, dx, dy, rr, float(margin))

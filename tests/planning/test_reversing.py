@@ -124,3 +124,31 @@ def test_a_truck_facing_the_bay_drives_past_and_backs_in_by_the_steering_law(mon
     err = r.samples[-1, :4] - g
     err[2:] = np.remainder(err[2:] + np.pi, 2 * np.pi) - np.pi
     assert np.abs(err).max() <= 1e-6
+
+
+@pytest.mark.parametrize("n", [1, 2, 3])
+def test_the_driver_law_leads_one_trailer_in_from_off_its_line_and_longer_trains_from_none(n):
+    # why the train search tries the tails from its nodes for one trailer only and lines longer
+    # trains up instead (search.LINEUPS): from straight states 10-30 m ahead of a goal, up to 1 m
+    # and 0.1 rad off its line, the tails lead one trailer in from most; two or three, every hitch
+    # angle unstable, from none; exactly in line, every train backs straight in
+    from nhplan.planning.reversing import near_tails
+    from nhplan.vehicles import vehicle_from_spec
+    v = vehicle_from_spec({"model": "trailers", "wheelbase": 2.6, "min_turning_radius": 4.5, "length": 4.5,
+                           "width": 1.8, "rear_overhang": 0.9,
+                           "trailers": [{"hitch": 3.0, "length": 3.0, "width": 1.6, "rear_overhang": 0.7}] * n})
+    g = np.r_[68.0, 40.0, [math.pi] * (n + 1)]
+    lims = dict(steer_lim=LIMIT_SHARE * v.max_steer, hitch_lim=LIMIT_SHARE * v.max_hitch_angle)
+    off = 0
+    for d in (10.0, 20.0, 30.0):
+        for dy in (-1.0, -0.5, 0.5, 1.0):
+            for dth in (-0.1, 0.05, 0.1):
+                s = g.copy()
+                s[0] -= d
+                s[1] += dy
+                s[2:] += dth
+                off += bool(near_tails(v, s, g, **lims))
+        s = g.copy()
+        s[0] -= d
+        assert near_tails(v, s, g, **lims)
+    assert off >= 24 if n == 1 else off == 0

@@ -312,6 +312,68 @@ def test_search_backs_a_truck_into_a_bay_with_few_cusps():
     assert r.gear[-2] < 0                               # the trailer goes in backwards
 
 
+def _wall_behind(n):
+    """A yard 70 m x 40 m with three boxes, ``n`` trailers at its west end facing east, to be parked
+    facing west 12 m from the east wall, which leaves a train no room to come round and in
+    forwards (the scene of the generated yards Y1107 ff. of benchmarks/bench_trailer_fresh.py,
+    laid out afresh: not tuned on)."""
+    import shapely
+    v = _train(n)
+    w = nhplan.World((0, 0, 70, 40), [shapely.box(30, 12, 34, 16), shapely.box(44, 2, 47, 6),
+                                      shapely.box(20, 30, 24, 34)])
+    return w, v, np.array([12.0, 8.0, 0.0]), np.array([58.0, 28.0, math.pi])
+
+
+@pytest.mark.parametrize("n", [2, 3])
+def test_a_long_train_facing_away_backs_straight_in_from_a_line_up(n):
+    # a train of two or three trailers whose goal faces away from it: the portfolio's search to the
+    # train lined up ahead of the goal (LINEUPS) answers, the path ending in one straight reversal
+    # onto the goal exactly; without the line-ups both grids run out of nodes
+    import nhplan.planning.search as S
+    from nhplan.planning.search import LINEUPS, PORTFOLIO, train_search_portfolio
+    world, v, start, goal = _wall_behind(n)
+    cc = CollisionChecker(world, v)
+    s0, g0 = v.complete_state(start), v.complete_state(goal)
+    capped = [replace(c, max_nodes=5_000) for c in PORTFOLIO]
+    assert train_search_portfolio(cc, v, s0, g0, margin=0.15, cfgs=capped, lineups=()).status == "no path"
+    r = train_search_portfolio(cc, v, s0, g0, margin=0.15, cfgs=capped)
+    assert r.status == "solved" and r.grid >= len(capped) and r.cusps == 1
+    assert r.lineup in [f * sum(v.hitches) for f in LINEUPS]
+    # the last run: backwards, wheels straight, the train in line, r.lineup m long, onto the goal
+    last = np.flatnonzero(r.gear[:-1] != r.gear[-2])[-1] + 1
+    tail = r.states[last:]
+    assert np.all(r.gear[last:] == -1) and np.abs(tail[:, -1]).max() < 1e-6     # (a bend may touch it)
+    assert np.abs(np.remainder(tail[:, 2:-1] - goal[2] + np.pi, 2 * np.pi) - np.pi).max() < 1e-6
+    assert np.hypot(*(tail[0, :2] - tail[-1, :2])) == pytest.approx(r.lineup, abs=1e-6)
+    err = r.states[-1, :-1] - g0
+    err[2:] = np.remainder(err[2:] + np.pi, 2 * np.pi) - np.pi
+    assert np.abs(err).max() < 1e-9
+    # the states are the train's own motion (scipy on the vector fields) and free (exactly)
+    X = _integrate_fields(v, s0, r.driven.steps, r.driven.steer_a, r.driven.steer_b)
+    assert np.abs(X[-1] - r.states[-1, :-1]).max() < 1e-6
+    assert cc.exact_valid(r.states[:, :-1]).all()
+    # and through the planner: certified, with the line-up in its report
+    p = plan(world, v, start, goal, seed=0, optimize=False)
+    assert p.solved and p.metrics["cusps"] == 1 and p.stats["search"][0]["lineup_m"] == pytest.approx(r.lineup)
+    assert cc.exact_valid(v.pose_states(p.samples)).all()
+
+
+def test_a_line_up_is_the_train_in_line_ahead_of_the_goal_on_a_free_line():
+    from nhplan.planning.search import lineup
+    world, v, start, goal = _wall_behind(2)
+    cc = CollisionChecker(world, v)
+    g0 = v.complete_state(goal)
+    for d in (3.0, 12.0, 20.5):
+        s = lineup(cc, v, g0, d, margin=0.15)
+        assert np.allclose(s - g0, [-d, 0, 0, 0, 0], atol=1e-12)
+    assert lineup(cc, v, g0, 60.0, margin=0.15) is None          # the line leaves the yard
+    g1 = v.complete_state([58.0, 32.0, math.pi])                 # a line through the box at x = 20-24
+    assert lineup(cc, v, g1, 12.0, margin=0.15) is not None and lineup(cc, v, g1, 40.0, margin=0.15) is None
+    bent = g0.copy()
+    bent[4] += 0.2                                               # the goal's last trailer not in line
+    assert lineup(cc, v, bent, 12.0, margin=0.15) is None
+
+
 def test_search_says_no_path_when_walled_off():
     import shapely
     v = _train(1)
