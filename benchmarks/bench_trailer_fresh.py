@@ -21,6 +21,11 @@ or west; new in session 26). Writes benchmarks/results/trailer_fresh.md (trailer
 600, 900 or 1100, is in the name: trailer_fresh_700.md, trailer_docks_950.md).
 
     python benchmarks/bench_trailer_fresh.py --baseline /tmp/before --peer --yards --first 1100
+
+With ``--trains``, bays that trains of two or three trailers back into (:func:`train_bay`, new in
+session 28; trailer_trains.md); ``--backing`` keeps only the scenes among the seeds whose train
+of two trailers or more backs into its goal (the yards' west-facing goals, say:
+``--yards --first 1124 --count 76 --backing`` writes trailer_yards_1124_backing.md).
 """
 
 from __future__ import annotations
@@ -130,9 +135,50 @@ def yard(seed):
     return name, world, veh, start, goal
 
 
-GENERATORS = {"corridors": corridor, "docks": dock, "yards": yard}
+def train_bay(seed):
+    """``(name, world, vehicle, start, goal)``: an 80 m x 50 m yard with a bay 4.5-5.5 m wide at a
+    random place in its north wall, as deep as the train is long plus 2 m, up to four boxes of
+    2 m in the yard (none near the bay's mouth or the start), a train of 2-3 trailers (as
+    :func:`corridor` draws them) starting at the yard's west end facing east or west, to be
+    backed into the bay (the goal faces out of it, the train in line, its car 1 m inside). New in
+    session 28, after the line-ups (search.LINEUPS): not tuned on. Deterministic."""
+    import numpy as np
+    import shapely
+    import nhplan
+    rng = np.random.default_rng(seed)
+    n = int(rng.integers(2, 4))
+    hitch = float(rng.uniform(2.5, 3.5))
+    veh = _train(n, hitch, float(rng.uniform(4.0, 5.5)))
+    W, H = 80.0, 50.0
+    front = 4.5 - 0.9                                    # the car's front ahead of its rear axle
+    long = front + n * hitch + 0.7                       # the train in line, front to back
+    bx, bw, depth = float(rng.uniform(20, 60)), float(rng.uniform(4.5, 5.5)), long + 2.0
+    top = H - depth
+    obst = [shapely.box(0, top, bx - bw / 2, H), shapely.box(bx + bw / 2, top, W, H)]
+    for _ in range(int(rng.integers(0, 5))):
+        x, y = rng.uniform(5, 75), rng.uniform(5, top - 8)
+        if abs(x - bx) < 10 or (x < 25 and y < 16):
+            continue
+        obst.append(shapely.box(x, y, x + 2, y + 2))
+    world = nhplan.World((0, 0, W, H), obst)
+    start = np.array([12.0, 10.0, 0.0 if rng.random() < 0.5 else math.pi])
+    goal = np.array([bx, top + front + 1.0, -math.pi / 2])
+    name = (f"B{seed} ({n} trailers of {hitch:.1f} m, bay {bw:.1f} m x {depth:.1f} m at x = {bx:.0f}, "
+            f"{len(obst) - 2} boxes, start {'east' if start[2] == 0 else 'west'})")
+    return name, world, veh, start, goal
+
+
+GENERATORS = {"corridors": corridor, "docks": dock, "yards": yard, "trains": train_bay}
 #: the first seed of each family's first set (its results file has the family's plain name)
-FIRST_SEEDS = {"corridors": 600, "docks": 900, "yards": 1100}
+FIRST_SEEDS = {"corridors": 600, "docks": 900, "yards": 1100, "trains": 1300}
+
+
+def backs_in(seed, kind):
+    """Whether the scene's train has two trailers or more and its goal faces away from the start
+    (:func:`nhplan.planning.reversing.arrives_reversing`): ``--backing`` keeps only those."""
+    from nhplan.planning.reversing import arrives_reversing
+    _, _, veh, s0, g0 = GENERATORS[kind](seed)
+    return len(veh.trailers) >= 2 and arrives_reversing(s0, g0)
 
 
 def worker(method, root, seeds, limit, kind, conn):
@@ -181,10 +227,18 @@ def main():
                     help="generated loading bays, backed into, instead of corridors (writes trailer_docks.md)")
     ap.add_argument("--yards", action="store_true",
                     help="generated yards with scattered boxes instead of corridors (writes trailer_yards.md)")
+    ap.add_argument("--trains", action="store_true",
+                    help="generated bays that trains of 2-3 trailers back into (writes trailer_trains.md)")
+    ap.add_argument("--backing", action="store_true",
+                    help="only the scenes among the seeds whose train of 2+ trailers backs into its goal "
+                         "(the file's name says _backing)")
     ap.add_argument("--out", default=os.path.join(HERE, "results"))
     args = ap.parse_args()
-    kind = "docks" if args.docks else ("yards" if args.yards else "corridors")
+    kind = "docks" if args.docks else ("yards" if args.yards else ("trains" if args.trains else "corridors"))
     seeds = list(range(args.first, args.first + args.count))
+    if args.backing:
+        sys.path.insert(0, ROOT)
+        seeds = [s for s in seeds if backs_in(s, kind)]
     sides = [("nhplan", ROOT)] + ([("nhplan-before", args.baseline)] if args.baseline else []) + \
         ([("hybrid-A*", ROOT)] if args.peer else [])
     rows = []
@@ -224,8 +278,8 @@ def main():
     os.makedirs(args.out, exist_ok=True)
     # each family's first set keeps the plain name; another first seed is in the name
     # (trailer_fresh_700.md, trailer_docks_950.md), so that one run does not overwrite another's
-    out = {"docks": "trailer_docks", "yards": "trailer_yards"}.get(kind, "trailer_fresh")
-    out += (".md" if args.first == FIRST_SEEDS[kind] else f"_{args.first}.md")
+    out = {"docks": "trailer_docks", "yards": "trailer_yards", "trains": "trailer_trains"}.get(kind, "trailer_fresh")
+    out += ("" if args.first == FIRST_SEEDS[kind] else f"_{args.first}") + ("_backing" if args.backing else "") + ".md"
     with open(os.path.join(args.out, out), "w") as fh:
         fh.write(text)
     print(text)
