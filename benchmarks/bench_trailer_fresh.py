@@ -110,9 +110,10 @@ def yard(seed):
     """``(name, world, vehicle, start, goal)``: an 80 m x 50 m yard with 6-11 boxes 2-6 m a side
     scattered at random (none within 14 m of either end), a train as :func:`corridor` draws it
     starting at (16, 10) facing east, its goal at (68, 40) facing east, north or west (the train
-    straight at both ends, driving forwards). Some have no answer: a three-trailer train turned
-    to face west 12 m from the east wall has no room to come in straight (no side solves those).
-    Deterministic."""
+    straight at both ends). A three-trailer train to face west 12 m from the east wall has no room
+    to come round and in forwards: no side solved those until session 28, when nhplan's search
+    learnt to line such a train up in front of its goal and back it straight in
+    (search.LINEUPS). Deterministic."""
     import numpy as np
     import shapely
     import nhplan

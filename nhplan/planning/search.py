@@ -128,18 +128,22 @@ PORTFOLIO_SHARES = (3, 1)
 #: a goal a train of two trailers or more backs into (:func:`~nhplan.planning.reversing.arrives_reversing`):
 #: the portfolio also searches for the train lined up straight in front of it, these multiples of
 #: the hitches' length ahead on the goal's heading, from where it backs straight in
-#: (:func:`lineup`), with these shares of the chunks. The reversing tails that lead one trailer in
-#: by a driver's steering law end near the goal from 52 of 64 straight states 10-30 m ahead and
-#: up to 1 m and 0.1 rad off its line; for two or three trailers from none (every hitch angle
-#: unstable, the cascade folds): only a train exactly in line backs in, so the search has to find
-#: that line itself. On the five generated yards with a three-trailer train to face west 12 m
-#: from the east wall, which no side had solved (benchmarks/bench_trailer_fresh.py --yards), a
-#: search to the line-up 2 x the hitches ahead alone answers in 0.3-1.6 s, one 3 x ahead on two
-#: of them (0.34 s on one); with shares of 2 and 1 against the grids' 3 and 1 the first paths
-#: took 9.1 s in all, with 3 and 3 6.6 s, with 6 and 6 5.9 s (the grids' searches, which find
-#: nothing there, keep their shares for goals a train can come round to forwards)
-LINEUPS = (2.0, 3.0)
-LINEUP_SHARES = (3, 3)
+#: (:func:`lineup`), with these shares of the chunks each. The reversing tails that lead one
+#: trailer in by a driver's steering law end near the goal from 52 of 64 straight states 10-30 m
+#: ahead and up to 1 m and 0.1 rad off its line; for two or three trailers from none (every hitch
+#: angle unstable, the cascade folds): only a train exactly in line backs in, so the search has to
+#: find that line itself. A train arrives at its line-up forwards with its trailers straight
+#: behind it, so the line-up has to leave room for that: on the five generated yards with a
+#: three-trailer train to face west 12 m from the east wall (bench_trailer_fresh.py --yards,
+#: which no side had solved) 2 x the hitches ahead answers (0.3-1.6 s alone); on the first 12 bays
+#: that trains back into (--trains, seeds 1300-1311) line-ups of 2 and 3 x answered 3, of 2-5 x
+#: 10, of 2-6 x 10 (the answers at 25-33 m: the bay's yard is 33-39 m deep); 2-6 x in half steps
+#: 9-10, slower. Shares of 3 and 3 for two line-ups against the grids' 3 and 1: the five yards'
+#: first paths 6.6 s in all, shares of 2 and 1 9.1 s (the grids' searches find nothing there, but
+#: keep their shares for goals a train can come round to forwards: where the start's expansion
+#: loops round to such a goal in an open field it still answers, unchanged)
+LINEUPS = (2.0, 3.0, 4.0, 5.0, 6.0)
+LINEUP_SHARES = (3, 3, 3, 3, 3)
 #: a line-up's reversal that ends this near the goal is not bent (:func:`back_in`)
 BACK_IN_TOL = 1e-10
 
@@ -637,7 +641,8 @@ def train_search_portfolio(cc, vehicle, start, goal, *, margin: float = 0.0, dea
     each line-up of ``lineups`` (multiples of the hitches' length; default :data:`LINEUPS`, with
     :data:`LINEUP_SHARES` of the chunks) whose straight reversal is free (:func:`lineup`); its
     path, with the reversal appended, is bent onto the goal (:func:`back_in`). Such a result
-    has ``grid`` ``len(cfgs) + j`` for the ``j``-th line-up and ``lineup`` the reversal's length."""
+    has ``lineup`` the reversal's length and ``grid`` >= ``len(cfgs)`` (the searches are numbered
+    in turn, the line-ups whose reversal is free after the grids)."""
     cfgs = list(PORTFOLIO) if cfgs is None else list(cfgs)
     shares = list(PORTFOLIO_SHARES) if shares is None else list(shares)
     t0 = time.perf_counter()
@@ -650,7 +655,8 @@ def train_search_portfolio(cc, vehicle, start, goal, *, margin: float = 0.0, dea
     gl = np.asarray(goal, dtype=float)[:m]
     if N >= 2 and _rev.arrives_reversing(start, gl):
         hitch_lim = LIMIT_SHARE * vehicle.max_hitch_angle
-        for f, share in zip(LINEUPS if lineups is None else lineups, LINEUP_SHARES):
+        for j, f in enumerate(LINEUPS if lineups is None else lineups):
+            share = LINEUP_SHARES[min(j, len(LINEUP_SHARES) - 1)]
             d = f * float(np.sum(vehicle.hitches))
             sub = lineup(cc, vehicle, gl, d, margin=margin, hitch_lim=hitch_lim)
             if sub is not None:
