@@ -235,8 +235,8 @@ class Budget:
         While nothing has succeeded, the share of the time left that one attempt's subdivision
         may use, so that a stuck attempt leaves time for another holonomic path.
     min_subdivision : float
-        Seconds a subdivision may always use, even past the time limit (a subdivision cut short
-        wastes the attempt).
+        Seconds a subdivision may always use of the time left, whatever its share (a subdivision
+        cut short wastes the attempt); never past the time limit.
     min_attempt : float
         Seconds that must be left to start a further attempt.
     min_restart_steers : int
@@ -690,7 +690,10 @@ class _Query:
         t0 = time.perf_counter()
         # while nothing has succeeded, an attempt whose subdivision gets stuck leaves time for another
         share = budget.first_share if searching and not last else 1.0
-        deadline = t0 + max(share * (hard - t0), budget.min_subdivision)
+        # (at least min_subdivision of it, but never past the time limit: --time is a cap; on the
+        # generated bays for trains a failing query ran to 6.4 s of its 5 when a subdivision
+        # started late had its minimum second past the limit)
+        deadline = min(t0 + max(share * (hard - t0), budget.min_subdivision), max(hard, t0))
         max_steers = budget.max_steers
         if not searching:
             # a restart subdivides with a few times the steering calls the first path's subdivision

@@ -181,3 +181,29 @@ def test_plot_has_what_the_issue_lists():
     assert any(t.get_text().endswith(" m") for t in ax.texts)          # the scale bar
     import matplotlib.pyplot as plt
     plt.close(ax.figure)
+
+
+@pytest.mark.parametrize("vehicle", ["car", "car-2-trailers"])
+def test_no_subdivision_is_given_time_past_the_limit(monkeypatch, vehicle):
+    # --time is a cap: a subdivision's minimum second (Budget.min_subdivision) is taken from the
+    # time left, never past it (a failing train query ran to 6.4 s of its 5 before)
+    import time
+    import nhplan.planning.pipeline as P
+    seen = []
+    real = P.approximate
+
+    def spy(*a, deadline, **k):
+        seen.append(deadline)
+        return real(*a, deadline=deadline, **k)
+    monkeypatch.setattr(P, "approximate", spy)
+    v = Vehicle.preset(vehicle)
+    if v.model == "trailers":        # the train search finds nothing: the holonomic path and the lift
+        import nhplan.planning.search as S
+        monkeypatch.setattr(S, "train_search_portfolio", lambda *a, **k: S.SearchResult("timeout"))
+    w = World((0, 0, 60, 20), [shapely.box(30, 0, 34, 12)])
+    limit = 0.6
+    t0 = time.perf_counter()
+    r = plan(w, v, [15, 5, 0], [50, 5, 0], time_limit=limit, seed=0, optimize=False)
+    assert seen, r.message
+    # (the kernels' first warm-up is outside the clock: the limit starts after it)
+    assert max(seen) <= t0 + limit + r.stats.get("warm_up_s", 0.0) + 0.05
