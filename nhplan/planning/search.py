@@ -138,10 +138,10 @@ PORTFOLIO_SHARES = (3, 1)
 #: which no side had solved) 2 x the hitches ahead answers (0.3-1.6 s alone); on the first 12 bays
 #: that trains back into (--trains, seeds 1300-1311) line-ups of 2 and 3 x answered 3, of 2-5 x
 #: 10, of 2-6 x 10 (the answers at 25-33 m: the bay's yard is 33-39 m deep); 2-6 x in half steps
-#: 9-10, slower. Shares of 3 and 3 for two line-ups against the grids' 3 and 1: the five yards'
-#: first paths 6.6 s in all, shares of 2 and 1 9.1 s (the grids' searches find nothing there, but
-#: keep their shares for goals a train can come round to forwards: where the start's expansion
-#: loops round to such a goal in an open field it still answers, unchanged)
+#: 9-10, slower. Shares of 3 each against the grids' 3 and 1 (with the first two line-ups only,
+#: 3 and 3 gave the five yards' first paths 6.6 s in all, 2 and 1 9.1 s; the grids' searches find
+#: nothing there, but keep their shares for goals a train can come round to forwards: where the
+#: start's expansion loops round to such a goal in an open field it still answers, unchanged)
 LINEUPS = (2.0, 3.0, 4.0, 5.0, 6.0)
 LINEUP_SHARES = (3, 3, 3, 3, 3)
 #: a line-up's reversal that ends this near the goal is not bent (:func:`back_in`)
@@ -678,12 +678,11 @@ def train_search_portfolio(cc, vehicle, start, goal, *, margin: float = 0.0, dea
                     live.remove(i)
                     if r.status == "solved" and backs[i]:
                         r = back_in(cc, vehicle, start, gl, r, backs[i], margin=margin)
-                        refused += r.status != "solved"
+                        refused += r.status != "solved"        # (a bend onto the goal refused)
                     if r.status == "solved":
                         for j in live:
                             runs[j].close()
                         r.grid, r.time = i, time.perf_counter() - t0
-                        r.expansions, r.nodes, r.refused = expansions, nodes, refused
                         return r
                     last = r if last is None or r.status == "timeout" else last
                     break
