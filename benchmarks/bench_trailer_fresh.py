@@ -25,7 +25,7 @@ or west; new in session 26). Writes benchmarks/results/trailer_fresh.md (trailer
 With ``--trains``, bays that trains of two or three trailers back into (:func:`train_bay`, new in
 session 28; trailer_trains.md); ``--backing`` keeps only the scenes among the seeds whose train
 of two trailers or more backs into its goal (the yards' west-facing goals, say:
-``--yards --first 1124 --count 76 --backing`` writes trailer_yards_1124_backing.md).
+``--yards --first 1200 --count 100 --backing`` writes trailer_yards_1200_backing.md).
 """
 
 from __future__ import annotations

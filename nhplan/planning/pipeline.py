@@ -690,9 +690,9 @@ class _Query:
         t0 = time.perf_counter()
         # while nothing has succeeded, an attempt whose subdivision gets stuck leaves time for another
         share = budget.first_share if searching and not last else 1.0
-        # (at least min_subdivision of it, but never past the time limit: --time is a cap; on the
-        # generated bays for trains a failing query ran to 6.4 s of its 5 when a subdivision
-        # started late had its minimum second past the limit)
+        # (at least min_subdivision of it, but never past the time limit: --time is a cap; a
+        # subdivision started late had its minimum second past the limit, and failing train
+        # queries ran to 5.3-5.4 s of their 5, now 5.0)
         deadline = min(t0 + max(share * (hard - t0), budget.min_subdivision), max(hard, t0))
         max_steers = budget.max_steers
         if not searching:

@@ -186,7 +186,7 @@ def test_plot_has_what_the_issue_lists():
 @pytest.mark.parametrize("vehicle", ["car", "car-2-trailers"])
 def test_no_subdivision_is_given_time_past_the_limit(monkeypatch, vehicle):
     # --time is a cap: a subdivision's minimum second (Budget.min_subdivision) is taken from the
-    # time left, never past it (a failing train query ran to 6.4 s of its 5 before)
+    # time left, never past it (failing train queries ran to 5.3-5.4 s of their 5 before)
     import time
     import nhplan.planning.pipeline as P
     seen = []
