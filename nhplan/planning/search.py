@@ -54,6 +54,7 @@ from numba import types
 from numba.typed import Dict
 
 from nhplan.collision import _kernel_all_free
+from nhplan.geometry import wrap_angle
 from nhplan.planning import reversing as _rev
 from nhplan.planning.reversing import RATE, STEP as REV_STEP, detour_limit, ends_near, reverse_tail
 from nhplan.steering._kernels import DUBINS_TYPES, dubins_solve, dubins_then_straight, near_state, rs_length
@@ -709,17 +710,13 @@ def lineup(cc, vehicle, goal, d, *, margin=0.0, hitch_lim=math.inf):
     ``margin`` (every :data:`~nhplan.planning.reversing.STEP` m) or its trailers are not in line
     at the goal (then no straight reversal reaches it)."""
     g = np.asarray(goal, dtype=float)
-    if np.any(np.abs(_wrap_all(g[3:] - g[2])) > 1e-9):
+    if np.any(np.abs(wrap_angle(g[3:] - g[2])) > 1e-9):
         return None
     S = _lined_up(g, d, REV_STEP)
     P = np.c_[S, np.zeros(len(S))]
     if not _path_free(cc, vehicle, P, margin, hitch_lim):
         return None
     return S[0].copy()
-
-
-def _wrap_all(a):
-    return np.remainder(np.asarray(a) + np.pi, 2 * np.pi) - np.pi
 
 
 def back_in(cc, vehicle, start, goal, result: SearchResult, d, *, margin=0.0) -> SearchResult:
@@ -747,7 +744,6 @@ def back_in(cc, vehicle, start, goal, result: SearchResult, d, *, margin=0.0) ->
         return _path_free(cc, vehicle, P, margin, hitch_lim)
     X = follow_steering(x0, steps, pa, pb, vehicle.wheelbase, hitches)
     target[2:] += 2 * np.pi * np.round((X[-1, 2] - target[2]) / (2 * np.pi))
-    bent = None
     if np.abs(X[-1] - target).max() < BACK_IN_TOL:
         bent = _driven(pa, pb, X, steps, vehicle.wheelbase, target)
         bent = bent if free(bent.P) else None
