@@ -1118,6 +1118,13 @@ def shoot_onto(x0, steps, steer_a, steer_b, wheelbase, hitches, goal, length=SHO
             break
     def past_limit(pa, pb):
         return max_steer is not None and max(np.abs(pa).max(), np.abs(pb).max()) >= max_steer
+    if np.abs(r).max() < COARSE_TOL and past_limit(steer_a + Ba @ c, steer_b + Bb @ c):
+        # converged, but past the steering limit: pulled back within it, the end kept on the goal
+        pulled = _pull_within(c, r, residual, jacobian, steer_a, steer_b, Ba, Bb, max_steer)
+        if pulled is None:
+            return None
+        c, r, X = pulled
+        J = None
     if np.abs(r).max() < COARSE_TOL:
         if accept is not None:
             pa, pb = steer_a + Ba @ c, steer_b + Bb @ c
@@ -1135,6 +1142,71 @@ def shoot_onto(x0, steps, steer_a, steer_b, wheelbase, hitches, goal, length=SHO
     if np.abs(r).max() >= tol or past_limit(pa, pb):
         return None
     return pa, pb, X
+
+
+#: a bend that converges past the steering limit is pulled back to this share of it
+#: (:func:`_pull_within`; the fine integration's Newton steps move it by RK4's error only) ...
+PULL_SHARE = 0.99
+#: ... in at most this many accepted Levenberg-Marquardt steps
+PULL_ITERATIONS = 12
+#: ... and gives up when three steps have not made its residual this many times smaller
+PULL_STALL = 10.0
+
+
+def _pull_within(c, r, residual, jacobian, steer_a, steer_b, Ba, Bb, max_steer):
+    """:func:`shoot_onto`'s bend of coefficients ``c`` (its end miss ``r`` within ``COARSE_TOL``)
+    steers past ``max_steer`` somewhere: Levenberg-Marquardt on the end miss and the excess of
+    the steering over ``PULL_SHARE`` x the limit (a penalty on the entries over it, whose
+    residual is zero exactly where the bend ends on the goal within the limit: the penalty moves
+    no solution that is feasible). The least-norm bend puts its correction where the motion is
+    most sensitive, which is often a turn already near the limit (a three-trailer train's last
+    1-2 degrees after a turn round a box); another bend of the same modes leaves the turn at the
+    limit and corrects elsewhere. A pull converges fast where it can (the penalised sum of
+    squares falls 50-10^20 times in three steps on the generated yards) and stalls at a positive
+    residual where it cannot: it gives up when three steps have not made it PULL_STALL times
+    smaller, or after PULL_ITERATIONS. Returns ``(c, r, X)`` on the coarse model, or None (no
+    such bend found, or an entry the modes do not reach is past the limit already)."""
+    lim = PULL_SHARE * max_steer
+    base = np.r_[steer_a, steer_b]
+    B = np.vstack([Ba, Bb])
+    reach = np.any(B != 0.0, axis=1)
+    if np.abs(base[~reach]).max(initial=0.0) >= lim:
+        return None
+
+    def augmented(c, r):
+        v = base + B @ c
+        over = np.abs(v) > lim
+        return np.r_[r, np.abs(v[over]) - lim], over, np.sign(v[over])
+    ra, over, sg = augmented(c, r)
+    X = None
+    lam = None
+    merits = []
+    for _ in range(PULL_ITERATIONS):
+        # (entries the penalty holds at the limit sit on it to rounding: 1e-9 rad is within)
+        if np.abs(r).max() < COARSE_TOL and np.abs(ra[len(r):]).max(initial=0.0) < 1e-9:
+            if X is None:
+                r, X = residual(c)
+            return c, r, X
+        merits.append(float(ra @ ra))
+        if len(merits) > 3 and merits[-1] > merits[-4] / PULL_STALL:
+            return None
+        Ja = np.vstack([jacobian(c), sg[:, None] * B[over]])
+        A = Ja.T @ Ja
+        if lam is None:
+            lam = 1e-9 * max(float(np.diag(A).max()), 1e-12)
+        for _ in range(10):
+            dc = np.linalg.solve(A + lam * np.eye(len(c)), -(Ja.T @ ra))
+            r2, X2 = residual(c + dc)
+            if np.all(np.isfinite(r2)):
+                ra2, over2, sg2 = augmented(c + dc, r2)
+                if float(ra2 @ ra2) < merits[-1]:
+                    c, r, X, ra, over, sg = c + dc, r2, X2, ra2, over2, sg2
+                    lam /= 3.0
+                    break
+            lam *= 8.0
+        else:
+            return None
+    return None
 
 
 @dataclass

@@ -132,6 +132,30 @@ def test_shoot_onto_straightens_a_three_trailer_train_after_a_long_turn():
     assert np.abs(qb[:-1] - qa[1:]).max() < 1e-12
 
 
+def test_a_bend_past_the_steering_limit_is_pulled_back_within_it(monkeypatch):
+    # the three-trailer turn with a limit just above the turn's 0.45 rad: the least-norm bend of
+    # the unweighted hats steers to 0.515 rad on the turn, past 0.48; the pull (a penalty on the
+    # excess) finds another bend of the same modes within the limit that still ends on the goal
+    # exactly. Without the pull (no iterations) the same call is refused
+    import nhplan.planning.search as search
+    v, h, steps, pa, pb, x0, end, miss = _long_turn()
+    goal, limit = end + miss, 0.48
+    free = shoot_onto(x0, steps, pa, pb, v.wheelbase, h, goal, max_steer=None, length=44.0, modes="hat",
+                      weighted=False)
+    assert free is not None and max(np.abs(free[0]).max(), np.abs(free[1]).max()) > limit
+    out = shoot_onto(x0, steps, pa, pb, v.wheelbase, h, goal, max_steer=limit, length=44.0, modes="hat", weighted=False)
+    assert out is not None
+    qa, qb, Y = out
+    assert max(np.abs(qa).max(), np.abs(qb).max()) < limit
+    assert np.abs(Y[-1] - goal).max() < 1e-9
+    assert np.abs(_integrate_fields(v, x0, steps, qa, qb)[-1] - goal).max() < 1e-8     # the scipy oracle
+    assert np.abs(qb[:-1] - qa[1:]).max() < 1e-12                   # the steering stays continuous
+    assert abs(qa[0] - pa[0]) < 1e-12 and abs(qb[-1] - pb[-1]) < 1e-12
+    monkeypatch.setattr(search, "PULL_ITERATIONS", 0)
+    assert shoot_onto(x0, steps, pa, pb, v.wheelbase, h, goal, max_steer=limit, length=44.0, modes="hat",
+                      weighted=False) is None
+
+
 def test_a_bend_that_crawls_is_given_up_and_one_that_converges_is_not(monkeypatch):
     # the three-trailer case above, its goal three times as far off: the same modes unweighted
     # crawl there (each accepted step gains little) and never converge; the stall rule gives
