@@ -25,6 +25,7 @@ from dataclasses import dataclass, replace
 
 from nhplan.collision import CollisionChecker
 from nhplan.errors import NhplanError
+from nhplan.geometry import wrap_angle
 from nhplan.planning import _ompl
 from nhplan.planning.certify import certify
 from nhplan.planning.chain import PathChain
@@ -291,6 +292,9 @@ RESTART_FACTOR, RESTART_MIN_ITERATIONS, RESTART_MIN_NODES = 3, 20_000, 20_000
 #: ... the restart's subdivision also stops, as a safety net, at RESTART_FACTOR x the first
 #: subdivision's time (at least this, s; ``stats["time_capped"]`` says when it did)
 RESTART_MIN_TIME = 0.5
+#: a driven path whose certificate refuses only its end, by less than this (m or rad), is steered
+#: again onto the goal aimed off by the miss (:meth:`_Query._aimed`)
+AIM_MISS = 1e-3
 #: the share of the time left that the train search may take before the holonomic path is tried
 #: (0.6 left the truck backing into maps/trailers/yard-reverse.yaml, whose search needs ~3.5 s on a
 #: slow day of this VM, to time out with 5 s: the fallback did not finish in what was left)
@@ -775,11 +779,59 @@ class _Query:
                              goal_steer=self.goal[self.space.steer_column])
         self.times["approximate"] += time.perf_counter() - t0
         c = self.certify(chain)
+        if not c.ok:
+            chain, c = self._aimed(d, chain, c, stats)
         stats["driven"] = {"certified": bool(c.ok), "pieces": len(chain), "problems": list(c.problems)[:3]}
         if not c.ok:
             return None
         self._certified = (chain, c)
         return chain
+
+    def _aimed(self, d, chain, c, stats):
+        """A driven path whose certificate refuses only its end (more than 1e-6 from the goal, less
+        than :data:`AIM_MISS`): the motion steered again (:func:`~nhplan.planning.search.aim_onto`)
+        onto the goal moved back by the miss, so that the certificate's integration, not the
+        bend's, ends on the goal. A train backing straight in from a line-up amplifies any
+        difference between the two integrations (both accurate to ~1e-11) by 10^6-10^7 over
+        30 m: B1325's 34 m reversal of three 2.8 m trailers ended 2.1e-4 off by the certificate,
+        its last trailer's heading, where the bend's model ended to 5e-13. That difference is
+        the integrators', nearly the same for any motion this near, so aiming off by it puts the
+        certificate's end on the goal (8.8e-11 there). Each stretch of
+        :data:`~nhplan.planning.search.AIM_LENGTHS` is tried in turn; the steering limit, the fast
+        check and the certificate decide. Returns the ``(chain, certificate)`` to keep (the
+        original when no aim passes); ``stats["aimed"]`` records the misses."""
+        from nhplan.planning.driven import driven_chain
+        from nhplan.planning.search import AIM_LENGTHS, LIMIT_SHARE, _driven, _path_free, aim_onto
+        v, sp = self.vehicle, self.space
+        m = len(d.P[0]) - 1
+        if len(c.problems) != 1 or not (1e-6 < c.end_error < AIM_MISS) or c.samples is None \
+                or sp.steer_column is None or len(v.hitches) == 0:
+            return chain, c
+        goal = np.asarray(self.goal, dtype=float)[:m]
+        miss = np.asarray(c.samples[-1], dtype=float)[:m] - goal
+        miss[2:] = wrap_angle(miss[2:])
+        hitches = np.array(v.hitches, dtype=float)
+        info = stats.setdefault("aimed", {"miss": float(c.end_error), "tries": []})
+        for length in AIM_LENGTHS:
+            t0 = time.perf_counter()
+            shot = aim_onto(np.asarray(self.start, dtype=float)[:m], d.steps, d.steer_a, d.steer_b, v.wheelbase,
+                            hitches, goal - miss, length)
+            ok = shot is not None and max(np.abs(shot[0]).max(), np.abs(shot[1]).max()) < v.max_steer
+            if ok:
+                bent = _driven(shot[0], shot[1], shot[2].copy(), d.steps, v.wheelbase, goal)
+                ok = _path_free(self.cc, v, bent.P, self.margin, LIMIT_SHARE * v.max_hitch_angle)
+            if not ok:
+                self.times["approximate"] += time.perf_counter() - t0
+                info["tries"].append({"length": length, "certified": False})
+                continue
+            cand = driven_chain(v, self.steer, self.start, d.steps, shot[0], shot[1],
+                                goal_steer=self.goal[sp.steer_column])
+            self.times["approximate"] += time.perf_counter() - t0
+            c2 = self.certify(cand)
+            info["tries"].append({"length": length, "certified": bool(c2.ok), "end_error": float(c2.end_error)})
+            if c2.ok:
+                return cand, c2
+        return chain, c
 
     def _driven_car_steer(self, car_chain, stats):
         """car-steer: the Reeds-Shepp car's path made drivable (:func:`~nhplan.planning.search.drivable`:

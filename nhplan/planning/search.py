@@ -1209,6 +1209,49 @@ def _pull_within(c, r, residual, jacobian, steer_a, steer_b, Ba, Bb, max_steer):
     return None
 
 
+#: the stretches (m) :func:`aim_onto` tries, in turn
+AIM_LENGTHS = (20.0, 60.0)
+
+
+def aim_onto(x0, steps, steer_a, steer_b, wheelbase, hitches, target, length, iterations=3, tol=1e-10):
+    """Steering angles ``steer_a + d``, ``steer_b + d`` (K,) whose train, driven from ``x0`` by
+    ``steps`` (:func:`~nhplan.planning.driven.follow_steering`, its fine sub-steps), ends on
+    ``target`` (to ``tol``), where it ends within a small miss already: Newton's least-norm
+    steps on one hat per metre over the last ``length`` m, on the fine integration itself (no
+    coarse model: over a long reversal the coarse one's RK4 error, amplified ~10^6 times, is
+    larger than the miss). For a path that misses by the difference between two accurate
+    integrations (:meth:`~nhplan.planning.pipeline._Query._aimed`). Returns
+    ``(steer_a, steer_b, states (K + 1, 3 + N))`` or None (no step below ``tol``: the end's
+    along-track position, which the steering barely moves, or a stretch too short)."""
+    from nhplan.planning.driven import follow_steering, follow_steering_tangent, substeps
+    steps = np.asarray(steps, dtype=float)
+    sub = substeps(steps)
+    arc = np.r_[0.0, np.cumsum(np.abs(steps))]
+    lo = max(0.0, arc[-1] - length)
+    knots = np.linspace(lo, arc[-1], max(3, int(math.ceil((arc[-1] - lo) / BEND_KNOT)) + 1))
+    eye = np.eye(len(knots))[:, 1:-1]                    # a hat at each interior knot
+    Ba = np.stack([np.interp(arc[:-1], knots, f, left=0.0) for f in eye.T], axis=1)
+    Bb = np.stack([np.interp(arc[1:], knots, f, left=0.0) for f in eye.T], axis=1)
+    c = np.zeros(Ba.shape[1])
+    best = None
+    for _ in range(iterations):
+        pa, pb = steer_a + Ba @ c, steer_b + Bb @ c
+        end, J = follow_steering_tangent(x0, steps, pa, pb, Ba, Bb, wheelbase, hitches, sub)
+        r = end - target
+        r[2:] = wrap_angle(r[2:])
+        miss = float(np.abs(r).max())
+        if best is not None and miss >= best[0]:
+            break                                         # no longer converging
+        best = (miss, pa, pb)
+        if miss < tol:
+            break
+        c = c - np.linalg.lstsq(J, r, rcond=None)[0]
+    if best is None or best[0] >= tol:
+        return None
+    _, pa, pb = best
+    return pa, pb, follow_steering(x0, steps, pa, pb, wheelbase, hitches)
+
+
 @dataclass
 class Driven:
     """A drivable path (:func:`drivable`): configurations ``P`` (K + 1, m + 1) at the steps' ends

@@ -382,6 +382,49 @@ def test_a_long_train_facing_away_backs_straight_in_from_a_line_up(n):
     assert cc.exact_valid(v.pose_states(p.samples)).all()
 
 
+def test_aim_onto_moves_the_end_of_a_long_reversal_by_a_tiny_miss_exactly():
+    # three trailers in line, 10 m forwards then 24 m straight back: a miss of 1e-6-1e-4 rad in
+    # the trailers' headings (what two accurate integrations differ by after such a reversal) is
+    # steered away on the fine integration, to 1e-12 by scipy's too, by steering changes of
+    # ~1e-6 rad within the last 20 m, continuous, the stretch's ends kept. The along-track
+    # position, which the steering barely moves, cannot be aimed: None
+    from nhplan.planning.search import aim_onto
+    v = _train(3, hitch=2.8)
+    h = np.array(v.hitches)
+    steps = np.r_[np.full(40, 0.25), np.full(96, -0.25)]
+    pa = pb = np.zeros(len(steps))
+    x0 = np.zeros(6)
+    end = follow_steering(x0, steps, pa, pb, v.wheelbase, h)[-1]
+    target = end + np.array([0, 0, 0, 1e-6, -1e-5, 1e-4])
+    qa, qb, Y = aim_onto(x0, steps, pa, pb, v.wheelbase, h, target, 20.0)
+    assert np.abs(Y[-1] - target).max() < 1e-10
+    assert np.abs(_integrate_fields(v, x0, steps, qa, qb)[-1] - target).max() < 1e-10     # the scipy oracle
+    assert np.abs(qb[:-1] - qa[1:]).max() < 1e-15 and np.abs(np.r_[qa, qb]).max() < 1e-5
+    changed = np.flatnonzero((qa != pa) | (qb != pb))
+    assert np.abs(steps[changed[0]:]).sum() <= 20.0 + 1e-9 and qb[-1] == pb[-1]
+    assert aim_onto(x0, steps, pa, pb, v.wheelbase, h, end + np.array([0.01, 0, 0, 0, 0, 0]), 20.0) is None
+
+
+def test_a_train_backed_in_from_far_is_aimed_so_the_certificate_ends_on_the_goal():
+    # bench_trailer_fresh.py --trains, seed 1325: three 2.83 m trailers backed 34 m into a bay from
+    # a line-up. The search's path ends on the goal to 5e-13 by its own integration, the
+    # certificate's ends 2e-4 rad off (the last trailer's heading: the reversal amplifies the two
+    # integrations' ~1e-11 difference ~10^7 times), so it refused the path; aimed off by that miss
+    # (pipeline._Query._aimed) the certificate's integration ends on the goal
+    import shapely
+    v = _train(3, hitch=2.834280934780831, radius=4.383824882929075)
+    world = nhplan.World((0, 0, 80, 50), [shapely.box(0, 35.1972, 31.3761, 50), shapely.box(36.2491, 35.1972, 80, 50),
+                                          shapely.box(7.4964, 17.872, 9.4964, 19.872)])
+    start, goal = [12.0, 10.0, math.pi], [33.81262115, 39.7971572, -math.pi / 2]
+    p = plan(world, v, start, goal, seed=0, optimize=False)
+    assert p.solved and p.metrics["cusps"] >= 1 and p.stats["search"][0].get("lineup_m", 0) > 30
+    aimed = p.stats["aimed"]
+    assert aimed["miss"] > 1e-6 and aimed["tries"][-1]["certified"]
+    assert p.stats["certificate"]["end_error"] < 1e-6 and p.stats["driven"]["certified"]
+    cc = CollisionChecker(world, v)
+    assert cc.exact_valid(v.pose_states(p.samples)).all()
+
+
 def test_a_line_up_is_the_train_in_line_ahead_of_the_goal_on_a_free_line():
     from nhplan.planning.search import lineup
     world, v, start, goal = _wall_behind(2)
