@@ -748,8 +748,19 @@ def back_in(cc, vehicle, start, goal, result: SearchResult, d, *, margin=0.0) ->
         bent = _driven(pa, pb, X, steps, vehicle.wheelbase, target)
         bent = bent if free(bent.P) else None
     else:
-        bent = bend_onto(x0, steps, pa, pb, wheelbase=vehicle.wheelbase, hitches=hitches, goal=goal,
-                         kmax=math.tan(vehicle.max_steer) / vehicle.wheelbase, free=free, last=d)
+        # the reversal amplified what the line-up was missed by (1e-11 -> 1e-4 over 30 m of three
+        # trailers): Newton on the fine integration first (aim_onto), the bend after
+        bent = None
+        for length in AIM_LENGTHS:
+            shot = aim_onto(x0, steps, pa, pb, vehicle.wheelbase, hitches, target, length)
+            if shot is not None and max(np.abs(shot[0]).max(), np.abs(shot[1]).max()) < vehicle.max_steer:
+                bent = _driven(shot[0], shot[1], shot[2].copy(), steps, vehicle.wheelbase, target)
+                if free(bent.P):
+                    break
+                bent = None
+        if bent is None:
+            bent = bend_onto(x0, steps, pa, pb, wheelbase=vehicle.wheelbase, hitches=hitches, goal=goal,
+                             kmax=math.tan(vehicle.max_steer) / vehicle.wheelbase, free=free, last=d)
     if bent is None:
         return SearchResult("no path", expansions=result.expansions, nodes=result.nodes, time=result.time,
                             refused=result.refused + 1)
@@ -1213,7 +1224,7 @@ def _pull_within(c, r, residual, jacobian, steer_a, steer_b, Ba, Bb, max_steer):
 AIM_LENGTHS = (20.0, 60.0)
 
 
-def aim_onto(x0, steps, steer_a, steer_b, wheelbase, hitches, target, length, iterations=3, tol=1e-10):
+def aim_onto(x0, steps, steer_a, steer_b, wheelbase, hitches, target, length, iterations=3, tol=1e-9):
     """Steering angles ``steer_a + d``, ``steer_b + d`` (K,) whose train, driven from ``x0`` by
     ``steps`` (:func:`~nhplan.planning.driven.follow_steering`, its fine sub-steps), ends on
     ``target`` (to ``tol``), where it ends within a small miss already: Newton's least-norm
@@ -1222,7 +1233,10 @@ def aim_onto(x0, steps, steer_a, steer_b, wheelbase, hitches, target, length, it
     larger than the miss). For a path that misses by the difference between two accurate
     integrations (:meth:`~nhplan.planning.pipeline._Query._aimed`). Returns
     ``(steer_a, steer_b, states (K + 1, 3 + N))`` or None (no step below ``tol``: the end's
-    along-track position, which the steering barely moves, or a stretch too short)."""
+    along-track position, which the steering barely moves, or a stretch too short). The steps
+    leave out the directions the stretch barely moves the end in (singular values below 1e-10
+    of the largest: over 20 m of a straight reversal the end's along-track position, 10^-13 of
+    the rest), which the least-norm step would chase with radians of steering."""
     from nhplan.planning.driven import follow_steering, follow_steering_tangent, substeps
     steps = np.asarray(steps, dtype=float)
     sub = substeps(steps)
@@ -1245,7 +1259,7 @@ def aim_onto(x0, steps, steer_a, steer_b, wheelbase, hitches, target, length, it
         best = (miss, pa, pb)
         if miss < tol:
             break
-        c = c - np.linalg.lstsq(J, r, rcond=None)[0]
+        c = c - np.linalg.lstsq(J, r, rcond=1e-10)[0]
     if best is None or best[0] >= tol:
         return None
     _, pa, pb = best
