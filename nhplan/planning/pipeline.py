@@ -796,12 +796,12 @@ class _Query:
         30 m: B1325's 34 m reversal of three 2.8 m trailers ended 2.1e-4 off by the certificate,
         its last trailer's heading, where the bend's model ended to 5e-13. That difference is
         the integrators', nearly the same for any motion this near, so aiming off by it puts the
-        certificate's end on the goal (8.8e-11 there). Each stretch of
-        :data:`~nhplan.planning.search.AIM_LENGTHS` is tried in turn; the steering limit, the fast
-        check and the certificate decide. Returns the ``(chain, certificate)`` to keep (the
+        certificate's end on the goal (7.5e-11 there). Each stretch of
+        :data:`~nhplan.planning.search.AIM_LENGTHS` is tried in turn (:func:`~nhplan.planning.search.aims`);
+        the steering limit, the fast check and the certificate decide. Returns the ``(chain, certificate)`` to keep (the
         original when no aim passes); ``stats["aimed"]`` records the misses."""
         from nhplan.planning.driven import driven_chain
-        from nhplan.planning.search import AIM_LENGTHS, LIMIT_SHARE, _driven, _path_free, aim_onto
+        from nhplan.planning.search import LIMIT_SHARE, _path_free, aims
         v, sp = self.vehicle, self.space
         m = len(d.P[0]) - 1
         if len(c.problems) != 1 or not (1e-6 < c.end_error < AIM_MISS) or c.samples is None \
@@ -810,27 +810,19 @@ class _Query:
         goal = np.asarray(self.goal, dtype=float)[:m]
         miss = np.asarray(c.samples[-1], dtype=float)[:m] - goal
         miss[2:] = wrap_angle(miss[2:])
-        hitches = np.array(v.hitches, dtype=float)
         info = stats.setdefault("aimed", {"miss": float(c.end_error), "tries": []})
-        for length in AIM_LENGTHS:
-            t0 = time.perf_counter()
-            shot = aim_onto(np.asarray(self.start, dtype=float)[:m], d.steps, d.steer_a, d.steer_b, v.wheelbase,
-                            hitches, goal - miss, length)
-            ok = shot is not None and max(np.abs(shot[0]).max(), np.abs(shot[1]).max()) < v.max_steer
-            if ok:
-                bent = _driven(shot[0], shot[1], shot[2].copy(), d.steps, v.wheelbase, goal)
-                ok = _path_free(self.cc, v, bent.P, self.margin, LIMIT_SHARE * v.max_hitch_angle)
-            if not ok:
-                self.times["approximate"] += time.perf_counter() - t0
-                info["tries"].append({"length": length, "certified": False})
-                continue
-            cand = driven_chain(v, self.steer, self.start, d.steps, shot[0], shot[1],
+        t0 = time.perf_counter()
+        for bent in aims(np.asarray(self.start, dtype=float)[:m], d.steps, d.steer_a, d.steer_b, v, goal - miss, goal,
+                         lambda P: _path_free(self.cc, v, P, self.margin, LIMIT_SHARE * v.max_hitch_angle)):
+            cand = driven_chain(v, self.steer, self.start, bent.steps, bent.steer_a, bent.steer_b,
                                 goal_steer=self.goal[sp.steer_column])
             self.times["approximate"] += time.perf_counter() - t0
             c2 = self.certify(cand)
-            info["tries"].append({"length": length, "certified": bool(c2.ok), "end_error": float(c2.end_error)})
+            info["tries"].append({"certified": bool(c2.ok), "end_error": float(c2.end_error)})
             if c2.ok:
                 return cand, c2
+            t0 = time.perf_counter()
+        self.times["approximate"] += time.perf_counter() - t0
         return chain, c
 
     def _driven_car_steer(self, car_chain, stats):

@@ -750,14 +750,7 @@ def back_in(cc, vehicle, start, goal, result: SearchResult, d, *, margin=0.0) ->
     else:
         # the reversal amplified what the line-up was missed by (1e-11 -> 1e-4 over 30 m of three
         # trailers): Newton on the fine integration first (aim_onto), the bend after
-        bent = None
-        for length in AIM_LENGTHS:
-            shot = aim_onto(x0, steps, pa, pb, vehicle.wheelbase, hitches, target, length)
-            if shot is not None and max(np.abs(shot[0]).max(), np.abs(shot[1]).max()) < vehicle.max_steer:
-                bent = _driven(shot[0], shot[1], shot[2].copy(), steps, vehicle.wheelbase, target)
-                if free(bent.P):
-                    break
-                bent = None
+        bent = next(aims(x0, steps, pa, pb, vehicle, target, target, free), None)
         if bent is None:
             bent = bend_onto(x0, steps, pa, pb, wheelbase=vehicle.wheelbase, hitches=hitches, goal=goal,
                              kmax=math.tan(vehicle.max_steer) / vehicle.wheelbase, free=free, last=d)
@@ -1193,10 +1186,9 @@ def _pull_within(c, r, residual, jacobian, steer_a, steer_b, Ba, Bb, max_steer):
     lam = None
     merits = []
     for _ in range(PULL_ITERATIONS):
-        # (entries the penalty holds at the limit sit on it to rounding: 1e-9 rad is within)
+        # (entries the penalty holds at the limit sit on it to rounding: 1e-9 rad is within; the
+        # first pass is past the limit, so X is an accepted step's by the time this returns)
         if np.abs(r).max() < COARSE_TOL and np.abs(ra[len(r):]).max(initial=0.0) < 1e-9:
-            if X is None:
-                r, X = residual(c)
             return c, r, X
         merits.append(float(ra @ ra))
         if len(merits) > 3 and merits[-1] > merits[-4] / PULL_STALL:
@@ -1264,6 +1256,20 @@ def aim_onto(x0, steps, steer_a, steer_b, wheelbase, hitches, target, length, it
         return None
     _, pa, pb = best
     return pa, pb, follow_steering(x0, steps, pa, pb, wheelbase, hitches)
+
+
+def aims(x0, steps, pa, pb, vehicle, target, goal, free):
+    """The motion of ``steps`` from ``x0``, the steering from ``pa`` to ``pb``, aimed at ``target``
+    by :func:`aim_onto` over each stretch of :data:`AIM_LENGTHS` in turn: a generator of the
+    :class:`Driven` (its last state ``goal``) of each aim within the vehicle's steering limit that
+    ``free`` (a test of configurations (K + 1, m + 1)) passes."""
+    for length in AIM_LENGTHS:
+        shot = aim_onto(x0, steps, pa, pb, vehicle.wheelbase, np.array(vehicle.hitches, dtype=float), target, length)
+        if shot is None or max(np.abs(shot[0]).max(), np.abs(shot[1]).max()) >= vehicle.max_steer:
+            continue
+        d = _driven(shot[0], shot[1], shot[2].copy(), np.asarray(steps, dtype=float), vehicle.wheelbase, goal)
+        if free(d.P):
+            yield d
 
 
 @dataclass
