@@ -797,9 +797,10 @@ class _Query:
         its last trailer's heading, where the bend's model ended to 5e-13. That difference is
         the integrators', nearly the same for any motion this near, so aiming off by it puts the
         certificate's end on the goal (7.5e-11 there). Each stretch of
-        :data:`~nhplan.planning.search.AIM_LENGTHS` is tried in turn (:func:`~nhplan.planning.search.aims`);
-        the steering limit, the fast check and the certificate decide. Returns the ``(chain, certificate)`` to keep (the
-        original when no aim passes); ``stats["aimed"]`` records the misses."""
+        :data:`~nhplan.planning.search.AIM_LENGTHS` is tried in turn
+        (:func:`~nhplan.planning.search.aims`); the steering limit, the fast check and the
+        certificate decide. Returns the ``(chain, certificate)`` to keep (the original when no
+        aim passes); ``stats["aimed"]`` records the misses."""
         from nhplan.planning.driven import driven_chain
         from nhplan.planning.search import LIMIT_SHARE, _path_free, aims
         v, sp = self.vehicle, self.space

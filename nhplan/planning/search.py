@@ -1067,9 +1067,7 @@ def shoot_onto(x0, steps, steer_a, steer_b, wheelbase, hitches, goal, length=SHO
             f[[0, -1]] = 0.0                 # exactly: the ends keep their steering
     nb = len(shapes)
 
-    def modes_at(pos):
-        return np.stack([np.interp(pos, knots, f, left=0.0) for f in shapes], axis=1)
-    Ba, Bb = modes_at(arc[:-1]), modes_at(arc[1:])
+    Ba, Bb = _modes_on_steps(arc, knots, shapes)
     c = np.zeros(nb)
     # the steps before the first one a mode reaches keep their steering: they are driven once per
     # sub-step count, and each residual drives on from there (the same RK4 steps: the same states)
@@ -1146,6 +1144,14 @@ def shoot_onto(x0, steps, steer_a, steer_b, wheelbase, hitches, goal, length=SHO
     if np.abs(r).max() >= tol or past_limit(pa, pb):
         return None
     return pa, pb, X
+
+
+def _modes_on_steps(arc, knots, shapes):
+    """The modes ``shapes`` (values at ``knots``, linear between them, zero before the first) at
+    the steps' starts and ends, arc positions ``arc`` (K + 1,): ``(Ba, Bb)``, each (K, modes)."""
+    def at(pos):
+        return np.stack([np.interp(pos, knots, f, left=0.0) for f in shapes], axis=1)
+    return at(arc[:-1]), at(arc[1:])
 
 
 #: a bend that converges past the steering limit is pulled back to this share of it
@@ -1235,9 +1241,7 @@ def aim_onto(x0, steps, steer_a, steer_b, wheelbase, hitches, target, length, it
     arc = np.r_[0.0, np.cumsum(np.abs(steps))]
     lo = max(0.0, arc[-1] - length)
     knots = np.linspace(lo, arc[-1], max(3, int(math.ceil((arc[-1] - lo) / BEND_KNOT)) + 1))
-    eye = np.eye(len(knots))[:, 1:-1]                    # a hat at each interior knot
-    Ba = np.stack([np.interp(arc[:-1], knots, f, left=0.0) for f in eye.T], axis=1)
-    Bb = np.stack([np.interp(arc[1:], knots, f, left=0.0) for f in eye.T], axis=1)
+    Ba, Bb = _modes_on_steps(arc, knots, np.eye(len(knots))[1:-1])     # a hat at each interior knot
     c = np.zeros(Ba.shape[1])
     best = None
     for _ in range(iterations):

@@ -353,7 +353,6 @@ def test_a_long_train_facing_away_backs_straight_in_from_a_line_up(n):
     # a train of two or three trailers whose goal faces away from it: the portfolio's search to the
     # train lined up ahead of the goal (LINEUPS) answers, the path ending in one straight reversal
     # onto the goal exactly; without the line-ups both grids run out of nodes
-    import nhplan.planning.search as S
     from nhplan.planning.search import LINEUPS, PORTFOLIO, train_search_portfolio
     world, v, start, goal = _wall_behind(n)
     cc = CollisionChecker(world, v)
