@@ -145,6 +145,17 @@ PORTFOLIO_SHARES = (3, 1)
 #: start's expansion loops round to such a goal in an open field it still answers, unchanged)
 LINEUPS = (2.0, 3.0, 4.0, 5.0, 6.0)
 LINEUP_SHARES = (3, 3, 3, 3, 3)
+#: ... and the farthest line-up whose reversal is free (:func:`farthest_lineup`, at most the last
+#: of :data:`LINEUPS`), this far short of where the slide stops, with the last share, where it is
+#: more than :data:`FARTHEST_GAP` x the hitches' length beyond the farthest of :data:`LINEUPS`
+#: that is free. A three-trailer train that comes round onto the line drives as far along it as
+#: the yard lets it before backing in, so its trailers straighten the most: on the generated bays
+#: (--trains) the seven of 1300-1371 no version had solved had 3.3-4.0 x free, the fixed line-ups
+#: stop at 3 x, their searches' candidates arrived with 9 m of straight and the last trailer 3-5.6
+#: deg off the line, and every bend refused them; searched alone, the farthest line-up answered
+#: all seven in 0.55-0.85 s
+FARTHEST_SLACK = 0.5
+FARTHEST_GAP = 0.05
 #: a line-up's reversal that ends this near the goal is not bent (:func:`back_in`)
 BACK_IN_TOL = 1e-10
 
@@ -656,9 +667,17 @@ def train_search_portfolio(cc, vehicle, start, goal, *, margin: float = 0.0, dea
     gl = np.asarray(goal, dtype=float)[:m]
     if N >= 2 and _rev.arrives_reversing(start, gl):
         hitch_lim = LIMIT_SHARE * vehicle.max_hitch_angle
-        for j, f in enumerate(LINEUPS if lineups is None else lineups):
+        fixed = LINEUPS if lineups is None else lineups
+        D = float(np.sum(vehicle.hitches))
+        ds = [f * D for f in fixed]
+        if lineups is None and fixed:
+            # the farthest free line-up, where it goes beyond the fixed ones that are free
+            far = farthest_lineup(cc, vehicle, gl, max(fixed) * D, margin=margin, hitch_lim=hitch_lim)
+            free_fixed = [d for d in ds if lineup(cc, vehicle, gl, d, margin=margin, hitch_lim=hitch_lim) is not None]
+            if far > max(free_fixed, default=0.0) + FARTHEST_GAP * D:
+                ds.append(far)
+        for j, d in enumerate(ds):
             share = LINEUP_SHARES[min(j, len(LINEUP_SHARES) - 1)]
-            d = f * float(np.sum(vehicle.hitches))
             sub = lineup(cc, vehicle, gl, d, margin=margin, hitch_lim=hitch_lim)
             if sub is not None:
                 runs.append(_search_steps(cc, vehicle, start, sub, margin=margin, deadline=deadline, cfg=PORTFOLIO[0],
@@ -717,6 +736,27 @@ def lineup(cc, vehicle, goal, d, *, margin=0.0, hitch_lim=math.inf):
     if not _path_free(cc, vehicle, P, margin, hitch_lim):
         return None
     return S[0].copy()
+
+
+def farthest_lineup(cc, vehicle, goal, d_max, *, margin=0.0, hitch_lim=math.inf) -> float:
+    """How far ahead of ``goal`` (m,), up to ``d_max`` m, the train can line up and back straight
+    in (:func:`lineup`), less :data:`FARTHEST_SLACK`: the distance (m), or 0.0 where no line-up
+    beyond the slack is free. The slide along the line is sampled every
+    :data:`~nhplan.planning.reversing.STEP` m from the goal outwards; the first pose that fails the
+    fast check at ``margin`` ends it."""
+    g = np.asarray(goal, dtype=float)
+    if d_max <= FARTHEST_SLACK or np.any(np.abs(wrap_angle(g[3:] - g[2])) > 1e-9):
+        return 0.0
+    S = _lined_up(g, d_max, REV_STEP)[::-1]                    # from the goal outwards
+    back = np.linspace(0.0, d_max, len(S))
+    ok = cc.valid(S, margin)                                   # (in line: no hitch angle)
+    k = int(np.argmin(ok)) if not ok.all() else len(S)         # the first pose that fails
+    if k == 0:
+        return 0.0
+    d = float(back[k - 1]) - FARTHEST_SLACK
+    while d > 0.0 and lineup(cc, vehicle, g, d, margin=margin, hitch_lim=hitch_lim) is None:
+        d -= REV_STEP                                           # (the slide resampled at d's own steps)
+    return max(d, 0.0)
 
 
 def back_in(cc, vehicle, start, goal, result: SearchResult, d, *, margin=0.0) -> SearchResult:
