@@ -353,7 +353,7 @@ def test_a_long_train_facing_away_backs_straight_in_from_a_line_up(n):
     # a train of two or three trailers whose goal faces away from it: the portfolio's search to the
     # train lined up ahead of the goal (LINEUPS) answers, the path ending in one straight reversal
     # onto the goal exactly; without the line-ups both grids run out of nodes
-    from nhplan.planning.search import LINEUPS, PORTFOLIO, train_search_portfolio
+    from nhplan.planning.search import LIMIT_SHARE, LINEUPS, PORTFOLIO, farthest_lineup, train_search_portfolio
     world, v, start, goal = _wall_behind(n)
     cc = CollisionChecker(world, v)
     s0, g0 = v.complete_state(start), v.complete_state(goal)
@@ -361,7 +361,8 @@ def test_a_long_train_facing_away_backs_straight_in_from_a_line_up(n):
     assert train_search_portfolio(cc, v, s0, g0, margin=0.15, cfgs=capped, lineups=()).status == "no path"
     r = train_search_portfolio(cc, v, s0, g0, margin=0.15, cfgs=capped)
     assert r.status == "solved" and r.grid >= len(capped) and r.cusps == 1
-    assert r.lineup in [f * sum(v.hitches) for f in LINEUPS]
+    assert r.lineup in [f * sum(v.hitches) for f in LINEUPS] + [farthest_lineup(
+        cc, v, g0, max(LINEUPS) * sum(v.hitches), margin=0.15, hitch_lim=LIMIT_SHARE * v.max_hitch_angle)]
     # the last run: backwards, wheels straight, the train in line, r.lineup m long, onto the goal
     last = np.flatnonzero(r.gear[:-1] != r.gear[-2])[-1] + 1
     tail = r.states[last:]
@@ -438,6 +439,83 @@ def test_a_line_up_is_the_train_in_line_ahead_of_the_goal_on_a_free_line():
     bent = g0.copy()
     bent[4] += 0.2                                               # the goal's last trailer not in line
     assert lineup(cc, v, bent, 12.0, margin=0.15) is None
+
+
+def _bay(n=3, hitch=3.0, radius=4.6, bx=50.0, bw=4.8):
+    """An 80 m x 50 m yard with a bay ``bw`` m wide at ``x = bx`` in its north wall, as deep as
+    the train in line plus 2 m, the train at the west end facing east, its goal in the bay facing
+    out (south), the car 1 m inside: the scene of bench_trailer_fresh.py --trains laid out here
+    with values of its own (not one of the generated seeds)."""
+    import shapely
+    v = _train(n, hitch=hitch, radius=radius)
+    front = 4.5 - 0.9
+    top = 50.0 - (front + n * hitch + 0.7 + 2.0)
+    world = nhplan.World((0, 0, 80, 50), [shapely.box(0, top, bx - bw / 2, 50), shapely.box(bx + bw / 2, top, 80, 50)])
+    return world, v, np.array([12.0, 10.0, 0.0]), np.array([bx, top + front + 1.0, -math.pi / 2])
+
+
+@pytest.mark.parametrize("scene", ["bay", "box on the line"])
+def test_the_farthest_line_up_is_where_the_slide_along_the_line_stops(scene):
+    # the bay's line runs south to the yard's edge; the wall-behind yard's line at y = 32 into
+    # its box at x = 20-24. The farthest line-up is free by lineup(); one a slack and two samples
+    # further is not; the train there is exactly free by shapely at the margin
+    from nhplan.planning.reversing import STEP
+    from nhplan.planning.search import FARTHEST_SLACK, farthest_lineup, lineup, _lined_up
+    if scene == "bay":
+        world, v, _, goal = _bay()
+    else:
+        world, v, _, _ = _wall_behind(2)
+        goal = np.array([58.0, 32.0, math.pi])
+    cc = CollisionChecker(world, v)
+    g0 = v.complete_state(goal)
+    far = farthest_lineup(cc, v, g0, 60.0, margin=0.15)
+    assert 5.0 < far < 55.0
+    assert lineup(cc, v, g0, far, margin=0.15) is not None
+    assert lineup(cc, v, g0, far + FARTHEST_SLACK + 2 * STEP, margin=0.15) is None
+    # shapely's oracle: the slide up to far + slack keeps 0.15 m from everything (the train
+    # moved sideways by the margin either way is still exactly free)
+    S = _lined_up(g0, far + FARTHEST_SLACK, STEP)
+    for side in (-0.15, 0.15):
+        moved = S.copy()
+        moved[:, 0] += side * math.cos(g0[2] + math.pi / 2)
+        moved[:, 1] += side * math.sin(g0[2] + math.pi / 2)
+        assert cc.exact_valid(moved).all()
+    ahead = S.copy()
+    ahead[:, 0] += 0.15 * math.cos(g0[2])
+    ahead[:, 1] += 0.15 * math.sin(g0[2])
+    assert cc.exact_valid(ahead).all()
+    assert farthest_lineup(cc, v, g0, 10.0, margin=0.15) == pytest.approx(10.0 - FARTHEST_SLACK)
+    bent = g0.copy()
+    bent[-1] += 0.2                                              # no straight reversal reaches it
+    assert farthest_lineup(cc, v, bent, 60.0, margin=0.15) == 0.0
+
+
+def test_a_three_trailer_train_backs_into_a_bay_from_its_farthest_line_up():
+    # a bay with 35 m of yard in front: the line-ups of LINEUPS that fit (2 and 3 x the hitches)
+    # are too near for three trailers to arrive at straight (their searches' candidates came with
+    # the last trailer 3-5 deg off and were all refused: none answered in 15 s); the farthest
+    # line-up, 3.9 x ahead, answers, and the train backs in from there in one straight reversal
+    from nhplan.planning.search import LINEUPS, LIMIT_SHARE, farthest_lineup, train_search_portfolio
+    world, v, start, goal = _bay()
+    cc = CollisionChecker(world, v)
+    s0, g0 = v.complete_state(start), v.complete_state(goal)
+    D = sum(v.hitches)
+    far = farthest_lineup(cc, v, g0, max(LINEUPS) * D, margin=0.15, hitch_lim=LIMIT_SHARE * v.max_hitch_angle)
+    r = train_search_portfolio(cc, v, s0, g0, margin=0.15)
+    assert r.status == "solved" and r.lineup == far and far > 3.5 * D and r.cusps == 1
+    err = r.states[-1, :-1] - g0
+    err[2:] = np.remainder(err[2:] + np.pi, 2 * np.pi) - np.pi
+    assert np.abs(err).max() < 1e-9
+    assert cc.exact_valid(r.states[:, :-1]).all()
+    # scipy's integration agrees up to the reversal (35 m of three trailers backing amplify the
+    # integrators' ~1e-11 difference to ~1e-4: the pipeline aims the path at the certificate's
+    # own goal, below)
+    back = np.flatnonzero(r.driven.steps < 0)[0]
+    X = _integrate_fields(v, s0, r.driven.steps[:back], r.driven.steer_a[:back], r.driven.steer_b[:back])
+    assert np.abs(X[-1] - r.states[back, :-1]).max() < 1e-8
+    p = plan(world, v, start, goal, seed=0, optimize=False)
+    assert p.solved and p.stats["search"][0].get("lineup_m") == pytest.approx(far, abs=1e-3)
+    assert p.stats["certificate"]["end_error"] < 1e-6 and p.stats["driven"]["certified"]
 
 
 def test_search_says_no_path_when_walled_off():
