@@ -25,7 +25,9 @@ or west; new in session 26). Writes benchmarks/results/trailer_fresh.md (trailer
 With ``--trains``, bays that trains of two or three trailers back into (:func:`train_bay`, new in
 session 28; trailer_trains.md); ``--backing`` keeps only the scenes among the seeds whose train
 of two trailers or more backs into its goal (the yards' west-facing goals, say:
-``--yards --first 1200 --count 100 --backing`` writes trailer_yards_1200_backing.md).
+``--yards --first 1200 --count 100 --backing`` writes trailer_yards_1200_backing.md). With
+``--angled``, such bays cut into the wall at 15-40 deg either way (:func:`angled_bay`, new in
+session 30, seeds from 1500; trailer_angled.md).
 """
 
 from __future__ import annotations
@@ -169,9 +171,53 @@ def train_bay(seed):
     return name, world, veh, start, goal
 
 
-GENERATORS = {"corridors": corridor, "docks": dock, "yards": yard, "trains": train_bay}
+def angled_bay(seed):
+    """``(name, world, vehicle, start, goal)``: :func:`train_bay` with the bay cut into the north
+    wall at an angle, its axis 15-40 deg off the wall's normal either way (an angled loading bay),
+    the yard 80 m x 50 m, up to four boxes of 2 m in it (none near the bay's mouth or the start),
+    a train of 2-3 trailers at the west end facing east or west, to be backed in (the goal faces
+    out along the bay's axis, the train in line, its car 1 m inside). New in session 30, after
+    the farthest line-up: not tuned on. Deterministic."""
+    import numpy as np
+    import shapely
+    from shapely import affinity
+    import nhplan
+    rng = np.random.default_rng(seed)
+    n = int(rng.integers(2, 4))
+    hitch = float(rng.uniform(2.5, 3.5))
+    veh = _train(n, hitch, float(rng.uniform(4.0, 5.5)))
+    W, H = 80.0, 50.0
+    front = 4.5 - 0.9
+    long = front + n * hitch + 0.7
+    tilt = float(rng.uniform(15, 40)) * (1 if rng.random() < 0.5 else -1)
+    bx, bw = float(rng.uniform(25, 55)), float(rng.uniform(4.8, 5.8))
+    depth = long + 2.0                                  # along the bay's axis, from the wall's face
+    top = H - depth * math.cos(math.radians(tilt)) - 1.0
+    # the bay: a rectangle along its axis from well outside the wall to `depth` inside it
+    axis = math.radians(90.0 - tilt)                    # the direction into the bay
+    ux, uy = math.cos(axis), math.sin(axis)
+    bay = shapely.box(-10.0, -bw / 2, depth, bw / 2)
+    bay = affinity.translate(affinity.rotate(bay, axis, origin=(0, 0), use_radians=True), bx, top)
+    wall = shapely.box(0, top, W, H).difference(bay)
+    parts = list(wall.geoms) if hasattr(wall, "geoms") else [wall]
+    obst = [p for p in parts if p.area > 1.0]
+    for _ in range(int(rng.integers(0, 5))):
+        x, y = rng.uniform(5, 75), rng.uniform(5, top - 8)
+        if abs(x - bx) < 12 or (x < 25 and y < 16):
+            continue
+        obst.append(shapely.box(x, y, x + 2, y + 2))
+    world = nhplan.World((0, 0, W, H), obst)
+    start = np.array([12.0, 10.0, 0.0 if rng.random() < 0.5 else math.pi])
+    inside = front + 1.0                                # the car's rear axle along the axis
+    goal = np.array([bx + inside * ux, top + inside * uy, axis - math.pi])
+    name = (f"A{seed} ({n} trailers of {hitch:.1f} m, bay {bw:.1f} m at {tilt:+.0f} deg, x = {bx:.0f}, "
+            f"{len(obst) - len(parts)} boxes, start {'east' if start[2] == 0 else 'west'})")
+    return name, world, veh, start, goal
+
+
+GENERATORS = {"corridors": corridor, "docks": dock, "yards": yard, "trains": train_bay, "angled": angled_bay}
 #: the first seed of each family's first set (its results file has the family's plain name)
-FIRST_SEEDS = {"corridors": 600, "docks": 900, "yards": 1100, "trains": 1300}
+FIRST_SEEDS = {"corridors": 600, "docks": 900, "yards": 1100, "trains": 1300, "angled": 1500}
 
 
 def backs_in(seed, kind):
@@ -230,12 +276,16 @@ def main():
                     help="generated yards with scattered boxes instead of corridors (writes trailer_yards.md)")
     ap.add_argument("--trains", action="store_true",
                     help="generated bays that trains of 2-3 trailers back into (writes trailer_trains.md)")
+    ap.add_argument("--angled", action="store_true",
+                    help="generated bays cut into the wall at 15-40 deg that trains of 2-3 trailers back into "
+                         "(writes trailer_angled.md)")
     ap.add_argument("--backing", action="store_true",
                     help="only the scenes among the seeds whose train of 2+ trailers backs into its goal "
                          "(the file's name says _backing)")
     ap.add_argument("--out", default=os.path.join(HERE, "results"))
     args = ap.parse_args()
-    kind = "docks" if args.docks else ("yards" if args.yards else ("trains" if args.trains else "corridors"))
+    kind = "docks" if args.docks else ("yards" if args.yards else ("trains" if args.trains else
+                                                                  ("angled" if args.angled else "corridors")))
     seeds = list(range(args.first, args.first + args.count))
     if args.backing:
         sys.path.insert(0, ROOT)
@@ -279,7 +329,8 @@ def main():
     os.makedirs(args.out, exist_ok=True)
     # each family's first set keeps the plain name; another first seed is in the name
     # (trailer_fresh_700.md, trailer_docks_950.md), so that one run does not overwrite another's
-    out = {"docks": "trailer_docks", "yards": "trailer_yards", "trains": "trailer_trains"}.get(kind, "trailer_fresh")
+    out = {"docks": "trailer_docks", "yards": "trailer_yards", "trains": "trailer_trains",
+           "angled": "trailer_angled"}.get(kind, "trailer_fresh")
     out += ("" if args.first == FIRST_SEEDS[kind] else f"_{args.first}") + ("_backing" if args.backing else "") + ".md"
     with open(os.path.join(args.out, out), "w") as fh:
         fh.write(text)
