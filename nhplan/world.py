@@ -100,6 +100,29 @@ class OccupancyGrid:
 
 
 # -------------------------------------------------------------------------- world
+def _polygon_parts(geoms) -> list:
+    """The obstacles as a list of shapely Polygons: multi-part geometries (a MultiPolygon, say, what
+    a box minus a slot cut right through it is) split into their polygons, empty ones dropped.
+    The field is built from polygons' rings, and a multi-part obstacle has none of its own: kept
+    whole, the fast check would not see it (the exact one would). Anything else is a TypeError."""
+    import shapely
+    out = []
+    stack = list(geoms)[::-1]
+    while stack:
+        g = stack.pop()
+        if isinstance(g, shapely.Polygon):
+            if not g.is_empty:
+                out.append(g)
+        elif isinstance(g, (shapely.MultiPolygon, shapely.GeometryCollection)):
+            stack.extend(list(g.geoms)[::-1])
+        elif isinstance(g, shapely.Geometry) and g.is_empty:
+            continue
+        else:
+            kind = g.geom_type if isinstance(g, shapely.Geometry) else type(g).__name__
+            raise TypeError(f"an obstacle must be a shapely Polygon (or made of them), not {kind}")
+    return out
+
+
 class World:
     """Bounds plus obstacles.
 
@@ -108,6 +131,7 @@ class World:
     bounds : (xmin, ymin, xmax, ymax)
         The workspace; leaving it counts as a collision.
     polygons : list of shapely.Polygon
+        Multi-part geometries (MultiPolygon, GeometryCollection) are split into their polygons.
     circles : array_like (k, 3)
         ``[cx, cy, r]`` rows (kept exact, not as polygons).
     grid : OccupancyGrid, optional
@@ -117,7 +141,7 @@ class World:
     def __init__(self, bounds, polygons=(), circles=(), grid: OccupancyGrid | None = None,
                  name: str = "", offset=(0.0, 0.0)):
         self.bounds = tuple(float(b) for b in bounds)
-        self.polygons = list(polygons)
+        self.polygons = _polygon_parts(polygons)
         self.circles = np.asarray(circles, dtype=float).reshape(-1, 3)
         self.grid = grid
         self.name = name

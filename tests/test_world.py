@@ -9,7 +9,8 @@ import shapely
 from hypothesis import given, settings, strategies as st, HealthCheck
 
 from nhplan.errors import MapError, NhplanError
-from nhplan.world import load_map
+from nhplan.world import World, load_map
+from nhplan.vehicles import Vehicle
 from conftest import MAPS, DATA, ORACLES, BUNDLED_MAPS, random_world
 
 GOOD = """
@@ -418,3 +419,31 @@ def test_grid_rectangles_are_exactly_the_cells(seed, density):
                              for i, j in zip(*np.nonzero(occ))]) if occ.any() else shapely.Polygon()
     assert u.area == pytest.approx(0.25 * occ.sum(), abs=1e-9)
     assert u.symmetric_difference(ref).area < 1e-9
+
+
+def test_a_multi_part_obstacle_is_split_into_its_polygons_so_the_field_sees_every_part():
+    # a wall with a slanted slot cut right through it is a MultiPolygon: kept whole, its field
+    # had no rings and the fast check saw nothing there (the exact check did); split, both
+    # checks agree with shapely on every probe, inside either part and in the slot
+    import shapely
+    from shapely import affinity
+    from nhplan.collision import CollisionChecker
+    slot = affinity.rotate(shapely.box(-10, -2.5, 30, 2.5), 120, origin=(0, 0))
+    wall = shapely.box(0, 38, 80, 50).difference(affinity.translate(slot, 40, 38))
+    assert wall.geom_type == "MultiPolygon"
+    w = World((0, 0, 80, 50), [shapely.GeometryCollection([wall]), shapely.Polygon()])
+    assert len(w.polygons) == 2 and all(p.geom_type == "Polygon" for p in w.polygons)
+    assert sum(p.area for p in w.polygons) == pytest.approx(wall.area)
+    cc = CollisionChecker(w, Vehicle.preset("point"))
+    rng = np.random.default_rng(5)
+    pts = np.c_[rng.uniform(0, 80, 400), rng.uniform(30, 50, 400), np.zeros(400)]
+    inside = shapely.contains_xy(wall, pts[:, 0], pts[:, 1])
+    assert inside.any() and (~inside).any()
+    dist = shapely.distance(wall, shapely.points(pts[:, :2]))            # the point's disc: 0.5 m
+    near = dist <= 0.5
+    assert near.any() and (~near).any()
+    assert not cc.valid(pts[near], 0.0).any() and not cc.exact_valid(pts[near]).any()
+    far = (dist > 0.55) & (pts[:, 1] < 49.4) & (np.abs(pts[:, 0] - 40) < 39.4)        # (the bounds)
+    assert cc.exact_valid(pts[far]).all() and cc.valid(pts[far], 0.0).all()
+    with pytest.raises(TypeError, match="LineString"):
+        World((0, 0, 10, 10), [shapely.LineString([(0, 0), (1, 1)])])

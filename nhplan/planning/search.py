@@ -665,8 +665,8 @@ def train_search_portfolio(cc, vehicle, start, goal, *, margin: float = 0.0, dea
     N = len(vehicle.hitches)
     m = 3 + N
     gl = np.asarray(goal, dtype=float)[:m]
-    if N >= 2 and _rev.arrives_reversing(start, gl):
-        hitch_lim = LIMIT_SHARE * vehicle.max_hitch_angle
+    hitch_lim = LIMIT_SHARE * vehicle.max_hitch_angle
+    if N >= 2 and backed_into(cc, vehicle, start, gl, margin=margin, hitch_lim=hitch_lim):
         fixed = LINEUPS if lineups is None else lineups
         D = float(np.sum(vehicle.hitches))
         ds = [f * D for f in fixed]
@@ -711,14 +711,30 @@ def train_search_portfolio(cc, vehicle, start, goal, *, margin: float = 0.0, dea
 
 
 def _lined_up(goal, d, ds):
-    """The train's states from ``d`` m ahead of ``goal`` (m,) on its heading back onto it, in line
-    and straight, at most ``ds`` apart: (K + 1, m)."""
-    n = max(1, int(math.ceil(d / ds - 1e-9)))
+    """The train's states from ``d`` m ahead of ``goal`` (m,) on its heading back onto it (behind
+    it where ``d`` < 0), in line and straight, at most ``ds`` apart: (K + 1, m)."""
+    n = max(1, int(math.ceil(abs(d) / ds - 1e-9)))
     back = np.linspace(d, 0.0, n + 1)
     S = np.repeat(np.asarray(goal, dtype=float)[None, :], n + 1, axis=0)
     S[:, 0] += back * math.cos(goal[2])
     S[:, 1] += back * math.sin(goal[2])
     return S
+
+
+def backed_into(cc, vehicle, start, goal, *, margin=0.0, hitch_lim=math.inf) -> bool:
+    """Whether a train is to back into ``goal`` (m,) from ``start``: the goal faces away from the
+    start (:func:`~nhplan.planning.reversing.arrives_reversing`), or the goal is a pocket, its
+    train in line and the line behind it blocked within the hitches' length (the train sliding back
+    that far fails the fast check at ``margin``: a bay, whatever way it faces). A train that
+    arrives forwards with its trailers in line has come along that line; where it is blocked, the
+    line-ups ahead are the way in (:func:`train_search_portfolio`). The bearing alone missed bays
+    cut into a wall at an angle: goals facing out of bays leaning 17-38 deg west of the wall's
+    normal faced only 96-114 deg away from a start at the yard's west end, and all nine such bays
+    among the first 24 of bench_trailer_fresh.py --angled went unsolved."""
+    if _rev.arrives_reversing(start, goal):
+        return True
+    return lineup(cc, vehicle, goal, 0.0, margin=margin, hitch_lim=hitch_lim) is not None and \
+        lineup(cc, vehicle, goal, -float(np.sum(vehicle.hitches)), margin=margin, hitch_lim=hitch_lim) is None
 
 
 def lineup(cc, vehicle, goal, d, *, margin=0.0, hitch_lim=math.inf):

@@ -518,6 +518,52 @@ def test_a_three_trailer_train_backs_into_a_bay_from_its_farthest_line_up():
     assert p.stats["certificate"]["end_error"] < 1e-6 and p.stats["driven"]["certified"]
 
 
+def _angled_bay(tilt, n=2, hitch=3.1, radius=4.8, bx=40.0, bw=5.2):
+    """:func:`_bay` with the bay cut into the wall ``tilt`` deg off its normal (positive: leaning
+    east), the wall 1 m thick beyond the bay's end (bench_trailer_fresh.py --angled laid out here
+    with values of its own)."""
+    import shapely
+    from shapely import affinity
+    v = _train(n, hitch=hitch, radius=radius)
+    front = 4.5 - 0.9
+    depth = front + n * hitch + 0.7 + 2.0
+    top = 50.0 - depth * math.cos(math.radians(tilt)) - 1.0
+    axis = math.radians(90.0 - tilt)
+    bay = affinity.rotate(shapely.box(-10.0, -bw / 2, depth, bw / 2), axis, origin=(0, 0), use_radians=True)
+    wall = shapely.box(0, top, 80, 50).difference(affinity.translate(bay, bx, top))
+    world = nhplan.World((0, 0, 80, 50), [wall])
+    inside = front + 1.0
+    goal = np.array([bx + inside * math.cos(axis), top + inside * math.sin(axis), axis - math.pi])
+    return world, v, np.array([12.0, 10.0, 0.0]), goal
+
+
+def test_a_goal_in_a_bay_is_backed_into_whichever_way_the_bay_faces():
+    # a bay leaning 30 deg west of the wall's normal faces out 111 deg from the bearing from a start
+    # at the yard's west end: not "away" by the bearing (arrives_reversing), but its line behind is
+    # the bay's end wall, so the portfolio searches its line-ups and backs the train straight in
+    # from one; a goal in an L corridor's leg (its line behind free) is not backed into
+    from nhplan.planning.reversing import arrives_reversing
+    from nhplan.planning.search import LIMIT_SHARE, backed_into, train_search_portfolio
+    world, v, start, goal = _angled_bay(-30.0)
+    cc = CollisionChecker(world, v)
+    s0, g0 = v.complete_state(start), v.complete_state(goal)
+    lim = LIMIT_SHARE * v.max_hitch_angle
+    assert not arrives_reversing(s0, g0) and backed_into(cc, v, s0, g0, margin=0.15, hitch_lim=lim)
+    r = train_search_portfolio(cc, v, s0, g0, margin=0.15)
+    assert r.status == "solved" and r.lineup > 0 and r.cusps == 1
+    err = r.states[-1, :-1] - g0
+    err[2:] = np.remainder(err[2:] + np.pi, 2 * np.pi) - np.pi
+    assert np.abs(err).max() < 1e-9 and cc.exact_valid(r.states[:, :-1]).all()
+    w2, a2, b2 = _l_corridor(8.0, 3)
+    cc2 = CollisionChecker(w2, v)
+    a2, b2 = v.complete_state([*a2, 0.0]), v.complete_state([*b2, math.pi / 2])
+    assert not backed_into(cc2, v, a2, b2, margin=0.15, hitch_lim=lim)
+    # the same leg's goal moved down to the corridor's south wall, the last trailer's back 1 m
+    # (and the margin) from it: its line behind is blocked, and it is backed into
+    b3 = v.complete_state([b2[0], 3.0 + 0.15 + 1.0 + 0.7 + 2 * 3.1, math.pi / 2])
+    assert cc2.valid(b3[None, :], 0.15)[0] and backed_into(cc2, v, a2, b3, margin=0.15, hitch_lim=lim)
+
+
 def test_search_says_no_path_when_walled_off():
     import shapely
     v = _train(1)
