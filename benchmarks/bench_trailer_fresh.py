@@ -138,6 +138,20 @@ def yard(seed):
     return name, world, veh, start, goal
 
 
+def _yard_boxes(rng, bx, top, clear):
+    """Up to four boxes of 2 m drawn from ``rng`` in the yard south of ``top`` - 8 m, none within
+    ``clear`` m of the bay's x = ``bx`` or near the start (the draws in the order the bays have
+    always made them)."""
+    import shapely
+    boxes = []
+    for _ in range(int(rng.integers(0, 5))):
+        x, y = rng.uniform(5, 75), rng.uniform(5, top - 8)
+        if abs(x - bx) < clear or (x < 25 and y < 16):
+            continue
+        boxes.append(shapely.box(x, y, x + 2, y + 2))
+    return boxes
+
+
 def train_bay(seed):
     """``(name, world, vehicle, start, goal)``: an 80 m x 50 m yard with a bay 4.5-5.5 m wide at a
     random place in its north wall, as deep as the train is long plus 2 m, up to four boxes of
@@ -157,17 +171,13 @@ def train_bay(seed):
     long = front + n * hitch + 0.7                       # the train in line, front to back
     bx, bw, depth = float(rng.uniform(20, 60)), float(rng.uniform(4.5, 5.5)), long + 2.0
     top = H - depth
-    obst = [shapely.box(0, top, bx - bw / 2, H), shapely.box(bx + bw / 2, top, W, H)]
-    for _ in range(int(rng.integers(0, 5))):
-        x, y = rng.uniform(5, 75), rng.uniform(5, top - 8)
-        if abs(x - bx) < 10 or (x < 25 and y < 16):
-            continue
-        obst.append(shapely.box(x, y, x + 2, y + 2))
-    world = nhplan.World((0, 0, W, H), obst)
+    boxes = _yard_boxes(rng, bx, top, 10.0)
+    world = nhplan.World((0, 0, W, H), [shapely.box(0, top, bx - bw / 2, H), shapely.box(bx + bw / 2, top, W, H)]
+                         + boxes)
     start = np.array([12.0, 10.0, 0.0 if rng.random() < 0.5 else math.pi])
     goal = np.array([bx, top + front + 1.0, -math.pi / 2])
     name = (f"B{seed} ({n} trailers of {hitch:.1f} m, bay {bw:.1f} m x {depth:.1f} m at x = {bx:.0f}, "
-            f"{len(obst) - 2} boxes, start {'east' if start[2] == 0 else 'west'})")
+            f"{len(boxes)} boxes, start {'east' if start[2] == 0 else 'west'})")
     return name, world, veh, start, goal
 
 
@@ -198,20 +208,14 @@ def angled_bay(seed):
     ux, uy = math.cos(axis), math.sin(axis)
     bay = shapely.box(-10.0, -bw / 2, depth, bw / 2)
     bay = affinity.translate(affinity.rotate(bay, axis, origin=(0, 0), use_radians=True), bx, top)
-    wall = shapely.box(0, top, W, H).difference(bay)
-    parts = list(wall.geoms) if hasattr(wall, "geoms") else [wall]
-    obst = [p for p in parts if p.area > 1.0]
-    for _ in range(int(rng.integers(0, 5))):
-        x, y = rng.uniform(5, 75), rng.uniform(5, top - 8)
-        if abs(x - bx) < 12 or (x < 25 and y < 16):
-            continue
-        obst.append(shapely.box(x, y, x + 2, y + 2))
-    world = nhplan.World((0, 0, W, H), obst)
+    wall = shapely.box(0, top, W, H).difference(bay)   # (two parts where the slot cuts it through)
+    boxes = _yard_boxes(rng, bx, top, 12.0)
+    world = nhplan.World((0, 0, W, H), [wall] + boxes)
     start = np.array([12.0, 10.0, 0.0 if rng.random() < 0.5 else math.pi])
     inside = front + 1.0                                # the car's rear axle along the axis
     goal = np.array([bx + inside * ux, top + inside * uy, axis - math.pi])
     name = (f"A{seed} ({n} trailers of {hitch:.1f} m, bay {bw:.1f} m at {tilt:+.0f} deg, x = {bx:.0f}, "
-            f"{len(obst) - len(parts)} boxes, start {'east' if start[2] == 0 else 'west'})")
+            f"{len(boxes)} boxes, start {'east' if start[2] == 0 else 'west'})")
     return name, world, veh, start, goal
 
 
