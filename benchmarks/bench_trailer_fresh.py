@@ -208,9 +208,12 @@ def angled_bay(seed):
     ux, uy = math.cos(axis), math.sin(axis)
     bay = shapely.box(-10.0, -bw / 2, depth, bw / 2)
     bay = affinity.translate(affinity.rotate(bay, axis, origin=(0, 0), use_radians=True), bx, top)
-    wall = shapely.box(0, top, W, H).difference(bay)   # (two parts where the slot cuts it through)
+    wall = shapely.box(0, top, W, H).difference(bay)
+    # two parts where the slot cuts the wall through, passed as polygons (a version before
+    # session 30's World kept a MultiPolygon whole, and its field did not see it)
+    parts = [p for p in (wall.geoms if hasattr(wall, "geoms") else [wall]) if p.area > 1.0]
     boxes = _yard_boxes(rng, bx, top, 12.0)
-    world = nhplan.World((0, 0, W, H), [wall] + boxes)
+    world = nhplan.World((0, 0, W, H), parts + boxes)
     start = np.array([12.0, 10.0, 0.0 if rng.random() < 0.5 else math.pi])
     inside = front + 1.0                                # the car's rear axle along the axis
     goal = np.array([bx + inside * ux, top + inside * uy, axis - math.pi])
