@@ -293,8 +293,12 @@ RESTART_FACTOR, RESTART_MIN_ITERATIONS, RESTART_MIN_NODES = 3, 20_000, 20_000
 #: subdivision's time (at least this, s; ``stats["time_capped"]`` says when it did)
 RESTART_MIN_TIME = 0.5
 #: a driven path whose certificate refuses only its end, by less than this (m or rad), is steered
-#: again onto the goal aimed off by the miss (:meth:`_Query._aimed`)
-AIM_MISS = 1e-3
+#: again onto the goal aimed off by the miss (:meth:`_Query._aimed`). The longer the reversal, the
+#: larger the integrators' difference grows: B1325's 34 m of three 2.8 m trailers ended 2.1e-4 off,
+#: A1533's 40 m of three 2.6 m trailers (bench_trailer_fresh.py --angled) 4.2e-3, which the aim
+#: put on the goal to 1.2e-10 by the certificate (1e-3 had refused it). The certificate decides
+#: every aimed path again, so a larger bound only lets more refused paths be tried
+AIM_MISS = 1e-2
 #: the share of the time left that the train search may take before the holonomic path is tried
 #: (0.6 left the truck backing into maps/trailers/yard-reverse.yaml, whose search needs ~3.5 s on a
 #: slow day of this VM, to time out with 5 s: the fallback did not finish in what was left)

@@ -403,6 +403,12 @@ def test_aim_onto_moves_the_end_of_a_long_reversal_by_a_tiny_miss_exactly():
     changed = np.flatnonzero((qa != pa) | (qb != pb))
     assert np.abs(steps[changed[0]:]).sum() <= 20.0 + 1e-9 and qb[-1] == pb[-1]
     assert aim_onto(x0, steps, pa, pb, v.wheelbase, h, end + np.array([0.01, 0, 0, 0, 0, 0]), 20.0) is None
+    # a miss of 4e-3 rad (what a 40 m reversal of three trailers ended by, A1533 of
+    # bench_trailer_fresh.py --angled: within pipeline.AIM_MISS) is aimed away as exactly
+    target = end + np.array([0, 0, 0, 1e-4, -1e-3, 4e-3])
+    qa, qb, Y = aim_onto(x0, steps, pa, pb, v.wheelbase, h, target, 20.0)
+    assert np.abs(_integrate_fields(v, x0, steps, qa, qb)[-1] - target).max() < 1e-9
+    assert np.abs(np.r_[qa, qb]).max() < 1e-4
 
 
 def test_a_train_backed_in_from_far_is_aimed_so_the_certificate_ends_on_the_goal():
