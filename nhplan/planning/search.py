@@ -126,7 +126,7 @@ class SearchConfig:
 PORTFOLIO = (SearchConfig(), SearchConfig(xy_res=0.8, start_expansion=False))
 PORTFOLIO_SHARES = (3, 1)
 
-#: a goal a train of two trailers or more backs into (:func:`~nhplan.planning.reversing.arrives_reversing`):
+#: a goal a train of two trailers or more backs into (:func:`backed_into`):
 #: the portfolio also searches for the train lined up straight in front of it, these multiples of
 #: the hitches' length ahead on the goal's heading, from where it backs straight in
 #: (:func:`lineup`), with these shares of the chunks each. The reversing tails that lead one
@@ -649,10 +649,12 @@ def train_search_portfolio(cc, vehicle, start, goal, *, margin: float = 0.0, dea
     others as fast as before while the finer one has a quarter of the chunks. Counted, so the
     seed decides. The result's ``grid`` is the index of the configuration that answered.
 
-    A goal that a train of two trailers or more backs into adds a search (the standard grid) for
-    each line-up of ``lineups`` (multiples of the hitches' length; default :data:`LINEUPS`, with
-    :data:`LINEUP_SHARES` of the chunks) whose straight reversal is free (:func:`lineup`); its
-    path, with the reversal appended, is bent onto the goal (:func:`back_in`). Such a result
+    A goal that a train of two trailers or more backs into (:func:`backed_into`) adds a search
+    (the standard grid) for each line-up of ``lineups`` (multiples of the hitches' length; default
+    :data:`LINEUPS`, with :data:`LINEUP_SHARES` of the chunks, and the farthest free line-up
+    where it lies beyond them, :func:`farthest_lineup`) whose straight reversal is free
+    (:func:`lineup`); its path, with the reversal appended, is bent onto the goal
+    (:func:`back_in`). Such a result
     has ``lineup`` the reversal's length and ``grid`` >= ``len(cfgs)`` (the searches are numbered
     in turn, the line-ups whose reversal is free after the grids)."""
     cfgs = list(PORTFOLIO) if cfgs is None else list(cfgs)
@@ -669,16 +671,14 @@ def train_search_portfolio(cc, vehicle, start, goal, *, margin: float = 0.0, dea
     if N >= 2 and backed_into(cc, vehicle, start, gl, margin=margin, hitch_lim=hitch_lim):
         fixed = LINEUPS if lineups is None else lineups
         D = float(np.sum(vehicle.hitches))
-        ds = [f * D for f in fixed]
+        subs = [(f * D, lineup(cc, vehicle, gl, f * D, margin=margin, hitch_lim=hitch_lim)) for f in fixed]
         if lineups is None and fixed:
             # the farthest free line-up, where it goes beyond the fixed ones that are free
             far = farthest_lineup(cc, vehicle, gl, max(fixed) * D, margin=margin, hitch_lim=hitch_lim)
-            free_fixed = [d for d in ds if lineup(cc, vehicle, gl, d, margin=margin, hitch_lim=hitch_lim) is not None]
-            if far > max(free_fixed, default=0.0) + FARTHEST_GAP * D:
-                ds.append(far)
-        for j, d in enumerate(ds):
+            if far > max((d for d, sub in subs if sub is not None), default=0.0) + FARTHEST_GAP * D:
+                subs.append((far, lineup(cc, vehicle, gl, far, margin=margin, hitch_lim=hitch_lim)))
+        for j, (d, sub) in enumerate(subs):
             share = LINEUP_SHARES[min(j, len(LINEUP_SHARES) - 1)]
-            sub = lineup(cc, vehicle, gl, d, margin=margin, hitch_lim=hitch_lim)
             if sub is not None:
                 runs.append(_search_steps(cc, vehicle, start, sub, margin=margin, deadline=deadline, cfg=PORTFOLIO[0],
                                           shared={}))
