@@ -106,8 +106,16 @@ def _polygon_parts(geoms) -> list:
     The field is built from polygons' rings, and a multi-part obstacle has none of its own: kept
     whole, the fast check would not see it (the exact one would). Anything else is a TypeError."""
     import shapely
+    geoms = list(geoms)
+    arr = np.empty(len(geoms), dtype=object)
+    arr[:] = geoms
+    try:
+        if len(arr) == 0 or ((shapely.get_type_id(arr) == 3).all() and not shapely.is_empty(arr).any()):
+            return geoms                    # all polygons already (a grid map's many cells): as they are
+    except TypeError:                       # (not all geometries: the loop names the first)
+        pass
     out = []
-    stack = list(geoms)[::-1]
+    stack = geoms[::-1]
     while stack:
         g = stack.pop()
         if isinstance(g, shapely.Polygon):
