@@ -710,6 +710,12 @@ def train_search_portfolio(cc, vehicle, start, goal, *, margin: float = 0.0, dea
                         time=time.perf_counter() - t0, refused=refused)
 
 
+def _in_line(goal) -> bool:
+    """Whether every trailer of ``goal`` (m,) is in line with the car (1e-9 rad): else no straight
+    reversal reaches it."""
+    return not np.any(np.abs(wrap_angle(goal[3:] - goal[2])) > 1e-9)
+
+
 def _lined_up(goal, d, ds):
     """The train's states from ``d`` m ahead of ``goal`` (m,) on its heading back onto it (behind
     it where ``d`` < 0), in line and straight, at most ``ds`` apart: (K + 1, m)."""
@@ -745,7 +751,7 @@ def lineup(cc, vehicle, goal, d, *, margin=0.0, hitch_lim=math.inf):
     ``margin`` (every :data:`~nhplan.planning.reversing.STEP` m) or its trailers are not in line
     at the goal (then no straight reversal reaches it)."""
     g = np.asarray(goal, dtype=float)
-    if np.any(np.abs(wrap_angle(g[3:] - g[2])) > 1e-9):
+    if not _in_line(g):
         return None
     S = _lined_up(g, d, REV_STEP)
     P = np.c_[S, np.zeros(len(S))]
@@ -761,7 +767,7 @@ def farthest_lineup(cc, vehicle, goal, d_max, *, margin=0.0, hitch_lim=math.inf)
     :data:`~nhplan.planning.reversing.STEP` m from the goal outwards; the first pose that fails the
     fast check at ``margin`` ends it."""
     g = np.asarray(goal, dtype=float)
-    if d_max <= FARTHEST_SLACK or np.any(np.abs(wrap_angle(g[3:] - g[2])) > 1e-9):
+    if d_max <= FARTHEST_SLACK or not _in_line(g):
         return 0.0
     S = _lined_up(g, d_max, REV_STEP)[::-1]                    # from the goal outwards
     back = np.linspace(0.0, d_max, len(S))
